@@ -1,0 +1,296 @@
+//! The cloth as a grid of mass points joined by structural, shear and bend springs
+//! (Provot 1995), with the triangles and texture coordinates the renderer needs.
+
+use super::params::{Attachment, Params};
+use glam::{Vec2, Vec3};
+
+/// Height of the top of the flag above the pole's foot, in metres.
+pub const FLAG_TOP: f32 = 2.4;
+/// Length of the pole from its foot to its top, in metres.
+pub const POLE_LENGTH: f32 = 2.6;
+
+/// Amplitude of the starting pose's ripple out of the flag's plane, as a fraction of its width.
+pub const START_RIPPLE: f32 = 0.03;
+
+/// The kind of a spring; each kind has its own stiffness.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SpringKind {
+    /// Between grid neighbours along rows and columns.
+    Structural,
+    /// Along the diagonals of each cell.
+    Shear,
+    /// Between points two apart along rows and columns; resists folding.
+    Bend,
+}
+
+/// Springs of one cloth, stored as parallel arrays sorted by kind so each stage loops tightly.
+#[derive(Debug, Clone, Default)]
+pub struct Springs {
+    /// First end point of each spring.
+    pub a: Vec<u32>,
+    /// Second end point of each spring.
+    pub b: Vec<u32>,
+    /// Rest length of each spring in metres.
+    pub rest: Vec<f32>,
+    /// Springs `0..structural_end` are structural.
+    pub structural_end: usize,
+    /// Springs `structural_end..shear_end` are shear; the rest are bend springs.
+    pub shear_end: usize,
+}
+
+impl Springs {
+    /// Number of springs of all kinds.
+    pub fn len(&self) -> usize {
+        self.a.len()
+    }
+
+    /// True when the cloth has no springs at all.
+    pub fn is_empty(&self) -> bool {
+        self.a.is_empty()
+    }
+
+    /// The kind of spring `s`.
+    pub fn kind(&self, s: usize) -> SpringKind {
+        if s < self.structural_end {
+            SpringKind::Structural
+        } else if s < self.shear_end {
+            SpringKind::Shear
+        } else {
+            SpringKind::Bend
+        }
+    }
+
+    /// Number of springs the deformation constraint acts on (structural and shear).
+    pub fn constrained_len(&self) -> usize {
+        self.shear_end
+    }
+
+    fn push(&mut self, a: usize, b: usize, rest: f32) {
+        self.a.push(a as u32);
+        self.b.push(b as u32);
+        self.rest.push(rest);
+    }
+}
+
+/// The grid's fixed structure: springs, triangles, UVs, the set S and per-point spring counts.
+#[derive(Debug, Clone)]
+pub struct ClothGrid {
+    /// Points along the width.
+    pub nx: usize,
+    /// Points along the height.
+    pub ny: usize,
+    /// Rest distance between neighbours, m.
+    pub cell: f32,
+    /// All springs.
+    pub springs: Springs,
+    /// Triangles as index triples, counter-clockwise seen from +z.
+    pub triangles: Vec<[u32; 3]>,
+    /// Texture coordinates per point: u from hoist (0) to fly (1), v from top (0) to bottom (1).
+    pub uvs: Vec<Vec2>,
+    /// Rest positions of every point, with the pole at its home position.
+    pub rest_positions: Vec<Vec3>,
+    /// Indices of the points tied to the pole (the set S).
+    pub attached: Vec<u32>,
+    /// Per point: number of structural, shear and bend springs meeting there.
+    pub spring_counts: Vec<[u8; 3]>,
+    /// Structural and shear springs in the order the constraint pass visits them.
+    pub constrained: ConstraintOrder,
+    /// Long-range attachments: `(point, anchor in S, rest distance)`.
+    pub tethers: Vec<(u32, u32, f32)>,
+}
+
+/// The springs the deformation constraint acts on, ordered breadth-first from S (the end
+/// nearer S first), so one pass carries a correction outward from the pole instead of
+/// needing a pass per spring of distance.
+#[derive(Debug, Clone, Default)]
+pub struct ConstraintOrder {
+    /// The end nearer S.
+    pub a: Vec<u32>,
+    /// The end farther from S.
+    pub b: Vec<u32>,
+    /// Rest length, m.
+    pub rest: Vec<f32>,
+}
+
+impl ClothGrid {
+    /// Index of the point in column `i` (0 at the hoist) and row `j` (0 at the top).
+    #[inline]
+    pub fn index(&self, i: usize, j: usize) -> usize {
+        j * self.nx + i
+    }
+
+    /// Number of mass points.
+    pub fn len(&self) -> usize {
+        self.nx * self.ny
+    }
+
+    /// True for a grid with no points (never, for valid parameters).
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Build the grid for `params`; the flag hangs in the plane z = 0 from a pole at the origin.
+    pub fn new(params: &Params) -> ClothGrid {
+        let (nx, ny) = (params.nx, params.ny);
+        let cell = params.cell_size();
+        let idx = |i: usize, j: usize| j * nx + i;
+        let hoist_x = params.pole_radius * 1.5;
+        let top = params.ground_height + FLAG_TOP;
+        let mut rest_positions = Vec::with_capacity(nx * ny);
+        let mut uvs = Vec::with_capacity(nx * ny);
+        for j in 0..ny {
+            for i in 0..nx {
+                // A gentle ripple out of the plane: a perfectly flat flag in the plane of the
+                // pole's axis would fall edge-on onto the pole and never find its way around.
+                let (u, v) = (i as f32 / (nx - 1) as f32, j as f32 / (ny - 1) as f32);
+                let z = START_RIPPLE
+                    * params.width
+                    * (std::f32::consts::PI * u).sin()
+                    * (std::f32::consts::PI * v).cos();
+                rest_positions.push(Vec3::new(
+                    hoist_x + i as f32 * cell,
+                    top - j as f32 * cell,
+                    z,
+                ));
+                uvs.push(Vec2::new(
+                    i as f32 / (nx - 1) as f32,
+                    j as f32 / (ny - 1) as f32,
+                ));
+            }
+        }
+
+        let mut springs = Springs::default();
+        let diag = cell * std::f32::consts::SQRT_2;
+        // Structural: rows, then columns.
+        for j in 0..ny {
+            for i in 0..nx - 1 {
+                springs.push(idx(i, j), idx(i + 1, j), cell);
+            }
+        }
+        for j in 0..ny - 1 {
+            for i in 0..nx {
+                springs.push(idx(i, j), idx(i, j + 1), cell);
+            }
+        }
+        springs.structural_end = springs.len();
+        for j in 0..ny - 1 {
+            for i in 0..nx - 1 {
+                springs.push(idx(i, j), idx(i + 1, j + 1), diag);
+                springs.push(idx(i + 1, j), idx(i, j + 1), diag);
+            }
+        }
+        springs.shear_end = springs.len();
+        for j in 0..ny {
+            for i in 0..nx.saturating_sub(2) {
+                springs.push(idx(i, j), idx(i + 2, j), 2.0 * cell);
+            }
+        }
+        for j in 0..ny.saturating_sub(2) {
+            for i in 0..nx {
+                springs.push(idx(i, j), idx(i, j + 2), 2.0 * cell);
+            }
+        }
+
+        let mut spring_counts = vec![[0u8; 3]; nx * ny];
+        for s in 0..springs.len() {
+            let kind = springs.kind(s) as usize;
+            spring_counts[springs.a[s] as usize][kind] += 1;
+            spring_counts[springs.b[s] as usize][kind] += 1;
+        }
+
+        let mut triangles = Vec::with_capacity(2 * (nx - 1) * (ny - 1));
+        for j in 0..ny - 1 {
+            for i in 0..nx - 1 {
+                let (a, b, c, d) = (idx(i, j), idx(i + 1, j), idx(i, j + 1), idx(i + 1, j + 1));
+                // Rows go down (−y) as j grows, so (a, c, b) is counter-clockwise from +z.
+                triangles.push([a as u32, c as u32, b as u32]);
+                triangles.push([b as u32, c as u32, d as u32]);
+            }
+        }
+
+        let attached: Vec<u32> = match params.attachment {
+            Attachment::Corners => vec![idx(0, 0) as u32, idx(0, ny - 1) as u32],
+            Attachment::Edge => (0..ny).map(|j| idx(0, j) as u32).collect(),
+        };
+
+        let constrained = constraint_order(nx, ny, &springs, &attached);
+        let is_attached = |p: usize| attached.contains(&(p as u32));
+        let mut tethers = Vec::new();
+        for p in (0..nx * ny).filter(|&p| !is_attached(p)) {
+            let anchors: Vec<u32> = match params.attachment {
+                Attachment::Corners => attached.clone(),
+                Attachment::Edge => vec![(p / nx * nx) as u32],
+            };
+            for s in anchors {
+                let d = rest_positions[p].distance(rest_positions[s as usize]);
+                tethers.push((p as u32, s, d));
+            }
+        }
+        ClothGrid {
+            tethers,
+            constrained,
+            nx,
+            ny,
+            cell,
+            springs,
+            triangles,
+            uvs,
+            rest_positions,
+            attached,
+            spring_counts,
+        }
+    }
+
+    /// Per point, the sum of the stiffnesses of its springs (Σ_j k_ij in eq. 4).
+    pub fn stiffness_sums(&self, stiffness: [f32; 3]) -> Vec<f32> {
+        self.spring_counts
+            .iter()
+            .map(|c| {
+                c[0] as f32 * stiffness[0] + c[1] as f32 * stiffness[1] + c[2] as f32 * stiffness[2]
+            })
+            .collect()
+    }
+}
+
+/// Per-kind stiffness `[structural, shear, bend]` from the parameters.
+pub fn stiffness_by_kind(params: &Params) -> [f32; 3] {
+    [
+        params.k,
+        params.k * params.shear_fraction,
+        params.k * params.bend_fraction,
+    ]
+}
+
+/// Order structural and shear springs by their distance (in grid steps, diagonals counting
+/// one) from the nearest attached point, each oriented with its nearer end first.
+fn constraint_order(nx: usize, ny: usize, springs: &Springs, attached: &[u32]) -> ConstraintOrder {
+    let distance = |p: u32| -> usize {
+        let (i, j) = ((p as usize % nx) as isize, (p as usize / nx) as isize);
+        attached
+            .iter()
+            .map(|&s| {
+                let (si, sj) = ((s as usize % nx) as isize, (s as usize / nx) as isize);
+                (i - si).unsigned_abs().max((j - sj).unsigned_abs())
+            })
+            .min()
+            .unwrap_or(0)
+    };
+    let _ = ny;
+    let mut order: Vec<(usize, u32, u32, f32)> = (0..springs.constrained_len())
+        .map(|s| {
+            let (a, b) = (springs.a[s], springs.b[s]);
+            let (da, db) = (distance(a), distance(b));
+            if da <= db {
+                (da, a, b, springs.rest[s])
+            } else {
+                (db, b, a, springs.rest[s])
+            }
+        })
+        .collect();
+    order.sort_by_key(|&(d, a, b, _)| (d, a, b));
+    ConstraintOrder {
+        a: order.iter().map(|o| o.1).collect(),
+        b: order.iter().map(|o| o.2).collect(),
+        rest: order.iter().map(|o| o.3).collect(),
+    }
+}

@@ -1,0 +1,494 @@
+//! The solver's parameters: one serde struct, each field with a documented range, plus the
+//! method presets of the paper and its baselines.
+
+use serde::{Deserialize, Serialize};
+use std::fmt;
+use std::ops::RangeInclusive;
+
+/// A parameter that was rejected: which one, the value given and the range it must lie in.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ParamError {
+    /// The value is a number but lies outside the field's range (or is NaN / infinite).
+    #[error("{field} = {value} is out of range; allowed {range}")]
+    OutOfRange {
+        /// The parameter's field name, as written in scenario files and `--set`.
+        field: &'static str,
+        /// The rejected value as text.
+        value: String,
+        /// The allowed range, as text.
+        range: String,
+    },
+    /// No parameter has this name.
+    #[error("unknown parameter '{name}'; valid names: {valid}")]
+    UnknownName {
+        /// The name that was given.
+        name: String,
+        /// Every valid name, comma separated.
+        valid: String,
+    },
+    /// The value could not be read as the field's type.
+    #[error("{field} = '{value}' is not valid; expected {expected}")]
+    BadValue {
+        /// The parameter's field name.
+        field: &'static str,
+        /// The text that was given.
+        value: String,
+        /// What the field accepts.
+        expected: String,
+    },
+}
+
+/// Which time integrator advances velocities and positions.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Integrator {
+    /// Kang et al.'s approximate implicit step (paper eq. 4): stable at large steps.
+    #[default]
+    Kang,
+    /// Symplectic (semi-implicit) Euler: the explicit baseline.
+    Explicit,
+}
+
+/// Which points of the hoist edge are tied to the pole (the set S).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Attachment {
+    /// The top and bottom points of the hoist edge, as in the paper's figures.
+    #[default]
+    Corners,
+    /// Every point of the hoist edge.
+    Edge,
+}
+
+/// The three ways of running the frame compared in the paper.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Method {
+    /// Force distribution + Kang + Provot capped at 10 iterations + angle smoothing.
+    Paper,
+    /// Kang + Provot iterated to convergence (cap 200); no distribution, no smoothing.
+    Provot,
+    /// Symplectic Euler + Provot to convergence; shows what the implicit step buys.
+    Explicit,
+}
+
+impl Method {
+    /// All methods, in the order the paper compares them.
+    pub const ALL: [Method; 3] = [Method::Paper, Method::Provot, Method::Explicit];
+
+    /// The method's name as used on the command line and in files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Paper => "paper",
+            Method::Provot => "provot",
+            Method::Explicit => "explicit",
+        }
+    }
+}
+
+impl fmt::Display for Method {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Method {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Method::ALL
+            .into_iter()
+            .find(|m| m.name() == s)
+            .ok_or_else(|| format!("unknown method '{s}'; allowed: paper, provot, explicit"))
+    }
+}
+
+/// Every tunable of the simulation. Units are SI (metres, kilograms, seconds).
+///
+/// Ranges are enforced by [`Params::validate`]; see the README for what each does to the cloth.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Params {
+    /// Mass points along the flag's width (hoist to fly), 2..=512.
+    pub nx: usize,
+    /// Mass points along the flag's height, 2..=512.
+    pub ny: usize,
+    /// Width of the flag in metres (cells are square, so height = width·(ny−1)/(nx−1)).
+    pub width: f32,
+    /// Total mass of the cloth in kilograms, shared equally by the points.
+    pub mass: f32,
+    /// Structural spring stiffness k in N/m.
+    pub k: f32,
+    /// Shear spring stiffness as a fraction of k.
+    pub shear_fraction: f32,
+    /// Bend spring stiffness as a fraction of k.
+    pub bend_fraction: f32,
+    /// Spring damping coefficient in N·s/m (along each spring, treated implicitly).
+    pub damping: f32,
+    /// Gravitational acceleration in m/s², pointing down.
+    pub gravity: f32,
+    /// Linear air drag on every point, in 1/s (fraction of velocity lost per second).
+    pub air_drag: f32,
+    /// Mean wind speed in m/s.
+    pub wind_speed: f32,
+    /// Wind heading in degrees around the vertical axis; 0 blows along +x (away from the pole).
+    pub wind_direction: f32,
+    /// Gust strength: relative variation of the wind speed, 0 = steady.
+    pub wind_gust: f32,
+    /// Seed of the deterministic gust pattern.
+    pub wind_seed: u64,
+    /// Aerodynamic coefficient: force per unit area per unit normal air speed, N·s/m³.
+    pub aero: f32,
+    /// Time between frames h in seconds (the paper steps once per frame).
+    pub time_step: f32,
+    /// Sub-steps per frame; 1 reproduces the paper's one step per frame.
+    pub substeps: u32,
+    /// The time integrator.
+    pub integrator: Integrator,
+    /// Force distribution (paper §3.1) on or off.
+    pub distribution: bool,
+    /// Minimum acceleration μ in m/s²: force on S beyond m·μ is shared by the whole cloth.
+    pub mu: f32,
+    /// Provot's deformation-constraint pass on or off.
+    pub constraints: bool,
+    /// Critical deformation rate τc: springs may stretch at most this fraction past rest length.
+    pub tau_c: f32,
+    /// Cap on the constraint pass's iterations per step.
+    pub max_iterations: u32,
+    /// Tethers (long-range attachments) before the constraint pass: an addition to the paper
+    /// that keeps a hanging flag from sagging past τc; presets leave it as it is.
+    pub tethers: bool,
+    /// Angle smoothing (paper eq. 7) on or off.
+    pub smoothing: bool,
+    /// Smoothing weight α of eq. 7: the share a point keeps of itself; 1 = no smoothing.
+    pub alpha: f32,
+    /// Which hoist-edge points are tied to the pole.
+    pub attachment: Attachment,
+    /// Radius of the flagpole in metres (a capsule the cloth cannot enter).
+    pub pole_radius: f32,
+    /// Height of the ground plane in metres (the pole's foot stands on it).
+    pub ground_height: f32,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Params::preset(Method::Paper)
+    }
+}
+
+/// Numeric ranges, shared by validation, `--set`, and the UI's sliders.
+pub mod range {
+    use std::ops::RangeInclusive;
+    /// Grid points per side.
+    pub const GRID: RangeInclusive<usize> = 2..=512;
+    /// Flag width, m.
+    pub const WIDTH: RangeInclusive<f32> = 0.05..=20.0;
+    /// Total mass, kg.
+    pub const MASS: RangeInclusive<f32> = 0.001..=100.0;
+    /// Structural stiffness, N/m.
+    pub const K: RangeInclusive<f32> = 0.0..=1.0e6;
+    /// Shear and bend fractions.
+    pub const FRACTION: RangeInclusive<f32> = 0.0..=1.0;
+    /// Spring damping, N·s/m.
+    pub const DAMPING: RangeInclusive<f32> = 0.0..=1.0e3;
+    /// Gravity, m/s².
+    pub const GRAVITY: RangeInclusive<f32> = 0.0..=100.0;
+    /// Air drag, 1/s.
+    pub const AIR_DRAG: RangeInclusive<f32> = 0.0..=10.0;
+    /// Wind speed, m/s.
+    pub const WIND_SPEED: RangeInclusive<f32> = 0.0..=50.0;
+    /// Wind heading, degrees.
+    pub const WIND_DIRECTION: RangeInclusive<f32> = -360.0..=360.0;
+    /// Gust strength.
+    pub const WIND_GUST: RangeInclusive<f32> = 0.0..=1.0;
+    /// Aerodynamic coefficient.
+    pub const AERO: RangeInclusive<f32> = 0.0..=10.0;
+    /// Frame time h, s.
+    pub const TIME_STEP: RangeInclusive<f32> = 1.0e-4..=0.1;
+    /// Sub-steps per frame.
+    pub const SUBSTEPS: RangeInclusive<u32> = 1..=64;
+    /// Minimum acceleration μ, m/s².
+    pub const MU: RangeInclusive<f32> = 0.0..=1.0e4;
+    /// Critical deformation rate τc.
+    pub const TAU_C: RangeInclusive<f32> = 0.001..=1.0;
+    /// Constraint iteration cap.
+    pub const MAX_ITERATIONS: RangeInclusive<u32> = 1..=1000;
+    /// Smoothing weight α.
+    pub const ALPHA: RangeInclusive<f32> = 0.0..=1.0;
+    /// Pole radius, m.
+    pub const POLE_RADIUS: RangeInclusive<f32> = 0.001..=0.5;
+    /// Ground height, m.
+    pub const GROUND_HEIGHT: RangeInclusive<f32> = -100.0..=100.0;
+}
+
+fn check_f32(field: &'static str, value: f32, r: RangeInclusive<f32>) -> Result<(), ParamError> {
+    if value.is_finite() && r.contains(&value) {
+        Ok(())
+    } else {
+        Err(ParamError::OutOfRange {
+            field,
+            value: value.to_string(),
+            range: format!("{} ..= {}", r.start(), r.end()),
+        })
+    }
+}
+
+fn check_int<T: PartialOrd + fmt::Display>(
+    field: &'static str,
+    value: T,
+    r: RangeInclusive<T>,
+) -> Result<(), ParamError> {
+    if r.contains(&value) {
+        Ok(())
+    } else {
+        Err(ParamError::OutOfRange {
+            field,
+            value: value.to_string(),
+            range: format!("{} ..= {}", r.start(), r.end()),
+        })
+    }
+}
+
+/// Every field name `Params::set` accepts, in declaration order.
+pub const PARAM_NAMES: &[&str] = &[
+    "nx",
+    "ny",
+    "width",
+    "mass",
+    "k",
+    "shear_fraction",
+    "bend_fraction",
+    "damping",
+    "gravity",
+    "air_drag",
+    "wind_speed",
+    "wind_direction",
+    "wind_gust",
+    "wind_seed",
+    "aero",
+    "time_step",
+    "substeps",
+    "integrator",
+    "distribution",
+    "mu",
+    "constraints",
+    "tau_c",
+    "max_iterations",
+    "tethers",
+    "smoothing",
+    "alpha",
+    "attachment",
+    "pole_radius",
+    "ground_height",
+    "method",
+];
+
+fn parse<T: std::str::FromStr>(
+    field: &'static str,
+    value: &str,
+    expected: &str,
+) -> Result<T, ParamError> {
+    value.trim().parse().map_err(|_| ParamError::BadValue {
+        field,
+        value: value.to_string(),
+        expected: expected.to_string(),
+    })
+}
+
+impl Params {
+    /// The parameters of one of the paper's methods, with drape's default scene.
+    pub fn preset(method: Method) -> Params {
+        let mut p = Params {
+            nx: 50,
+            ny: 50,
+            width: 1.0,
+            mass: 0.2,
+            k: 0.05,
+            shear_fraction: 0.5,
+            bend_fraction: 0.2,
+            damping: 2.0e-5,
+            gravity: 9.81,
+            air_drag: 0.2,
+            wind_speed: 6.0,
+            wind_direction: 10.0,
+            wind_gust: 0.3,
+            wind_seed: 1,
+            aero: 0.6,
+            time_step: 1.0 / 30.0,
+            substeps: 1,
+            integrator: Integrator::Kang,
+            distribution: true,
+            mu: 20.0,
+            constraints: true,
+            tau_c: 0.1,
+            max_iterations: 10,
+            tethers: true,
+            smoothing: true,
+            alpha: 0.9,
+            attachment: Attachment::Corners,
+            pole_radius: 0.008,
+            ground_height: 0.0,
+        };
+        p.apply_method(method);
+        p
+    }
+
+    /// Switch the stages to those of `method`, keeping the scene (mesh, mass, k, wind, ...).
+    pub fn apply_method(&mut self, method: Method) {
+        match method {
+            Method::Paper => {
+                self.integrator = Integrator::Kang;
+                self.distribution = true;
+                self.constraints = true;
+                self.max_iterations = 10;
+                self.smoothing = true;
+            }
+            Method::Provot | Method::Explicit => {
+                self.integrator = if method == Method::Provot {
+                    Integrator::Kang
+                } else {
+                    Integrator::Explicit
+                };
+                self.distribution = false;
+                self.constraints = true;
+                self.max_iterations = 200;
+                self.smoothing = false;
+            }
+        }
+    }
+
+    /// The preset these stages match, if any.
+    pub fn method(&self) -> Option<Method> {
+        Method::ALL.into_iter().find(|&m| {
+            let mut p = self.clone();
+            p.apply_method(m);
+            p == *self
+        })
+    }
+
+    /// Check every field against its range; the error names the first bad field.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        check_int("nx", self.nx, range::GRID)?;
+        check_int("ny", self.ny, range::GRID)?;
+        check_f32("width", self.width, range::WIDTH)?;
+        check_f32("mass", self.mass, range::MASS)?;
+        check_f32("k", self.k, range::K)?;
+        check_f32("shear_fraction", self.shear_fraction, range::FRACTION)?;
+        check_f32("bend_fraction", self.bend_fraction, range::FRACTION)?;
+        check_f32("damping", self.damping, range::DAMPING)?;
+        check_f32("gravity", self.gravity, range::GRAVITY)?;
+        check_f32("air_drag", self.air_drag, range::AIR_DRAG)?;
+        check_f32("wind_speed", self.wind_speed, range::WIND_SPEED)?;
+        check_f32("wind_direction", self.wind_direction, range::WIND_DIRECTION)?;
+        check_f32("wind_gust", self.wind_gust, range::WIND_GUST)?;
+        check_f32("aero", self.aero, range::AERO)?;
+        check_f32("time_step", self.time_step, range::TIME_STEP)?;
+        check_int("substeps", self.substeps, range::SUBSTEPS)?;
+        check_f32("mu", self.mu, range::MU)?;
+        check_f32("tau_c", self.tau_c, range::TAU_C)?;
+        check_int("max_iterations", self.max_iterations, range::MAX_ITERATIONS)?;
+        check_f32("alpha", self.alpha, range::ALPHA)?;
+        check_f32("pole_radius", self.pole_radius, range::POLE_RADIUS)?;
+        check_f32("ground_height", self.ground_height, range::GROUND_HEIGHT)?;
+        Ok(())
+    }
+
+    /// Set one field from text by its name (as `--set name=value` does), validating the result.
+    ///
+    /// `method` is accepted too and applies a preset's stages. On error nothing changes.
+    pub fn set(&mut self, name: &str, value: &str) -> Result<(), ParamError> {
+        let mut p = self.clone();
+        const NUM: &str = "a number";
+        const INT: &str = "a whole number";
+        const BOOL: &str = "true or false";
+        match name {
+            "nx" => p.nx = parse("nx", value, INT)?,
+            "ny" => p.ny = parse("ny", value, INT)?,
+            "width" => p.width = parse("width", value, NUM)?,
+            "mass" => p.mass = parse("mass", value, NUM)?,
+            "k" => p.k = parse("k", value, NUM)?,
+            "shear_fraction" => p.shear_fraction = parse("shear_fraction", value, NUM)?,
+            "bend_fraction" => p.bend_fraction = parse("bend_fraction", value, NUM)?,
+            "damping" => p.damping = parse("damping", value, NUM)?,
+            "gravity" => p.gravity = parse("gravity", value, NUM)?,
+            "air_drag" => p.air_drag = parse("air_drag", value, NUM)?,
+            "wind_speed" => p.wind_speed = parse("wind_speed", value, NUM)?,
+            "wind_direction" => p.wind_direction = parse("wind_direction", value, NUM)?,
+            "wind_gust" => p.wind_gust = parse("wind_gust", value, NUM)?,
+            "wind_seed" => p.wind_seed = parse("wind_seed", value, INT)?,
+            "aero" => p.aero = parse("aero", value, NUM)?,
+            "time_step" => p.time_step = parse("time_step", value, NUM)?,
+            "substeps" => p.substeps = parse("substeps", value, INT)?,
+            "integrator" => {
+                p.integrator = match value.trim() {
+                    "kang" => Integrator::Kang,
+                    "explicit" => Integrator::Explicit,
+                    _ => {
+                        return Err(ParamError::BadValue {
+                            field: "integrator",
+                            value: value.into(),
+                            expected: "kang or explicit".into(),
+                        })
+                    }
+                }
+            }
+            "distribution" => p.distribution = parse("distribution", value, BOOL)?,
+            "mu" => p.mu = parse("mu", value, NUM)?,
+            "constraints" => p.constraints = parse("constraints", value, BOOL)?,
+            "tau_c" => p.tau_c = parse("tau_c", value, NUM)?,
+            "max_iterations" => p.max_iterations = parse("max_iterations", value, INT)?,
+            "tethers" => p.tethers = parse("tethers", value, BOOL)?,
+            "smoothing" => p.smoothing = parse("smoothing", value, BOOL)?,
+            "alpha" => p.alpha = parse("alpha", value, NUM)?,
+            "attachment" => {
+                p.attachment = match value.trim() {
+                    "corners" => Attachment::Corners,
+                    "edge" => Attachment::Edge,
+                    _ => {
+                        return Err(ParamError::BadValue {
+                            field: "attachment",
+                            value: value.into(),
+                            expected: "corners or edge".into(),
+                        })
+                    }
+                }
+            }
+            "pole_radius" => p.pole_radius = parse("pole_radius", value, NUM)?,
+            "ground_height" => p.ground_height = parse("ground_height", value, NUM)?,
+            "method" => {
+                let m: Method = value.trim().parse().map_err(|_| ParamError::BadValue {
+                    field: "method",
+                    value: value.into(),
+                    expected: "paper, provot or explicit".into(),
+                })?;
+                p.apply_method(m);
+            }
+            _ => {
+                return Err(ParamError::UnknownName {
+                    name: name.to_string(),
+                    valid: PARAM_NAMES.join(", "),
+                })
+            }
+        }
+        p.validate()?;
+        *self = p;
+        Ok(())
+    }
+
+    /// Whether going from `self` to `other` needs the cloth rebuilt (the grid's shape changed).
+    pub fn needs_rebuild(&self, other: &Params) -> bool {
+        self.nx != other.nx
+            || self.ny != other.ny
+            || self.width != other.width
+            || self.attachment != other.attachment
+    }
+
+    /// Height of the flag in metres, from the width and the square cells.
+    pub fn height(&self) -> f32 {
+        self.cell_size() * (self.ny - 1) as f32
+    }
+
+    /// Rest distance between grid neighbours in metres.
+    pub fn cell_size(&self) -> f32 {
+        self.width / (self.nx - 1) as f32
+    }
+}

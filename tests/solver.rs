@@ -1,0 +1,528 @@
+//! Behaviour of the solver's stages and of whole frames.
+
+use drape::sim::cloth::{ClothGrid, ConstraintOrder, Springs};
+use drape::sim::constraints::{strain_limit, STRAIN_TOLERANCE};
+use drape::sim::distribute::{distribute_force, DrivenForce};
+use drape::sim::integrate::{kang_step, KangScratch};
+use drape::sim::metrics::zigzag_score;
+use drape::sim::smoothing::smooth_angles;
+use drape::sim::*;
+use glam::Vec3;
+
+fn still_params(n: usize) -> Params {
+    Params {
+        nx: n,
+        ny: n,
+        wind_speed: 0.0,
+        ..Params::default()
+    }
+}
+
+fn wave_input(frame: usize) -> FrameInput {
+    let x = 0.3 * ((frame as f32) * 0.4).sin();
+    FrameInput {
+        pole: PoleDrive::Follow(Vec3::new(0.0, 0.0, x)),
+        grab: None,
+    }
+}
+
+#[test]
+fn hanging_flag_settles_with_strain_within_tau_c() {
+    let mut p = still_params(20);
+    p.apply_method(Method::Provot);
+    p.pole_radius = 0.001;
+    let mut sim = Simulation::new(p.clone()).unwrap();
+    let start = sim.metrics();
+    let mut reports = Vec::new();
+    for _ in 0..900 {
+        reports.push(sim.step(&FrameInput::default()));
+    }
+    let end = sim.metrics();
+    assert!(
+        end.total_energy() < start.total_energy(),
+        "energy fell: {} -> {}",
+        start.total_energy(),
+        end.total_energy()
+    );
+    assert!(
+        end.kinetic_energy < 1.0e-5,
+        "at rest: KE = {}",
+        end.kinetic_energy
+    );
+    assert!(
+        reports.last().unwrap().converged,
+        "constraint pass converged"
+    );
+    // Strain away from the pole: where the limp cloth wraps the pole a spring may cross it,
+    // which no projection can resolve (see README, "What we measured").
+    let g = sim.grid();
+    let x = sim.positions();
+    let axis_distance = |v: Vec3| Vec3::new(v.x, 0.0, v.z).length();
+    let mut worst = 0.0f32;
+    for s in 0..g.springs.structural_end {
+        let (a, b) = (x[g.springs.a[s] as usize], x[g.springs.b[s] as usize]);
+        if axis_distance(a) > 0.05 && axis_distance(b) > 0.05 {
+            worst = worst.max(a.distance(b) / g.springs.rest[s] - 1.0);
+        }
+    }
+    assert!(
+        worst <= p.tau_c * (1.0 + STRAIN_TOLERANCE) + STRAIN_TOLERANCE,
+        "max strain away from the pole {worst} <= tau_c {}",
+        p.tau_c
+    );
+}
+
+#[test]
+fn distribution_conserves_total_force_and_off_keeps_it_on_s() {
+    let n = 100;
+    let m = 0.01;
+    let driven = [
+        DrivenForce {
+            point: 0,
+            force: Vec3::new(3.0, -1.0, 2.0),
+        },
+        DrivenForce {
+            point: 90,
+            force: Vec3::new(0.5, 4.0, -2.5),
+        },
+        DrivenForce {
+            point: 7,
+            force: Vec3::new(0.001, 0.0, 0.0),
+        },
+    ];
+    let total: Vec3 = driven.iter().map(|d| d.force).sum();
+
+    let mut on = vec![Vec3::ZERO; n];
+    let dist = distribute_force(&mut on, m, &driven, 5.0, true);
+    let sum_on: Vec3 = on.iter().copied().sum();
+    assert!((sum_on - total).length() < 1.0e-5, "{sum_on} vs {total}");
+    assert!(dist.acceleration.length() > 0.0);
+    // The strong forces keep exactly m·μ locally (plus their share); the weak one all of it.
+    let local0 = on[0] - dist.acceleration * m;
+    assert!((local0.length() - m * 5.0).abs() < 1.0e-5);
+    assert!((on[7] - dist.acceleration * m - driven[2].force).length() < 1.0e-6);
+    // An untouched point received exactly its share.
+    assert_eq!(on[50], dist.acceleration * m);
+
+    let mut off = vec![Vec3::ZERO; n];
+    let dist = distribute_force(&mut off, m, &driven, 5.0, false);
+    assert_eq!(dist.acceleration, Vec3::ZERO);
+    for d in &driven {
+        assert_eq!(off[d.point as usize], d.force);
+    }
+    assert_eq!(off[50], Vec3::ZERO);
+}
+
+/// A grid of two points and one spring, built by hand.
+fn two_point_grid(rest: f32) -> ClothGrid {
+    ClothGrid {
+        nx: 2,
+        ny: 1,
+        cell: rest,
+        springs: Springs {
+            a: vec![0],
+            b: vec![1],
+            rest: vec![rest],
+            structural_end: 1,
+            shear_end: 1,
+        },
+        triangles: vec![],
+        uvs: vec![glam::Vec2::ZERO; 2],
+        rest_positions: vec![Vec3::ZERO, Vec3::X * rest],
+        attached: vec![],
+        spring_counts: vec![[1, 0, 0], [1, 0, 0]],
+        constrained: ConstraintOrder::default(),
+        tethers: vec![],
+    }
+}
+
+#[test]
+fn kang_step_matches_hand_computation_on_two_points() {
+    let (k, c, m, h, rest) = (40.0f64, 0.3f64, 0.5f64, 1.0f64 / 30.0, 1.0f32);
+    let grid = two_point_grid(rest);
+    let mut x = vec![Vec3::ZERO, Vec3::new(1.5, 0.0, 0.0)];
+    let mut v = vec![Vec3::new(0.0, 1.0, 0.0), Vec3::new(-0.2, 0.0, 0.0)];
+    // Spring force on point 0 toward point 1: k (len − l0) plus damping along the spring.
+    let rel = (v[1] - v[0]).x as f64;
+    let f0 = k * 0.5 + c * rel;
+    let forces = vec![
+        Vec3::new(f0 as f32, 0.0, 0.0),
+        Vec3::new(-f0 as f32, 0.0, 0.0),
+    ];
+    let denom = m + h * c + h * h * k;
+    let w = h * c + h * h * k;
+    let star = [f0 * h / denom, -f0 * h / denom];
+    let dv0 = (f0 * h + w * star[1]) / denom;
+    let dv1 = (-f0 * h + w * star[0]) / denom;
+    let expected_v = [v[0].x as f64 + dv0, v[1].x as f64 + dv1];
+    let expected_x = [h * expected_v[0], 1.5 + h * expected_v[1]];
+
+    kang_step(
+        &grid,
+        [k as f32, 0.0, 0.0],
+        c as f32,
+        m as f32,
+        h as f32,
+        &forces,
+        &[],
+        &mut x,
+        &mut v,
+        &mut KangScratch::default(),
+    );
+    for i in 0..2 {
+        assert!(
+            (v[i].x as f64 - expected_v[i]).abs() < 1e-5,
+            "v{i}: {} vs {}",
+            v[i].x,
+            expected_v[i]
+        );
+        assert!(
+            (x[i].x as f64 - expected_x[i]).abs() < 1e-5,
+            "x{i}: {} vs {}",
+            x[i].x,
+            expected_x[i]
+        );
+    }
+    // The y velocity of point 0 is untouched by an x-only force.
+    assert_eq!(v[0].y, 1.0);
+}
+
+#[test]
+fn kang_is_stable_where_explicit_euler_blows_up() {
+    let run = |integrator: Integrator| {
+        let mut p = still_params(12);
+        p.k = 50.0;
+        p.integrator = integrator;
+        p.constraints = false;
+        p.smoothing = false;
+        p.distribution = false;
+        let mut sim = Simulation::new(p).unwrap();
+        let mut worst = 0.0f32;
+        for f in 0..120 {
+            sim.step(&wave_input(f));
+            worst = worst.max(
+                sim.positions()
+                    .iter()
+                    .map(|x| x.length())
+                    .fold(0.0, f32::max),
+            );
+        }
+        (sim.recoveries(), worst)
+    };
+    let (kang_recoveries, kang_extent) = run(Integrator::Kang);
+    let (explicit_recoveries, explicit_extent) = run(Integrator::Explicit);
+    assert_eq!(kang_recoveries, 0, "Kang never blew up");
+    assert!(
+        kang_extent < 5.0,
+        "Kang stayed near the pole: {kang_extent}"
+    );
+    assert!(
+        explicit_recoveries > 0 || explicit_extent > 100.0,
+        "explicit Euler blew up at the same h: recoveries {explicit_recoveries}, extent {explicit_extent}"
+    );
+}
+
+#[test]
+fn constraint_pass_converges_and_never_moves_held_points() {
+    let p = still_params(16);
+    let sim = Simulation::new(p.clone()).unwrap();
+    let grid = sim.grid();
+    // Stretch the cloth 1.6x away from its top-left corner, with a deterministic ripple.
+    let mut x: Vec<Vec3> = grid
+        .rest_positions
+        .iter()
+        .enumerate()
+        .map(|(i, r)| {
+            let o = grid.rest_positions[0];
+            o + (*r - o) * 1.6 + Vec3::new(0.0, 0.0, 0.01 * ((i * 7 % 11) as f32))
+        })
+        .collect();
+    // Hold the top hoist corner (stretching from it keeps the target feasible) and one more
+    // point, whose constraint then has a held end on each side.
+    let anchors = [0u32, 5];
+    let mut held = vec![false; x.len()];
+    for &s in &anchors {
+        held[s as usize] = true;
+    }
+    x[5] = x[0] + (x[5] - x[0]) * (1.05 / 1.6);
+    let before: Vec<Vec3> = anchors.iter().map(|&s| x[s as usize]).collect();
+    let report = strain_limit(grid, &mut x, &held, p.tau_c, 20_000);
+    assert!(
+        report.converged,
+        "converged in {} iterations",
+        report.iterations
+    );
+    assert!(report.iterations > 1);
+    let limit = (1.0 + p.tau_c) * (1.0 + STRAIN_TOLERANCE);
+    for s in 0..grid.springs.constrained_len() {
+        let (a, b) = (grid.springs.a[s] as usize, grid.springs.b[s] as usize);
+        let len = x[a].distance(x[b]);
+        assert!(
+            len <= limit * grid.springs.rest[s] * (1.0 + 1e-5),
+            "spring {s} at {len}"
+        );
+    }
+    for (&s, b) in anchors.iter().zip(before) {
+        assert_eq!(x[s as usize], b, "held point {s} did not move");
+    }
+    // A capped pass reports that it did not converge.
+    let mut y: Vec<Vec3> = grid.rest_positions.iter().map(|r| *r * 1.6).collect();
+    let capped = strain_limit(grid, &mut y, &held, p.tau_c, 2);
+    assert_eq!(capped.iterations, 2);
+    assert!(!capped.converged);
+}
+
+fn zigzag_grid(n: usize) -> (ClothGrid, Vec<Vec3>) {
+    let sim = Simulation::new(still_params(n)).unwrap();
+    let grid = sim.grid().clone();
+    let x = grid
+        .rest_positions
+        .iter()
+        .enumerate()
+        .map(|(i, r)| {
+            let (col, row) = (i % n, i / n);
+            Vec3::new(r.x, r.y, if (col + row) % 2 == 0 { 0.01 } else { -0.01 })
+        })
+        .collect();
+    (grid, x)
+}
+
+#[test]
+fn smoothing_identity_at_alpha_one_and_reduces_zigzag() {
+    let (grid, x) = zigzag_grid(12);
+    let held = vec![false; x.len()];
+    let mut scratch = Vec::new();
+
+    let mut same = x.clone();
+    smooth_angles(&grid, &mut same, &held, 1.0, &mut scratch);
+    assert_eq!(same, x, "alpha = 1 leaves the cloth untouched");
+
+    let mut smoothed = x.clone();
+    smooth_angles(&grid, &mut smoothed, &held, 0.5, &mut scratch);
+    let (before, after) = (zigzag_score(&grid, &x), zigzag_score(&grid, &smoothed));
+    assert!(after < 0.5 * before, "zigzag {before} -> {after}");
+}
+
+#[test]
+fn smoothing_leaves_held_points_and_ignores_visiting_order() {
+    let (grid, x) = zigzag_grid(10);
+    let mut held = vec![false; x.len()];
+    held[0] = true;
+    held[55] = true;
+    let alpha = 0.3;
+    let mut smoothed = x.clone();
+    smooth_angles(&grid, &mut smoothed, &held, alpha, &mut Vec::new());
+    assert_eq!(smoothed[0], x[0]);
+    assert_eq!(smoothed[55], x[55]);
+    // Reference: eq. 7 evaluated point by point in reverse order from the unchanged copy.
+    let n = grid.nx;
+    let mut reference = x.clone();
+    for p in (0..x.len()).rev() {
+        let (i, j) = (p % n, p / n);
+        if held[p] {
+            continue;
+        }
+        let row = i > 0 && i + 1 < n;
+        let col = j > 0 && j + 1 < grid.ny;
+        let mid = match (row, col) {
+            (true, true) => (x[p - 1] + x[p + 1] + x[p - n] + x[p + n]) * 0.25,
+            (true, false) => (x[p - 1] + x[p + 1]) * 0.5,
+            (false, true) => (x[p - n] + x[p + n]) * 0.5,
+            (false, false) => continue,
+        };
+        reference[p] = x[p] * alpha + mid * (1.0 - alpha);
+    }
+    assert_eq!(smoothed, reference);
+}
+
+#[test]
+fn two_runs_are_bit_identical() {
+    let run = || {
+        let mut sim = Simulation::new(Params::default()).unwrap();
+        for f in 0..90 {
+            let mut input = wave_input(f);
+            if (30..50).contains(&f) {
+                input.grab = Some(Grab {
+                    point: 600,
+                    target: Vec3::new(0.6, 1.2, 0.4),
+                });
+            }
+            sim.step(&input);
+        }
+        (
+            sim.positions().to_vec(),
+            sim.velocities().to_vec(),
+            sim.pole(),
+        )
+    };
+    let (a, b) = (run(), run());
+    assert!(a
+        .0
+        .iter()
+        .zip(&b.0)
+        .all(|(p, q)| p.to_array().map(f32::to_bits) == q.to_array().map(f32::to_bits)));
+    assert!(a
+        .1
+        .iter()
+        .zip(&b.1)
+        .all(|(p, q)| p.to_array().map(f32::to_bits) == q.to_array().map(f32::to_bits)));
+    assert_eq!(a.2, b.2);
+}
+
+#[test]
+fn bad_parameters_are_rejected_naming_field_and_range() {
+    let cases = [
+        ("nx", "1"),
+        ("ny", "513"),
+        ("k", "-1"),
+        ("alpha", "1.5"),
+        ("alpha", "NaN"),
+        ("mu", "-0.1"),
+        ("tau_c", "0"),
+        ("time_step", "0"),
+        ("time_step", "-0.01"),
+        ("mass", "inf"),
+        ("substeps", "0"),
+        ("max_iterations", "0"),
+        ("width", "100"),
+        ("gravity", "-9.8"),
+        ("wind_gust", "2"),
+    ];
+    for (name, value) in cases {
+        let mut p = Params::default();
+        let err = p.set(name, value).expect_err(name).to_string();
+        assert!(err.starts_with(name), "'{err}' names {name}");
+        assert!(
+            err.contains("allowed") || err.contains("expected"),
+            "'{err}' gives the range"
+        );
+        assert!(!err.contains('\n'), "one line: {err}");
+        assert_eq!(p, Params::default(), "a rejected value changes nothing");
+    }
+    let err = Params::default()
+        .set("stiffness", "3")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("unknown parameter 'stiffness'") && err.contains("alpha"),
+        "{err}"
+    );
+    let err = Params::default().set("k", "abc").unwrap_err().to_string();
+    assert!(err.contains("k = 'abc'"), "{err}");
+    let p = Params {
+        k: f32::NAN,
+        ..Params::default()
+    };
+    assert!(Simulation::new(p)
+        .unwrap_err()
+        .to_string()
+        .starts_with("k = NaN"));
+}
+
+#[test]
+fn parameter_change_causes_no_jump_and_mesh_change_rebuilds() {
+    let mut sim = Simulation::new(Params::default()).unwrap();
+    for f in 0..40 {
+        sim.step(&wave_input(f));
+    }
+    let before = sim.positions().to_vec();
+    let mut twin = sim.clone();
+    let mut p = sim.params().clone();
+    p.k *= 3.0;
+    p.alpha = 0.8;
+    p.mu = 15.0;
+    sim.set_params(p.clone()).unwrap();
+    assert_eq!(
+        sim.positions(),
+        &before[..],
+        "setting parameters moves nothing"
+    );
+    sim.step(&wave_input(40));
+    twin.step(&wave_input(40));
+    let differs = sim
+        .positions()
+        .iter()
+        .zip(twin.positions())
+        .map(|(a, b)| a.distance(*b))
+        .fold(0.0, f32::max);
+    let moved = twin
+        .positions()
+        .iter()
+        .zip(&before)
+        .map(|(a, b)| a.distance(*b))
+        .fold(0.0, f32::max);
+    assert!(differs > 0.0, "the new parameters take effect");
+    assert!(
+        differs < 0.25 * moved,
+        "the change departs {differs} m from the unchanged twin, which moved {moved} m"
+    );
+
+    p.nx = 20;
+    p.ny = 30;
+    sim.set_params(p).unwrap();
+    assert_eq!(sim.positions().len(), 600);
+    assert_eq!(sim.grid().nx, 20);
+}
+
+#[test]
+fn non_finite_input_and_blow_up_are_recovered() {
+    let mut sim = Simulation::new(still_params(10)).unwrap();
+    let nan = FrameInput {
+        pole: PoleDrive::Force(Vec3::new(f32::NAN, 0.0, 0.0)),
+        grab: Some(Grab {
+            point: 99_999,
+            target: Vec3::ZERO,
+        }),
+    };
+    for _ in 0..10 {
+        sim.step(&nan);
+    }
+    assert!(sim.positions().iter().all(|x| x.is_finite()));
+
+    let mut p = still_params(10);
+    p.apply_method(Method::Explicit);
+    p.k = 1.0e4;
+    p.constraints = false;
+    let mut sim = Simulation::new(p).unwrap();
+    let mut recovered = false;
+    for f in 0..60 {
+        recovered |= sim.step(&wave_input(f)).recovered;
+        assert!(sim
+            .positions()
+            .iter()
+            .all(|x| x.is_finite() && x.length() < BLOWUP_DISTANCE));
+    }
+    assert!(recovered && sim.recoveries() > 0);
+}
+
+#[test]
+fn distribution_cuts_constraint_iterations_under_a_strong_pull() {
+    // The paper's claim at test size: a 30 x 30 flag whose pole is yanked hard.
+    let run = |distribution: bool| {
+        let mut p = still_params(30);
+        p.apply_method(Method::Provot);
+        p.max_iterations = 1000;
+        p.distribution = distribution;
+        let mut sim = Simulation::new(p).unwrap();
+        for _ in 0..60 {
+            sim.step(&FrameInput::default());
+        }
+        let mut total = 0u32;
+        for f in 0..30 {
+            let z = if (f / 5) % 2 == 0 { 0.6 } else { -0.6 };
+            total += sim
+                .step(&FrameInput {
+                    pole: PoleDrive::Follow(Vec3::new(0.0, 0.0, z)),
+                    grab: None,
+                })
+                .constraint_iterations;
+        }
+        total
+    };
+    let (with, without) = (run(true), run(false));
+    eprintln!("constraint iterations over 30 frames: with distribution {with}, without {without}");
+    assert!(
+        with < without,
+        "iterations with distribution {with} < without {without}"
+    );
+}

@@ -4,4 +4,6 @@
 
 pub mod bench;
 pub mod plot;
+pub mod render;
+pub mod scenario;
 pub mod sim;

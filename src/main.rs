@@ -3,9 +3,18 @@
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 use drape::bench::{self, Figure};
-use std::io::Write;
-use std::path::PathBuf;
+use drape::render::headless::{self, Headless};
+use drape::render::{FrameOptions, ViewMode};
+use drape::scenario::{Player, Scenario};
+use drape::sim::{Params, Simulation};
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+
+/// A mistake in how drape was called: reported in one line with exit code 2.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+struct UsageError(String);
 
 /// drape: a flag on a pole, simulated with Jeong, Kim, Baek and Ryu (2005).
 #[derive(Parser, Debug)]
@@ -17,8 +26,52 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
-    /// Reproduce the paper's Figure 4: solver frames/s and quality per method.
+    /// Reproduce the paper's Figure 4 (solver frames/s and quality per method), or time the
+    /// renderer.
     Bench(BenchArgs),
+    /// Step the simulation headlessly and write the last frame (or every frame) as PNG.
+    Render(RenderArgs),
+}
+
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq)]
+enum ViewArg {
+    /// Textured and lit.
+    Shaded,
+    /// Shaded with the grid lines drawn over it.
+    Wireframe,
+    /// Strain heat-map with a legend.
+    Strain,
+}
+
+#[derive(clap::Args, Debug)]
+struct RenderArgs {
+    /// The PNG to write (the last frame).
+    #[arg(long, value_name = "FILE.png")]
+    out: Option<PathBuf>,
+    /// Image width in pixels, 16..=8192.
+    #[arg(long, default_value_t = 960, value_parser = clap::value_parser!(u32).range(16..=8192))]
+    width: u32,
+    /// Image height in pixels, 16..=8192.
+    #[arg(long, default_value_t = 540, value_parser = clap::value_parser!(u32).range(16..=8192))]
+    height: u32,
+    /// Frames to simulate, 1..=100000 (default: the scenario's, else 90).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    frames: Option<u32>,
+    /// A scenario file (RON) scripting pole moves, forces, grabs and parameter changes.
+    #[arg(long, value_name = "FILE.ron")]
+    scenario: Option<PathBuf>,
+    /// Set a parameter by its field name, e.g. --set k=0.1 --set nx=30 (repeatable).
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    set: Vec<String>,
+    /// How to draw the cloth.
+    #[arg(long, value_enum, default_value_t = ViewArg::Shaded)]
+    view: ViewArg,
+    /// Also write every frame as DIR/frame_0001.png, ... (for a video).
+    #[arg(long, value_name = "DIR")]
+    frames_dir: Option<PathBuf>,
+    /// Use this PNG or JPEG as the flag's texture.
+    #[arg(long, value_name = "PATH")]
+    texture: Option<PathBuf>,
 }
 
 #[derive(ValueEnum, Clone, Copy, Debug)]
@@ -27,6 +80,8 @@ enum FigureArg {
     Fig4a,
     /// Force 20, mesh 20^2 ... 80^2, 128^2, 256^2.
     Fig4b,
+    /// Offscreen render time at 1280 x 720 for 50 x 50 and 256 x 256 meshes.
+    Render,
 }
 
 #[derive(clap::Args, Debug)]
@@ -48,6 +103,7 @@ fn run_bench(args: &BenchArgs) -> Result<()> {
     let figure = match args.figure {
         FigureArg::Fig4a => Figure::Fig4a,
         FigureArg::Fig4b => Figure::Fig4b,
+        FigureArg::Render => return run_render_bench(args),
     };
     let frames = args.frames as usize;
     if !args.json {
@@ -83,11 +139,159 @@ fn run_bench(args: &BenchArgs) -> Result<()> {
     Ok(())
 }
 
+fn run_render_bench(args: &BenchArgs) -> Result<()> {
+    if args.plot.is_some() {
+        return Err(
+            UsageError("--plot draws Figure 4 only; use it with fig4a or fig4b".into()).into(),
+        );
+    }
+    let report = headless::bench_render(args.frames as usize, 1280, 720)?;
+    if args.json {
+        println!("{}", serde_json::to_string(&report)?);
+    } else {
+        println!(
+            "scenario: {} ({} frames per row after {} warm-up, 1280 x 720, {}x MSAA, shaded view, \
+             solver stepped between frames but not timed)\n",
+            report.scenario.adapter,
+            report.scenario.frames,
+            report.scenario.warmup_frames,
+            report.scenario.samples
+        );
+        println!(
+            "{:>9} {:>11} {:>10} {:>10}",
+            "mesh", "size", "frames/s", "ms/frame"
+        );
+        for r in &report.rows {
+            println!(
+                "{:>9} {:>11} {:>10.1} {:>10.2}",
+                format!("{}x{}", r.nx, r.ny),
+                format!("{}x{}", r.width, r.height),
+                r.frames_per_sec,
+                1000.0 / r.frames_per_sec
+            );
+        }
+    }
+    Ok(())
+}
+
+/// Parameters from the scenario's `set` list, then each `--set name=value` in order.
+fn render_params(scenario: &Scenario, sets: &[String]) -> Result<Params> {
+    let mut params = Params::default();
+    scenario
+        .apply_initial(&mut params)
+        .map_err(|e| UsageError(e.to_string()))?;
+    for s in sets {
+        let (name, value) = s
+            .split_once('=')
+            .ok_or_else(|| UsageError(format!("--set '{s}' must look like name=value")))?;
+        params
+            .set(name.trim(), value)
+            .map_err(|e| UsageError(format!("--set {s}: {e}")))?;
+    }
+    Ok(params)
+}
+
+fn check_writable_dir(path: &Path, what: &str) -> Result<()> {
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    let meta = std::fs::metadata(dir)
+        .map_err(|e| anyhow::anyhow!("cannot write {what} {}: {e}", path.display()))?;
+    if !meta.is_dir() || meta.permissions().readonly() {
+        anyhow::bail!(
+            "cannot write {what} {}: {} is not a writable directory",
+            path.display(),
+            dir.display()
+        );
+    }
+    Ok(())
+}
+
+fn save_png(image: &image::RgbaImage, path: &Path) -> Result<()> {
+    image
+        .save_with_format(path, image::ImageFormat::Png)
+        .map_err(|e| anyhow::anyhow!("cannot write PNG {}: {e}", path.display()))
+}
+
+fn run_render(args: &RenderArgs) -> Result<()> {
+    if args.out.is_none() && args.frames_dir.is_none() {
+        return Err(
+            UsageError("drape render needs --out FILE.png or --frames-dir DIR".into()).into(),
+        );
+    }
+    let scenario = match &args.scenario {
+        Some(path) => Scenario::load(path)?,
+        None => Scenario::default(),
+    };
+    let params = render_params(&scenario, &args.set)?;
+    if let Some(out) = &args.out {
+        check_writable_dir(out, "the image")?;
+    }
+    if let Some(dir) = &args.frames_dir {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("cannot create --frames-dir {}", dir.display()))?;
+    }
+    let flag = match &args.texture {
+        Some(path) => headless::load_texture(path)?,
+        None => headless::default_flag(),
+    };
+    let frames = args.frames.unwrap_or(scenario.frames);
+    let options = FrameOptions {
+        camera: scenario.camera.unwrap_or_default(),
+        view: if args.view == ViewArg::Strain {
+            ViewMode::Strain
+        } else {
+            ViewMode::Shaded
+        },
+        wireframe: args.view == ViewArg::Wireframe,
+        show_attachments: true,
+    };
+    let mut sim = Simulation::new(params).map_err(|e| UsageError(e.to_string()))?;
+    let mut player = Player::new(scenario);
+    let mut renderer = Headless::new(args.width, args.height, &flag)?;
+    let bar = (std::io::stderr().is_terminal() && frames >= 30).then(|| {
+        let bar = indicatif::ProgressBar::new(u64::from(frames));
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} frames ({eta})")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        bar
+    });
+    for f in 1..=frames {
+        player
+            .step(&mut sim)
+            .map_err(|e| UsageError(e.to_string()))?;
+        if let Some(dir) = &args.frames_dir {
+            let image = renderer.render(&sim, &options)?;
+            save_png(&image, &dir.join(format!("frame_{f:04}.png")))?;
+        }
+        if let Some(bar) = &bar {
+            bar.inc(1);
+        }
+    }
+    if let Some(bar) = bar {
+        bar.finish_and_clear();
+    }
+    if let Some(out) = &args.out {
+        let image = renderer.render(&sim, &options)?;
+        save_png(&image, out)?;
+    }
+    if sim.recoveries() > 0 {
+        log::warn!(
+            "the simulation went non-finite {} times and was restored",
+            sim.recoveries()
+        );
+    }
+    Ok(())
+}
+
 fn main() -> ExitCode {
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
     let cli = Cli::parse();
     let result = match &cli.command {
         Some(Command::Bench(args)) => run_bench(args),
+        Some(Command::Render(args)) => run_render(args),
         None => {
             use clap::CommandFactory;
             let _ = Cli::command().print_help();
@@ -98,7 +302,7 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");
-            ExitCode::from(1)
+            ExitCode::from(if e.is::<UsageError>() { 2 } else { 1 })
         }
     }
 }

@@ -29,15 +29,23 @@ fn colour(method: &str) -> RGBColor {
     }
 }
 
+/// Make the bundled font plotters' "sans-serif" (harmless to repeat: same bytes).
+pub fn register_bundled_font() -> Result<(), PlotError> {
+    plotters::style::register_font("sans-serif", FontStyle::Normal, FONT).map_err(|_| {
+        PlotError::Draw {
+            path: String::new(),
+            message: "the bundled font is invalid".into(),
+        }
+    })
+}
+
 /// Write `report` as a line chart to `path` (PNG).
 pub fn plot(report: &Report, path: &Path) -> Result<(), PlotError> {
     let err = |e: &dyn std::fmt::Display| PlotError::Draw {
         path: path.display().to_string(),
         message: e.to_string(),
     };
-    // Registering twice is harmless; the font is the same bytes.
-    plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)
-        .map_err(|_| err(&"bundled font is invalid"))?;
+    register_bundled_font().map_err(|_| err(&"bundled font is invalid"))?;
     let figure = report.scenario.figure;
     let x_of = |r: &crate::bench::Row| match figure {
         Figure::Fig4a => r.force as f64,

@@ -495,34 +495,45 @@ fn non_finite_input_and_blow_up_are_recovered() {
     assert!(recovered && sim.recoveries() > 0);
 }
 
+/// Constraint iterations over 30 frames of a 30 x 30 flag driven by `drive(frame)`.
+fn iterations_under(distribution: bool, aero: f32, gravity: f32, drive: impl Fn(usize) -> PoleDrive) -> u32 {
+    let mut p = still_params(30);
+    p.gravity = gravity;
+    p.apply_method(Method::Provot);
+    p.max_iterations = 1000;
+    p.distribution = distribution;
+    p.aero = aero;
+    let mut sim = Simulation::new(p).unwrap();
+    for _ in 0..60 {
+        sim.step(&FrameInput::default());
+    }
+    (0..30)
+        .map(|f| sim.step(&FrameInput { pole: drive(f), grab: None }).constraint_iterations)
+        .sum()
+}
+
 #[test]
-fn distribution_cuts_constraint_iterations_under_a_strong_pull() {
-    // The paper's claim at test size: a 30 x 30 flag whose pole is yanked hard.
-    let run = |distribution: bool| {
-        let mut p = still_params(30);
-        p.apply_method(Method::Provot);
-        p.max_iterations = 1000;
-        p.distribution = distribution;
-        let mut sim = Simulation::new(p).unwrap();
-        for _ in 0..60 {
-            sim.step(&FrameInput::default());
+fn distribution_cuts_constraint_iterations_under_a_strong_force() {
+    // The paper's claim at test size, in its own setting (Fig. 4a): a strong force on S,
+    // reversing every 5 frames. Gravity is off so that the iterations counted are the
+    // force's: under gravity the pass is saturated by the sag alone (see README).
+    let force = |f: usize| PoleDrive::Force(Vec3::Z * if (f / 5) % 2 == 0 { 0.024 } else { -0.024 });
+    let (with, without) = (iterations_under(true, 0.6, 0.0, force), iterations_under(false, 0.6, 0.0, force));
+    eprintln!("force mode: constraint iterations with distribution {with}, without {without}");
+    assert!(with < without, "iterations with distribution {with} < without {without}");
+}
+
+#[test]
+#[ignore = "measurement for the README, not an assertion"]
+fn report_distribution_iterations_by_mode() {
+    let follow = |f: usize| PoleDrive::Follow(Vec3::new(0.0, 0.0, if (f / 5) % 2 == 0 { 0.6 } else { -0.6 }));
+    let force = |f: usize| PoleDrive::Force(Vec3::Z * if (f / 5) % 2 == 0 { 0.024 } else { -0.024 });
+    for gravity in [0.0, 9.81] {
+        for aero in [0.0, 0.6] {
+            let (w, wo) = (iterations_under(true, aero, gravity, follow), iterations_under(false, aero, gravity, follow));
+            eprintln!("follow mode, gravity {gravity}, aero {aero}: with distribution {w}, without {wo}");
+            let (w, wo) = (iterations_under(true, aero, gravity, force), iterations_under(false, aero, gravity, force));
+            eprintln!("force mode, gravity {gravity}, aero {aero}: with distribution {w}, without {wo}");
         }
-        let mut total = 0u32;
-        for f in 0..30 {
-            let z = if (f / 5) % 2 == 0 { 0.6 } else { -0.6 };
-            total += sim
-                .step(&FrameInput {
-                    pole: PoleDrive::Follow(Vec3::new(0.0, 0.0, z)),
-                    grab: None,
-                })
-                .constraint_iterations;
-        }
-        total
-    };
-    let (with, without) = (run(true), run(false));
-    eprintln!("constraint iterations over 30 frames: with distribution {with}, without {without}");
-    assert!(
-        with < without,
-        "iterations with distribution {with} < without {without}"
-    );
+    }
 }

@@ -75,10 +75,11 @@ pub fn add_spring_forces(
 
 /// Gravity, air drag and wind on the free points (`held[i]` false), added into `forces`.
 ///
-/// The aerodynamic force of a triangle is `aero · area · ((v_rel · n) n + c_t v_tangential)`
-/// (pressure plus a little skin friction, `c_t` = [`SKIN_FRICTION`], so wind along the flag
-/// streams it out), shared by its three corners; its per-point coefficient is capped at `m/h` so one step cannot reverse the
-/// relative air speed (which would go unstable for very light cloth).
+/// The aerodynamic force of a triangle is `aero · area · |v_rel| ((v_rel · n) n + c_t v_t)`:
+/// quadratic drag (`aero` = ½ρC) on the normal part plus a little skin friction on the
+/// tangential part (`c_t` = [`SKIN_FRICTION`], so wind along the flag streams it out), shared
+/// by its three corners. The per-point coefficient is capped at `m/h`, so one step cannot
+/// reverse the relative air speed, which would go unstable for very light cloth.
 #[allow(clippy::too_many_arguments)]
 pub fn add_external_forces(
     grid: &ClothGrid,
@@ -111,7 +112,7 @@ pub fn add_external_forces(
         }
         let n = n_raw / twice_area;
         let v_rel = wind - (velocities[a] + velocities[b] + velocities[c]) / 3.0;
-        let coeff = (params.aero * twice_area / 6.0).min(cap);
+        let coeff = (params.aero * twice_area / 6.0 * v_rel.length()).min(cap);
         let normal = n * v_rel.dot(n);
         let f = (normal + (v_rel - normal) * SKIN_FRICTION) * coeff;
         for v in [a, b, c] {

@@ -136,7 +136,7 @@ pub struct Params {
     pub wind_gust: f32,
     /// Seed of the deterministic gust pattern.
     pub wind_seed: u64,
-    /// Aerodynamic coefficient: force per unit area per unit normal air speed, N·s/m³.
+    /// Aerodynamic coefficient ½ρC of the quadratic air drag, kg/m³ (air is about 0.6).
     pub aero: f32,
     /// Time between frames h in seconds (the paper steps once per frame).
     pub time_step: f32,

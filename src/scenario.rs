@@ -1,0 +1,251 @@
+//! Scenario files (RON): what happens over time in a headless render or a viewer session:
+//! pole drags, waves and forces over frame ranges, grabs, parameter changes, and the camera.
+
+use crate::render::camera::OrbitCamera;
+use crate::sim::{FrameInput, Grab, ParamError, Params, PoleDrive, Simulation};
+use glam::Vec3;
+use serde::Deserialize;
+use std::path::Path;
+
+/// Errors from reading or applying a scenario.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    /// The file could not be read.
+    #[error("cannot read scenario {path}: {message}")]
+    Read {
+        /// The file.
+        path: String,
+        /// Why.
+        message: String,
+    },
+    /// The file is not a valid scenario.
+    #[error("{path}:{line}:{column}: {message}")]
+    Parse {
+        /// The file.
+        path: String,
+        /// 1-based line.
+        line: usize,
+        /// 1-based column.
+        column: usize,
+        /// What was wrong or expected.
+        message: String,
+    },
+    /// A `set` entry named a bad parameter or value.
+    #[error("{path}: {source}")]
+    Param {
+        /// The file.
+        path: String,
+        /// The parameter error.
+        source: ParamError,
+    },
+}
+
+/// What an event does while it is active.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+pub enum Action {
+    /// Move the pole in a straight line to offset `to` (m from home), arriving at `end`.
+    Follow {
+        /// Target offset.
+        to: [f32; 3],
+    },
+    /// Swing the pole: offset = `axis · amplitude · sin(2π (frame − start) / period)`.
+    Wave {
+        /// Direction of the swing.
+        axis: [f32; 3],
+        /// Amplitude, m.
+        amplitude: f32,
+        /// Period in frames.
+        period: f32,
+    },
+    /// Push the pole's points with this total force, N (force mode).
+    Force([f32; 3]),
+    /// Pull cloth point (column, row) toward `to` (world coordinates).
+    Grab {
+        /// Column (0 at the hoist) and row (0 at the top).
+        point: (u32, u32),
+        /// Target, world coordinates.
+        to: [f32; 3],
+    },
+    /// Set a parameter at `start`, as `--set name=value` does.
+    Set(String, String),
+}
+
+/// One action over the frames `start..end` (1-based frame numbers as in `frame_0001.png`).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Event {
+    /// First frame of the action.
+    pub start: u32,
+    /// Frame after the last (for `Set`, ignored).
+    #[serde(default)]
+    pub end: u32,
+    /// The action.
+    pub action: Action,
+}
+
+fn default_frames() -> u32 {
+    90
+}
+
+/// A scripted run.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Frames to run when the command line does not say.
+    #[serde(default = "default_frames")]
+    pub frames: u32,
+    /// Parameter changes before the first frame, `(name, value)` as for `--set`.
+    #[serde(default)]
+    pub set: Vec<(String, String)>,
+    /// The camera, if not the default.
+    #[serde(default)]
+    pub camera: Option<OrbitCamera>,
+    /// The timeline.
+    #[serde(default)]
+    pub events: Vec<Event>,
+}
+
+impl Default for Scenario {
+    fn default() -> Self {
+        Scenario {
+            frames: default_frames(),
+            set: Vec::new(),
+            camera: None,
+            events: Vec::new(),
+        }
+    }
+}
+
+impl Scenario {
+    /// Parse scenario text; `path` names it in errors (file:line:column: what was expected).
+    pub fn parse(text: &str, path: &str) -> Result<Scenario, ScenarioError> {
+        let scenario: Scenario = ron::from_str(text).map_err(|e| ScenarioError::Parse {
+            path: path.to_string(),
+            line: e.span.start.line,
+            column: e.span.start.col,
+            message: e.code.to_string(),
+        })?;
+        let mut probe = Params::default();
+        for (name, value) in
+            scenario
+                .set
+                .iter()
+                .map(|(n, v)| (n, v))
+                .chain(scenario.events.iter().filter_map(|e| match &e.action {
+                    Action::Set(n, v) => Some((n, v)),
+                    _ => None,
+                }))
+        {
+            probe
+                .set(name, value)
+                .map_err(|source| ScenarioError::Param {
+                    path: path.to_string(),
+                    source,
+                })?;
+        }
+        Ok(scenario)
+    }
+
+    /// Read and parse a scenario file.
+    pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
+        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Read {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+        Scenario::parse(&text, &path.display().to_string())
+    }
+
+    /// Apply the scenario's initial `set` list to `params`.
+    pub fn apply_initial(&self, params: &mut Params) -> Result<(), ParamError> {
+        for (name, value) in &self.set {
+            params.set(name, value)?;
+        }
+        Ok(())
+    }
+}
+
+/// Plays a scenario against a simulation, frame by frame.
+#[derive(Debug, Clone)]
+pub struct Player {
+    scenario: Scenario,
+    frame: u32,
+    follow_from: Vec<Option<Vec3>>,
+}
+
+impl Player {
+    /// A player at frame 1.
+    pub fn new(scenario: Scenario) -> Player {
+        let n = scenario.events.len();
+        Player {
+            scenario,
+            frame: 1,
+            follow_from: vec![None; n],
+        }
+    }
+
+    /// The scenario being played.
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    /// The frame about to be stepped (1-based).
+    pub fn frame(&self) -> u32 {
+        self.frame
+    }
+
+    /// Step `sim` one frame as the scenario says, then advance.
+    pub fn step(&mut self, sim: &mut Simulation) -> Result<crate::sim::StepReport, ParamError> {
+        let f = self.frame;
+        let mut input = FrameInput::default();
+        let mut params = sim.params().clone();
+        let mut changed = false;
+        for (i, e) in self.scenario.events.iter().enumerate() {
+            if let Action::Set(name, value) = &e.action {
+                if e.start == f {
+                    params.set(name, value)?;
+                    changed = true;
+                }
+                continue;
+            }
+            if f < e.start || f >= e.end.max(e.start + 1) {
+                continue;
+            }
+            match &e.action {
+                Action::Follow { to } => {
+                    let from = *self.follow_from[i].get_or_insert(sim.pole().offset);
+                    let span = (e.end.max(e.start + 1) - e.start) as f32;
+                    let t = (f + 1 - e.start) as f32 / span;
+                    input.pole = PoleDrive::Follow(from.lerp(Vec3::from(*to), t.min(1.0)));
+                }
+                Action::Wave {
+                    axis,
+                    amplitude,
+                    period,
+                } => {
+                    let phase = (f + 1 - e.start) as f32 / period.max(1.0) * std::f32::consts::TAU;
+                    input.pole = PoleDrive::Follow(
+                        Vec3::from(*axis).normalize_or_zero() * (amplitude * phase.sin()),
+                    );
+                }
+                Action::Force(force) => input.pole = PoleDrive::Force(Vec3::from(*force)),
+                Action::Grab { point, to } => {
+                    let g = sim.grid();
+                    let (c, r) = (
+                        (point.0 as usize).min(g.nx - 1),
+                        (point.1 as usize).min(g.ny - 1),
+                    );
+                    input.grab = Some(Grab {
+                        point: g.index(c, r) as u32,
+                        target: Vec3::from(*to),
+                    });
+                }
+                Action::Set(..) => {}
+            }
+        }
+        if changed {
+            sim.set_params(params)?;
+        }
+        self.frame += 1;
+        Ok(sim.step(&input))
+    }
+}

@@ -1,0 +1,199 @@
+//! Screenshot tests on whatever adapter wgpu finds (lavapipe in CI): goldens compared with a
+//! perceptual tolerance, and checks that need no golden.
+
+use drape::render::compare::compare;
+use drape::render::headless::{default_flag, Headless};
+use drape::render::{FrameOptions, OrbitCamera, ViewMode};
+use drape::scenario::{Player, Scenario};
+use drape::sim::{Params, Simulation};
+use glam::Vec2;
+use std::path::PathBuf;
+
+const W: u32 = 320;
+const H: u32 = 240;
+
+fn headless() -> Headless {
+    match Headless::new(W, H, &default_flag()) {
+        Ok(h) => h,
+        // Never skip silently: a machine without an adapter fails with the install hint.
+        Err(e) => panic!("{e}"),
+    }
+}
+
+fn scenario_path(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("assets/scenarios/{name}.ron"))
+}
+
+/// Play scenario `name` for `frames` frames (its own count when `None`).
+fn play(name: &str, frames: Option<u32>) -> (Simulation, OrbitCamera) {
+    let scenario = Scenario::load(&scenario_path(name)).unwrap();
+    let mut params = Params::default();
+    scenario.apply_initial(&mut params).unwrap();
+    let frames = frames.unwrap_or(scenario.frames);
+    let camera = scenario.camera.unwrap_or_default();
+    let mut sim = Simulation::new(params).unwrap();
+    let mut player = Player::new(scenario);
+    for _ in 0..frames {
+        player.step(&mut sim).unwrap();
+    }
+    (sim, camera)
+}
+
+fn options(camera: OrbitCamera, view: ViewMode) -> FrameOptions {
+    FrameOptions {
+        camera,
+        view,
+        ..FrameOptions::default()
+    }
+}
+
+fn check_snapshot(name: &str, image: &image::RgbaImage) {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/snapshots");
+    let golden = dir.join(format!("{name}.png"));
+    if std::env::var_os("UPDATE_SNAPSHOTS").is_some_and(|v| v == "1") {
+        std::fs::create_dir_all(&dir).unwrap();
+        image.save(&golden).unwrap();
+        return;
+    }
+    let expected = image::open(&golden)
+        .unwrap_or_else(|e| {
+            panic!(
+                "no golden {}: {e}; run with UPDATE_SNAPSHOTS=1",
+                golden.display()
+            )
+        })
+        .to_rgba8();
+    let result = compare(image, &expected, 0.1);
+    // Allow a sliver of pixels (0.5 %) for rasteriser differences between drivers.
+    if result.differing * 200 > result.total {
+        image.save(dir.join(format!("{name}.new.png"))).unwrap();
+        result
+            .diff
+            .save(dir.join(format!("{name}.diff.png")))
+            .unwrap();
+        panic!(
+            "{name}: {} of {} pixels differ from {}; see {name}.new.png and {name}.diff.png",
+            result.differing,
+            result.total,
+            golden.display()
+        );
+    }
+}
+
+#[test]
+fn snapshots_of_hang_wave_and_yank_strain() {
+    let mut h = headless();
+    for (name, view) in [
+        ("hang", ViewMode::Shaded),
+        ("wave", ViewMode::Shaded),
+        ("yank", ViewMode::Strain),
+    ] {
+        let (sim, camera) = play(name, None);
+        let image = h.render(&sim, &options(camera, view)).unwrap();
+        let snapshot = if view == ViewMode::Strain {
+            format!("{name}_strain")
+        } else {
+            name.to_string()
+        };
+        check_snapshot(&snapshot, &image);
+    }
+}
+
+fn mask_stats(image: &image::RgbaImage) -> (f32, Vec2) {
+    let mut count = 0usize;
+    let mut sum = Vec2::ZERO;
+    for (x, y, p) in image.enumerate_pixels() {
+        if p[0] > 128 {
+            count += 1;
+            sum += Vec2::new(x as f32, y as f32);
+        }
+    }
+    (
+        count as f32 / (image.width() * image.height()) as f32,
+        sum / count.max(1) as f32,
+    )
+}
+
+#[test]
+fn flag_covers_a_plausible_share_and_corner_is_sky() {
+    let mut h = headless();
+    let (sim, camera) = play("hang", None);
+    let mask = h.render(&sim, &options(camera, ViewMode::Mask)).unwrap();
+    let (share, _) = mask_stats(&mask);
+    assert!(
+        (0.03..0.5).contains(&share),
+        "flag covers {:.1} % of the image",
+        share * 100.0
+    );
+    let shaded = h.render(&sim, &options(camera, ViewMode::Shaded)).unwrap();
+    let corner = shaded.get_pixel(0, 0);
+    assert!(
+        corner[2] > 150 && corner[2] > corner[0] + 20,
+        "top-left pixel {:?} is sky blue",
+        corner.0
+    );
+}
+
+#[test]
+fn in_wave_the_flag_follows_the_pole_on_screen() {
+    let mut h = headless();
+    // The wave's period is 30 frames: the pole is at +amplitude after 7 frames (a quarter) and
+    // at −amplitude after 22.
+    let mut centroids = Vec::new();
+    let mut poles = Vec::new();
+    for frames in [37, 52] {
+        let (sim, camera) = play("wave", Some(frames));
+        let mask = h.render(&sim, &options(camera, ViewMode::Mask)).unwrap();
+        centroids.push(mask_stats(&mask).1);
+        let top = sim.pole_capsule().foot + glam::Vec3::Y * 2.0;
+        poles.push(camera.project(top, Vec2::new(W as f32, H as f32)).unwrap());
+    }
+    let pole_shift = poles[1].x - poles[0].x;
+    let flag_shift = centroids[1].x - centroids[0].x;
+    assert!(
+        pole_shift.abs() > 10.0,
+        "the pole moved on screen: {pole_shift}"
+    );
+    assert!(
+        flag_shift * pole_shift > 0.0 && flag_shift.abs() > 5.0,
+        "flag centroid moved {flag_shift} px with the pole's {pole_shift} px"
+    );
+}
+
+/// Share of strongly super-elastic (red, ≥ about 1.7 τc) pixels within `radius` px of S.
+fn hot_share_near_s(h: &mut Headless, name: &str) -> f32 {
+    let (sim, camera) = play(name, None);
+    let image = h.render(&sim, &options(camera, ViewMode::Strain)).unwrap();
+    let mask = h.render(&sim, &options(camera, ViewMode::Mask)).unwrap();
+    let size = Vec2::new(W as f32, H as f32);
+    let s: Vec<Vec2> = sim
+        .grid()
+        .attached
+        .iter()
+        .filter_map(|&i| camera.project(sim.positions()[i as usize], size))
+        .collect();
+    let (mut cloth, mut hot) = (0usize, 0usize);
+    for (x, y, p) in image.enumerate_pixels() {
+        let near = s
+            .iter()
+            .any(|q| q.distance(Vec2::new(x as f32, y as f32)) < 30.0);
+        if near && mask.get_pixel(x, y)[0] > 128 {
+            cloth += 1;
+            hot += (p[0] > 180 && p[1] < 90 && p[2] < 90) as usize;
+        }
+    }
+    hot as f32 / cloth.max(1) as f32
+}
+
+#[test]
+fn strain_view_is_hot_near_s_in_yank_and_not_in_hang() {
+    let mut h = headless();
+    let yank = hot_share_near_s(&mut h, "yank");
+    let hang = hot_share_near_s(&mut h, "hang");
+    eprintln!("hot share near S: yank {yank:.3}, hang {hang:.3}");
+    assert!(yank > 0.2, "yank is hot near S: {yank}");
+    assert!(
+        hang < 0.5 * yank,
+        "hang ({hang}) is much cooler near S than yank ({yank})"
+    );
+}

@@ -2,8 +2,10 @@
 //! and Ryu (2005): Kang's approximate implicit step, force distribution, Provot's deformation
 //! constraints and angle smoothing.
 
+pub mod app;
 pub mod bench;
 pub mod plot;
 pub mod render;
 pub mod scenario;
 pub mod sim;
+pub mod ui;

@@ -17,9 +17,14 @@ use std::process::ExitCode;
 struct UsageError(String);
 
 /// drape: a flag on a pole, simulated with Jeong, Kim, Baek and Ryu (2005).
+///
+/// With no sub-command, opens the interactive viewer.
 #[derive(Parser, Debug)]
 #[command(version, about, long_about = None)]
 struct Cli {
+    /// Open the viewer playing this scenario file (RON).
+    #[arg(long, value_name = "FILE.ron")]
+    scenario: Option<PathBuf>,
     #[command(subcommand)]
     command: Option<Command>,
 }
@@ -72,6 +77,9 @@ struct RenderArgs {
     /// Use this PNG or JPEG as the flag's texture.
     #[arg(long, value_name = "PATH")]
     texture: Option<PathBuf>,
+    /// Draw the viewer's side panel into the last frame too (the whole window layout).
+    #[arg(long)]
+    ui: bool,
 }
 
 #[derive(ValueEnum, Clone, Copy, Debug)]
@@ -258,8 +266,9 @@ fn run_render(args: &RenderArgs) -> Result<()> {
         );
         bar
     });
+    let mut last = drape::sim::StepReport::default();
     for f in 1..=frames {
-        player
+        last = player
             .step(&mut sim)
             .map_err(|e| UsageError(e.to_string()))?;
         if let Some(dir) = &args.frames_dir {
@@ -274,7 +283,20 @@ fn run_render(args: &RenderArgs) -> Result<()> {
         bar.finish_and_clear();
     }
     if let Some(out) = &args.out {
-        let image = renderer.render(&sim, &options)?;
+        let image = if args.ui {
+            let mut viewer = drape::app::Viewer::new(sim.params().clone())
+                .map_err(|e| UsageError(e.to_string()))?;
+            viewer.sim = sim.clone();
+            viewer.camera = options.camera;
+            viewer.view = options.view;
+            viewer.wireframe = options.wireframe;
+            viewer.stats.report = last;
+            viewer.stats.metrics = sim.metrics();
+            let mut panel = drape::ui::PanelState::default();
+            drape::ui::offscreen::render_with_panel(&mut renderer, &mut viewer, &mut panel)?
+        } else {
+            renderer.render(&sim, &options)?
+        };
         save_png(&image, out)?;
     }
     if sim.recoveries() > 0 {
@@ -286,17 +308,19 @@ fn run_render(args: &RenderArgs) -> Result<()> {
     Ok(())
 }
 
+fn run_viewer(scenario: Option<&Path>) -> Result<()> {
+    let scenario = scenario.map(Scenario::load).transpose()?;
+    drape::app::run(drape::app::ViewerOptions { scenario })?;
+    Ok(())
+}
+
 fn main() -> ExitCode {
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
     let cli = Cli::parse();
     let result = match &cli.command {
         Some(Command::Bench(args)) => run_bench(args),
         Some(Command::Render(args)) => run_render(args),
-        None => {
-            use clap::CommandFactory;
-            let _ = Cli::command().print_help();
-            Ok(())
-        }
+        None => run_viewer(cli.scenario.as_deref()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -197,3 +197,16 @@ fn strain_view_is_hot_near_s_in_yank_and_not_in_hang() {
         "hang ({hang}) is much cooler near S than yank ({yank})"
     );
 }
+
+#[test]
+fn snapshot_of_the_whole_window_layout() {
+    let mut h = Headless::new(960, 600, &default_flag()).unwrap_or_else(|e| panic!("{e}"));
+    let (sim, camera) = play("hang", None);
+    let mut viewer = drape::app::Viewer::new(sim.params().clone()).unwrap();
+    viewer.sim = sim;
+    viewer.camera = camera;
+    viewer.stats.metrics = viewer.sim.metrics();
+    let mut panel = drape::ui::PanelState::default();
+    let image = drape::ui::offscreen::render_with_panel(&mut h, &mut viewer, &mut panel).unwrap();
+    check_snapshot("window_ui", &image);
+}

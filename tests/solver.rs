@@ -496,7 +496,12 @@ fn non_finite_input_and_blow_up_are_recovered() {
 }
 
 /// Constraint iterations over 30 frames of a 30 x 30 flag driven by `drive(frame)`.
-fn iterations_under(distribution: bool, aero: f32, gravity: f32, drive: impl Fn(usize) -> PoleDrive) -> u32 {
+fn iterations_under(
+    distribution: bool,
+    aero: f32,
+    gravity: f32,
+    drive: impl Fn(usize) -> PoleDrive,
+) -> u32 {
     let mut p = still_params(30);
     p.gravity = gravity;
     p.apply_method(Method::Provot);
@@ -508,7 +513,13 @@ fn iterations_under(distribution: bool, aero: f32, gravity: f32, drive: impl Fn(
         sim.step(&FrameInput::default());
     }
     (0..30)
-        .map(|f| sim.step(&FrameInput { pole: drive(f), grab: None }).constraint_iterations)
+        .map(|f| {
+            sim.step(&FrameInput {
+                pole: drive(f),
+                grab: None,
+            })
+            .constraint_iterations
+        })
         .sum()
 }
 
@@ -517,23 +528,47 @@ fn distribution_cuts_constraint_iterations_under_a_strong_force() {
     // The paper's claim at test size, in its own setting (Fig. 4a): a strong force on S,
     // reversing every 5 frames. Gravity is off so that the iterations counted are the
     // force's: under gravity the pass is saturated by the sag alone (see README).
-    let force = |f: usize| PoleDrive::Force(Vec3::Z * if (f / 5) % 2 == 0 { 0.024 } else { -0.024 });
-    let (with, without) = (iterations_under(true, 0.6, 0.0, force), iterations_under(false, 0.6, 0.0, force));
+    let force =
+        |f: usize| PoleDrive::Force(Vec3::Z * if (f / 5) % 2 == 0 { 0.024 } else { -0.024 });
+    let (with, without) = (
+        iterations_under(true, 0.6, 0.0, force),
+        iterations_under(false, 0.6, 0.0, force),
+    );
     eprintln!("force mode: constraint iterations with distribution {with}, without {without}");
-    assert!(with < without, "iterations with distribution {with} < without {without}");
+    assert!(
+        with < without,
+        "iterations with distribution {with} < without {without}"
+    );
 }
 
 #[test]
 #[ignore = "measurement for the README, not an assertion"]
 fn report_distribution_iterations_by_mode() {
-    let follow = |f: usize| PoleDrive::Follow(Vec3::new(0.0, 0.0, if (f / 5) % 2 == 0 { 0.6 } else { -0.6 }));
-    let force = |f: usize| PoleDrive::Force(Vec3::Z * if (f / 5) % 2 == 0 { 0.024 } else { -0.024 });
+    let follow = |f: usize| {
+        PoleDrive::Follow(Vec3::new(
+            0.0,
+            0.0,
+            if (f / 5) % 2 == 0 { 0.6 } else { -0.6 },
+        ))
+    };
+    let force =
+        |f: usize| PoleDrive::Force(Vec3::Z * if (f / 5) % 2 == 0 { 0.024 } else { -0.024 });
     for gravity in [0.0, 9.81] {
         for aero in [0.0, 0.6] {
-            let (w, wo) = (iterations_under(true, aero, gravity, follow), iterations_under(false, aero, gravity, follow));
-            eprintln!("follow mode, gravity {gravity}, aero {aero}: with distribution {w}, without {wo}");
-            let (w, wo) = (iterations_under(true, aero, gravity, force), iterations_under(false, aero, gravity, force));
-            eprintln!("force mode, gravity {gravity}, aero {aero}: with distribution {w}, without {wo}");
+            let (w, wo) = (
+                iterations_under(true, aero, gravity, follow),
+                iterations_under(false, aero, gravity, follow),
+            );
+            eprintln!(
+                "follow mode, gravity {gravity}, aero {aero}: with distribution {w}, without {wo}"
+            );
+            let (w, wo) = (
+                iterations_under(true, aero, gravity, force),
+                iterations_under(false, aero, gravity, force),
+            );
+            eprintln!(
+                "force mode, gravity {gravity}, aero {aero}: with distribution {w}, without {wo}"
+            );
         }
     }
 }

@@ -56,25 +56,45 @@ impl Headless {
         sim: &Simulation,
         options: &FrameOptions,
     ) -> Result<image::RgbaImage, RenderError> {
+        let width = self.size().0;
+        self.render_with(sim, options, width, |_, _, _| {})
+    }
+
+    /// Draw the scene into the left `scene_width` pixels, then let `overlay` record more into
+    /// the same encoder on a linear view of the whole image (the UI panel), and read it back.
+    pub fn render_with(
+        &mut self,
+        sim: &Simulation,
+        options: &FrameOptions,
+        scene_width: u32,
+        overlay: impl FnOnce(&Gpu, &mut wgpu::CommandEncoder, &wgpu::TextureView),
+    ) -> Result<image::RgbaImage, RenderError> {
         let (w, h) = self.size();
-        self.renderer.prepare(&self.gpu, sim, options, w, h);
+        let scene_width = scene_width.clamp(1, w);
+        self.renderer
+            .prepare(&self.gpu, sim, options, scene_width, h);
         let mut encoder = self.gpu.device.create_command_encoder(&Default::default());
         let (color, resolve, depth) = self.target.views();
-        self.renderer.render(&mut encoder, color, resolve, depth);
+        let viewport = (scene_width < w).then_some([0.0, 0.0, scene_width as f32, h as f32]);
+        self.renderer
+            .render_viewport(&mut encoder, color, resolve, depth, viewport);
+        overlay(&self.gpu, &mut encoder, &self.target.linear_view());
         self.target.copy_out(&mut encoder);
         self.gpu.queue.submit([encoder.finish()]);
         let mut image = self.target.read(&self.gpu)?;
         if options.view == ViewMode::Strain {
-            label_legend(&mut image, sim.params().tau_c);
+            label_legend(&mut image, scene_width, sim.params().tau_c);
         }
         Ok(image)
     }
 }
 
-/// Write the strain legend's labels (0, τc, 2τc+) under the colour bar the shader drew.
-pub fn label_legend(image: &mut image::RgbaImage, tau_c: f32) {
+/// Write the strain legend's labels (0, τc, 2τc+) under the colour bar the shader drew in
+/// the left `scene_width` pixels.
+pub fn label_legend(image: &mut image::RgbaImage, scene_width: u32, tau_c: f32) {
     use plotters::prelude::*;
-    let (w, h) = image.dimensions();
+    let (full_w, h) = image.dimensions();
+    let w = scene_width.min(full_w);
     if w < 120 || h < 60 {
         return;
     }
@@ -83,7 +103,7 @@ pub fn label_legend(image: &mut image::RgbaImage, tau_c: f32) {
         return;
     }
     {
-        let backend = BitMapBackend::with_buffer(&mut rgb, (w, h));
+        let backend = BitMapBackend::with_buffer(&mut rgb, (full_w, h));
         let root = backend.into_drawing_area();
         let size = (h as f64 / 24.0).clamp(11.0, 16.0);
         let style = TextStyle::from(("sans-serif", size).into_font()).color(&WHITE);

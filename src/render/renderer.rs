@@ -610,6 +610,19 @@ impl Renderer {
         resolve: Option<&wgpu::TextureView>,
         depth: &wgpu::TextureView,
     ) {
+        self.render_viewport(encoder, color, resolve, depth, None);
+    }
+
+    /// As [`Renderer::render`], drawing the scene into the pixel rectangle `[x, y, w, h]` of
+    /// the target only (the window leaves room for the side panel); `None` is the whole target.
+    pub fn render_viewport(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        color: &wgpu::TextureView,
+        resolve: Option<&wgpu::TextureView>,
+        depth: &wgpu::TextureView,
+        viewport: Option<[f32; 4]>,
+    ) {
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("scene"),
             color_attachments: &[Some(wgpu::RenderPassColorAttachment {
@@ -636,6 +649,9 @@ impl Renderer {
             occlusion_query_set: None,
             multiview_mask: None,
         });
+        if let Some([x, y, w, h]) = viewport {
+            pass.set_viewport(x, y, w, h, 0.0, 1.0);
+        }
         pass.set_bind_group(0, &self.globals_group, &[]);
         pass.set_bind_group(1, &self.texture_group, &[]);
         // Opaque geometry front to back (cloth, pole, ground), then what blends over it, and

@@ -1,0 +1,570 @@
+//! The viewer's state and input mapping, free of any window: screen-space pointer and key
+//! events in, pole drags, cloth grabs, camera moves and commands out. The window feeds it
+//! winit's events; tests feed it synthetic ones.
+
+use crate::render::camera::{pick_cylinder, pick_triangle, OrbitCamera, Ray};
+use crate::render::{FrameOptions, ViewMode};
+use crate::scenario::{Player, Scenario};
+use crate::sim::cloth::POLE_LENGTH;
+use crate::sim::{
+    FrameInput, Grab, Metrics, ParamError, Params, PoleDrive, Simulation, StepReport,
+};
+use glam::{Vec2, Vec3};
+use serde::{Deserialize, Serialize};
+use std::collections::VecDeque;
+use std::time::{Duration, Instant};
+
+/// Frames kept for the stats plots (about 8 s at 60 fps).
+pub const HISTORY: usize = 480;
+/// Most solver steps one displayed frame may catch up on.
+pub const MAX_CATCH_UP_STEPS: usize = 4;
+/// Solver time per displayed frame beyond which the viewer drops time (slow motion) rather
+/// than freeze.
+pub const SOLVER_BUDGET: Duration = Duration::from_millis(30);
+/// How close (pixels) the cursor must come to the pole on screen to grab it.
+pub const POLE_PICK_PIXELS: f32 = 12.0;
+
+/// What a left-drag on the pole does.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum DragMode {
+    /// The pole follows the cursor (inverse dynamics on S).
+    #[default]
+    Follow,
+    /// The drag vector is a force on S, as in the paper's Fig. 3.
+    Force,
+}
+
+/// A mouse button.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Button {
+    /// Drags the pole or the cloth (with Shift: pans).
+    Left,
+    /// Orbits.
+    Right,
+    /// Pans.
+    Middle,
+}
+
+/// A key the viewer reacts to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Key {
+    /// Pause or resume.
+    Space,
+    /// One step.
+    N,
+    /// Reset the cloth.
+    R,
+    /// Wireframe on or off.
+    W,
+    /// Next view mode.
+    V,
+    /// Reset the view.
+    F,
+    /// Screenshot.
+    F12,
+    /// The controls overlay (H or ?).
+    H,
+    /// Quit.
+    Escape,
+}
+
+/// One input event in screen coordinates (pixels, origin top-left).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum InputEvent {
+    /// A button went down at `pos`; `over_panel` when the UI panel is under the pointer.
+    Press {
+        /// Which button.
+        button: Button,
+        /// Where.
+        pos: Vec2,
+        /// Shift held.
+        shift: bool,
+        /// The pointer is over the side panel.
+        over_panel: bool,
+    },
+    /// The pointer moved to `pos`.
+    Move {
+        /// Where.
+        pos: Vec2,
+    },
+    /// A button went up.
+    Release {
+        /// Which button.
+        button: Button,
+    },
+    /// The wheel turned by `lines` notches (positive away from the user).
+    Wheel {
+        /// Notches.
+        lines: f32,
+        /// The pointer is over the side panel.
+        over_panel: bool,
+    },
+    /// A double click at `pos`.
+    DoubleClick {
+        /// Where.
+        pos: Vec2,
+        /// The pointer is over the side panel.
+        over_panel: bool,
+    },
+    /// A key was pressed.
+    Key(Key),
+}
+
+/// Something the window must do in answer to an event.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Command {
+    /// Close the window.
+    Quit,
+    /// Save a screenshot.
+    Screenshot,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Drag {
+    None,
+    /// Dragging the pole: the grabbed point's offset from the pole, and the drag plane.
+    Pole {
+        grab_offset: Vec3,
+        normal: Vec3,
+        anchor: Vec3,
+    },
+    /// Dragging a cloth point on a plane through it facing the camera.
+    Cloth {
+        point: u32,
+        plane_point: Vec3,
+        normal: Vec3,
+    },
+    Orbit,
+    Pan,
+}
+
+/// Rolling statistics for the panel.
+#[derive(Debug, Clone, Default)]
+pub struct Stats {
+    /// Display frame times, ms.
+    pub frame_ms: VecDeque<f32>,
+    /// Max structural strain per displayed frame.
+    pub max_strain: VecDeque<f32>,
+    /// The last solver step's report.
+    pub report: StepReport,
+    /// The cloth's metrics after the last step.
+    pub metrics: Metrics,
+    /// Solver steps taken in the last displayed frame.
+    pub steps_last_frame: usize,
+    /// Smoothed display frames per second.
+    pub fps: f32,
+}
+
+/// The viewer: simulation, camera, view options and the state of the current drag.
+pub struct Viewer {
+    /// The simulation.
+    pub sim: Simulation,
+    /// The parameters as the panel edits them; applied with [`Viewer::apply_params`].
+    pub params: Params,
+    /// The camera.
+    pub camera: OrbitCamera,
+    /// How the cloth is coloured.
+    pub view: ViewMode,
+    /// Grid lines over the cloth.
+    pub wireframe: bool,
+    /// Paused: the solver does not step (except with N).
+    pub paused: bool,
+    /// Follow or force mode for pole drags.
+    pub drag_mode: DragMode,
+    /// Force per metre of drag in force mode, N/m.
+    pub force_gain: f32,
+    /// The controls overlay is shown.
+    pub show_help: bool,
+    /// The scene's viewport size in pixels.
+    pub viewport: Vec2,
+    /// A message for the panel (errors, screenshot paths).
+    pub message: Option<String>,
+    /// True while the solver cannot keep up and simulated time runs slower than real time.
+    pub slow_motion: bool,
+    /// Rolling statistics.
+    pub stats: Stats,
+    /// A scenario being played, if any.
+    pub player: Option<Player>,
+    drag: Drag,
+    cursor: Vec2,
+    pole_target: Vec3,
+    force: Option<Vec3>,
+    grab: Option<Grab>,
+    step_once: bool,
+    accumulator: f64,
+}
+
+impl Viewer {
+    /// A viewer of a new simulation with `params`.
+    pub fn new(params: Params) -> Result<Viewer, ParamError> {
+        let sim = Simulation::new(params.clone())?;
+        Ok(Viewer {
+            sim,
+            params,
+            camera: OrbitCamera::default(),
+            view: ViewMode::Shaded,
+            wireframe: false,
+            paused: false,
+            drag_mode: DragMode::Follow,
+            force_gain: 0.05,
+            show_help: false,
+            viewport: Vec2::new(1280.0, 720.0),
+            message: None,
+            slow_motion: false,
+            stats: Stats::default(),
+            player: None,
+            drag: Drag::None,
+            cursor: Vec2::ZERO,
+            pole_target: Vec3::ZERO,
+            force: None,
+            grab: None,
+            step_once: false,
+            accumulator: 0.0,
+        })
+    }
+
+    /// Play `scenario` from its first frame (its `set` list applied first).
+    pub fn play(&mut self, scenario: Scenario) -> Result<(), ParamError> {
+        let mut params = self.params.clone();
+        scenario.apply_initial(&mut params)?;
+        if let Some(camera) = scenario.camera {
+            self.camera = camera;
+        }
+        self.params = params;
+        self.apply_params()?;
+        self.sim.reset();
+        self.player = Some(Player::new(scenario));
+        Ok(())
+    }
+
+    /// Apply the edited parameters to the simulation (no jump; a new mesh size rebuilds).
+    pub fn apply_params(&mut self) -> Result<(), ParamError> {
+        match self.sim.set_params(self.params.clone()) {
+            Ok(()) => {
+                if self
+                    .grab
+                    .is_some_and(|g| g.point as usize >= self.sim.positions().len())
+                {
+                    self.grab = None;
+                    self.drag = Drag::None;
+                }
+                Ok(())
+            }
+            Err(e) => {
+                self.params = self.sim.params().clone();
+                Err(e)
+            }
+        }
+    }
+
+    /// Put the cloth back at rest and end any drag.
+    pub fn reset(&mut self) {
+        self.sim.reset();
+        self.drag = Drag::None;
+        self.grab = None;
+        self.force = None;
+        self.pole_target = Vec3::ZERO;
+        if let Some(p) = &self.player {
+            self.player = Some(Player::new(p.scenario().clone()));
+        }
+    }
+
+    /// What to draw this frame.
+    pub fn frame_options(&self) -> FrameOptions {
+        FrameOptions {
+            camera: self.camera,
+            view: self.view,
+            wireframe: self.wireframe,
+            show_attachments: true,
+        }
+    }
+
+    /// The user's input for the next solver step.
+    pub fn frame_input(&self) -> FrameInput {
+        let pole = match (self.drag, self.force) {
+            (Drag::Pole { .. }, Some(f)) => PoleDrive::Force(f),
+            (Drag::Pole { .. }, None) => PoleDrive::Follow(self.pole_target),
+            _ => PoleDrive::Hold,
+        };
+        FrameInput {
+            pole,
+            grab: self.grab,
+        }
+    }
+
+    /// The force arrow to draw in force mode: from (screen), to (screen), force in N.
+    pub fn force_arrow(&self) -> Option<(Vec2, Vec2, Vec3)> {
+        let (Drag::Pole { grab_offset, .. }, Some(f)) = (self.drag, self.force) else {
+            return None;
+        };
+        let from = self
+            .camera
+            .project(self.sim.pole().offset + grab_offset, self.viewport)?;
+        Some((from, self.cursor, f))
+    }
+
+    /// True while the user drags something in the scene (pole, cloth or camera).
+    pub fn dragging(&self) -> bool {
+        self.drag != Drag::None
+    }
+
+    /// The cloth point being pulled, if any.
+    pub fn grabbed_point(&self) -> Option<u32> {
+        self.grab.map(|g| g.point)
+    }
+
+    fn ray(&self, pos: Vec2) -> Ray {
+        self.camera.pick_ray(pos, self.viewport)
+    }
+
+    fn plane_hit(ray: &Ray, point: Vec3, normal: Vec3) -> Option<Vec3> {
+        let denom = ray.direction.dot(normal);
+        if denom.abs() < 1e-6 {
+            return None;
+        }
+        let t = (point - ray.origin).dot(normal) / denom;
+        (t > 0.0).then(|| ray.at(t))
+    }
+
+    /// The point on the pole under the cursor, if the cursor is near the pole on screen.
+    fn pick_pole(&self, pos: Vec2) -> Option<Vec3> {
+        let capsule = self.sim.pole_capsule();
+        let ray = self.ray(pos);
+        if let Some(t) = pick_cylinder(&ray, capsule.foot, POLE_LENGTH, capsule.radius) {
+            return Some(ray.at(t));
+        }
+        let foot = self.camera.project(capsule.foot, self.viewport)?;
+        let top = self
+            .camera
+            .project(capsule.foot + Vec3::Y * POLE_LENGTH, self.viewport)?;
+        let seg = top - foot;
+        let s = ((pos - foot).dot(seg) / seg.length_squared().max(1e-6)).clamp(0.0, 1.0);
+        if (foot + seg * s).distance(pos) > POLE_PICK_PIXELS {
+            return None;
+        }
+        Some(capsule.foot + Vec3::Y * (POLE_LENGTH * s))
+    }
+
+    fn start_drag(&mut self, pos: Vec2) {
+        let forward = (self.camera.target - self.camera.eye()).normalize();
+        let ray = self.ray(pos);
+        let cloth_hit = pick_triangle(&ray, self.sim.positions(), &self.sim.grid().triangles);
+        let pole_hit = self.pick_pole(pos).map(|p| (p, p.distance(ray.origin)));
+        match (cloth_hit, pole_hit) {
+            (Some((t, tri, u, v)), pole) if pole.is_none_or(|(_, d)| t < d) => {
+                let tri = self.sim.grid().triangles[tri];
+                // The triangle's corner nearest the hit (largest barycentric weight).
+                let corner = if u > 0.5 {
+                    1
+                } else if v > 0.5 {
+                    2
+                } else if 1.0 - u - v > u.max(v) {
+                    0
+                } else if u > v {
+                    1
+                } else {
+                    2
+                };
+                let point = tri[corner];
+                if self.sim.grid().attached.contains(&point) {
+                    return self.start_pole_drag(ray.at(t), forward);
+                }
+                let plane_point = self.sim.positions()[point as usize];
+                self.drag = Drag::Cloth {
+                    point,
+                    plane_point,
+                    normal: forward,
+                };
+                self.grab = Some(Grab {
+                    point,
+                    target: plane_point,
+                });
+            }
+            (_, Some((p, _))) => self.start_pole_drag(p, forward),
+            _ => {}
+        }
+    }
+
+    fn start_pole_drag(&mut self, hit: Vec3, normal: Vec3) {
+        let offset = self.sim.pole().offset;
+        self.drag = Drag::Pole {
+            grab_offset: hit - offset,
+            normal,
+            anchor: hit,
+        };
+        self.pole_target = offset;
+        self.force = (self.drag_mode == DragMode::Force).then_some(Vec3::ZERO);
+    }
+
+    fn drag_to(&mut self, pos: Vec2, delta: Vec2) {
+        match self.drag {
+            Drag::Pole {
+                grab_offset,
+                normal,
+                anchor,
+            } => {
+                let ray = self.ray(pos);
+                if let Some(hit) = Self::plane_hit(&ray, anchor, normal) {
+                    match self.drag_mode {
+                        DragMode::Follow => self.pole_target = hit - grab_offset,
+                        DragMode::Force => {
+                            let held = self.sim.pole().offset + grab_offset;
+                            self.force = Some((hit - held) * self.force_gain);
+                        }
+                    }
+                }
+            }
+            Drag::Cloth {
+                point,
+                plane_point,
+                normal,
+            } => {
+                if let Some(hit) = Self::plane_hit(&self.ray(pos), plane_point, normal) {
+                    self.grab = Some(Grab { point, target: hit });
+                }
+            }
+            Drag::Orbit => self.camera.orbit(delta),
+            Drag::Pan => self.camera.pan(delta, self.viewport.y),
+            Drag::None => {}
+        }
+    }
+
+    /// Feed one input event; returns what the window must do, if anything.
+    pub fn handle(&mut self, event: InputEvent) -> Option<Command> {
+        match event {
+            InputEvent::Press {
+                button,
+                pos,
+                shift,
+                over_panel,
+            } => {
+                self.cursor = pos;
+                if over_panel || self.drag != Drag::None {
+                    return None;
+                }
+                match (button, shift) {
+                    (Button::Left, false) => self.start_drag(pos),
+                    (Button::Left, true) | (Button::Middle, _) => self.drag = Drag::Pan,
+                    (Button::Right, _) => self.drag = Drag::Orbit,
+                }
+            }
+            InputEvent::Move { pos } => {
+                let delta = pos - self.cursor;
+                self.cursor = pos;
+                self.drag_to(pos, delta);
+            }
+            InputEvent::Release { .. } => {
+                if let Drag::Pole { .. } = self.drag {
+                    // The pole stays where it is.
+                    self.pole_target = self.sim.pole().offset;
+                }
+                self.drag = Drag::None;
+                self.grab = None;
+                self.force = None;
+            }
+            InputEvent::Wheel { lines, over_panel } => {
+                if !over_panel {
+                    self.camera.zoom(lines);
+                }
+            }
+            InputEvent::DoubleClick { over_panel, .. } => {
+                if !over_panel {
+                    self.camera = OrbitCamera::default();
+                }
+            }
+            InputEvent::Key(key) => match key {
+                Key::Space => self.paused = !self.paused,
+                Key::N => self.step_once = true,
+                Key::R => self.reset(),
+                Key::W => self.wireframe = !self.wireframe,
+                Key::V => {
+                    self.view = match self.view {
+                        ViewMode::Shaded => ViewMode::Strain,
+                        _ => ViewMode::Shaded,
+                    }
+                }
+                Key::F => self.camera = OrbitCamera::default(),
+                Key::F12 => return Some(Command::Screenshot),
+                Key::H => self.show_help = !self.show_help,
+                Key::Escape => return Some(Command::Quit),
+            },
+        }
+        None
+    }
+
+    /// Step the solver one frame now (whatever the clock), as N does.
+    pub fn step_now(&mut self) -> StepReport {
+        let report = match &mut self.player {
+            Some(p) if p.frame() <= p.scenario().frames && self.drag == Drag::None => {
+                match p.step(&mut self.sim) {
+                    Ok(r) => r,
+                    Err(e) => {
+                        self.message = Some(format!("scenario stopped: {e}"));
+                        self.player = None;
+                        self.sim.step(&FrameInput::default())
+                    }
+                }
+            }
+            _ => {
+                let input = self.frame_input();
+                self.sim.step(&input)
+            }
+        };
+        self.params = self.sim.params().clone();
+        self.stats.report = report;
+        report
+    }
+
+    /// Advance by `dt` seconds of real time on the fixed solver step (accumulator with a cap
+    /// on catch-up steps and a time budget), so the cloth behaves the same at 30 or 144 fps.
+    /// Returns the number of solver steps taken.
+    pub fn advance(&mut self, dt: f64) -> usize {
+        let h = f64::from(self.sim.params().time_step);
+        let mut steps = 0;
+        if self.paused {
+            self.accumulator = 0.0;
+            if std::mem::take(&mut self.step_once) {
+                self.step_now();
+                steps = 1;
+            }
+        } else {
+            self.accumulator += dt.clamp(0.0, 0.25);
+            let started = Instant::now();
+            self.slow_motion = false;
+            while self.accumulator >= h {
+                if steps == MAX_CATCH_UP_STEPS || started.elapsed() > SOLVER_BUDGET {
+                    // Drop the time we cannot simulate: slow motion, not a frozen window.
+                    self.slow_motion = true;
+                    self.accumulator = 0.0;
+                    break;
+                }
+                self.step_now();
+                self.accumulator -= h;
+                steps += 1;
+            }
+        }
+        if steps > 0 {
+            self.stats.metrics = self.sim.metrics();
+        }
+        self.stats.steps_last_frame = steps;
+        push_capped(&mut self.stats.frame_ms, (dt * 1000.0) as f32);
+        push_capped(&mut self.stats.max_strain, self.stats.metrics.max_strain);
+        if dt > 0.0 {
+            let fps = (1.0 / dt) as f32;
+            self.stats.fps = if self.stats.fps == 0.0 {
+                fps
+            } else {
+                self.stats.fps * 0.9 + fps * 0.1
+            };
+        }
+        steps
+    }
+}
+
+fn push_capped(q: &mut VecDeque<f32>, v: f32) {
+    if q.len() == HISTORY {
+        q.pop_front();
+    }
+    q.push_back(v);
+}

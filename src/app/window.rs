@@ -1,0 +1,561 @@
+//! The window: winit's event loop, the wgpu surface, egui, and the translation of winit's
+//! events into the viewer's input events.
+
+use super::settings::{self, Settings};
+use super::viewer::{Button, Command, InputEvent, Key, Viewer};
+use crate::render::headless::{default_flag, load_texture};
+use crate::render::{Gpu, RenderError, Renderer, DEPTH_FORMAT};
+use crate::scenario::Scenario;
+use crate::ui::{overlay, side_panel, PanelState};
+use glam::Vec2;
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+use winit::application::ApplicationHandler;
+use winit::event::{ElementState, MouseButton, MouseScrollDelta, WindowEvent};
+use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
+use winit::keyboard::{Key as WKey, NamedKey};
+use winit::window::{Window, WindowId};
+
+/// Errors that stop the viewer.
+#[derive(Debug, thiserror::Error)]
+pub enum AppError {
+    /// The window system failed.
+    #[error("window system: {0}")]
+    Window(String),
+    /// The GPU failed.
+    #[error(transparent)]
+    Render(#[from] RenderError),
+}
+
+/// How the viewer starts.
+#[derive(Debug, Clone, Default)]
+pub struct ViewerOptions {
+    /// A scenario to play.
+    pub scenario: Option<Scenario>,
+}
+
+struct Gfx {
+    window: Arc<Window>,
+    gpu: Gpu,
+    surface: wgpu::Surface<'static>,
+    config: wgpu::SurfaceConfiguration,
+    renderer: Renderer,
+    msaa: Option<wgpu::TextureView>,
+    depth: wgpu::TextureView,
+    egui_state: egui_winit::State,
+    egui_renderer: egui_wgpu::Renderer,
+}
+
+struct App {
+    viewer: Viewer,
+    panel: PanelState,
+    settings: Settings,
+    egui_ctx: egui::Context,
+    gfx: Option<Gfx>,
+    error: Option<AppError>,
+    last_frame: Instant,
+    panel_rect: Option<egui::Rect>,
+    cursor: Vec2,
+    shift: bool,
+    last_click: Option<(Instant, Vec2)>,
+    screenshot: bool,
+}
+
+fn target_views(
+    gpu: &Gpu,
+    config: &wgpu::SurfaceConfiguration,
+    samples: u32,
+) -> (Option<wgpu::TextureView>, wgpu::TextureView) {
+    let make = |format, samples, label| {
+        gpu.device
+            .create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size: wgpu::Extent3d {
+                    width: config.width,
+                    height: config.height,
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: samples,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+                view_formats: &[],
+            })
+            .create_view(&Default::default())
+    };
+    let msaa = (samples > 1).then(|| make(config.format, samples, "window msaa"));
+    (msaa, make(DEPTH_FORMAT, samples, "window depth"))
+}
+
+impl App {
+    fn create_gfx(&mut self, event_loop: &ActiveEventLoop) -> Result<Gfx, AppError> {
+        let (w, h) = self.settings.window_size;
+        let attributes = Window::default_attributes()
+            .with_title("drape")
+            .with_inner_size(winit::dpi::LogicalSize::new(w.max(320), h.max(240)));
+        let window = Arc::new(
+            event_loop
+                .create_window(attributes)
+                .map_err(|e| AppError::Window(e.to_string()))?,
+        );
+        let instance =
+            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        let surface = instance
+            .create_surface(window.clone())
+            .map_err(|e| AppError::Window(format!("cannot create a surface: {e}")))?;
+        let adapter = pollster::block_on(crate::render::gpu::choose_adapter(
+            &instance,
+            Some(&surface),
+        ))?;
+        let gpu = pollster::block_on(Gpu::from_adapter(instance, adapter))?;
+        log::info!("viewer on {}", gpu.describe());
+        let caps = surface.get_capabilities(&gpu.adapter);
+        let format = caps
+            .formats
+            .iter()
+            .copied()
+            .find(|f| f.is_srgb())
+            .or(caps.formats.first().copied())
+            .ok_or(RenderError::NoAdapter)?;
+        let size = window.inner_size();
+        let mut usage = wgpu::TextureUsages::RENDER_ATTACHMENT;
+        if caps.usages.contains(wgpu::TextureUsages::COPY_SRC) {
+            usage |= wgpu::TextureUsages::COPY_SRC;
+        }
+        let config = wgpu::SurfaceConfiguration {
+            usage,
+            format,
+            color_space: wgpu::SurfaceColorSpace::Auto,
+            width: size.width.max(1),
+            height: size.height.max(1),
+            desired_maximum_frame_latency: 2,
+            present_mode: wgpu::PresentMode::AutoVsync,
+            alpha_mode: caps
+                .alpha_modes
+                .first()
+                .copied()
+                .unwrap_or(wgpu::CompositeAlphaMode::Auto),
+            // egui blends in gamma space, so it draws through a non-sRGB view of the frame.
+            view_formats: vec![format.remove_srgb_suffix()],
+        };
+        surface.configure(&gpu.device, &config);
+        let samples = gpu.sample_count(format);
+        let renderer = Renderer::new(&gpu, format, samples, &default_flag());
+        let (msaa, depth) = target_views(&gpu, &config, samples);
+        let egui_state = egui_winit::State::new(
+            self.egui_ctx.clone(),
+            egui::ViewportId::ROOT,
+            &window,
+            Some(window.scale_factor() as f32),
+            None,
+            Some(gpu.device.limits().max_texture_dimension_2d as usize),
+        );
+        let egui_renderer = egui_wgpu::Renderer::new(
+            &gpu.device,
+            format.remove_srgb_suffix(),
+            egui_wgpu::RendererOptions::default(),
+        );
+        Ok(Gfx {
+            window,
+            gpu,
+            surface,
+            config,
+            renderer,
+            msaa,
+            depth,
+            egui_state,
+            egui_renderer,
+        })
+    }
+
+    fn over_panel(&self) -> bool {
+        let ppp = self.egui_ctx.pixels_per_point();
+        let p = egui::pos2(self.cursor.x / ppp, self.cursor.y / ppp);
+        self.panel_rect.is_some_and(|r| r.contains(p)) || self.egui_ctx.is_pointer_over_egui()
+    }
+
+    fn input(&mut self, event: InputEvent, event_loop: &ActiveEventLoop) {
+        match self.viewer.handle(event) {
+            Some(Command::Quit) => self.quit(event_loop),
+            Some(Command::Screenshot) => self.screenshot = true,
+            None => {}
+        }
+    }
+
+    fn quit(&mut self, event_loop: &ActiveEventLoop) {
+        self.save_settings();
+        event_loop.exit();
+    }
+
+    fn save_settings(&mut self) {
+        if let Some(g) = &self.gfx {
+            let size = g
+                .window
+                .inner_size()
+                .to_logical::<u32>(g.window.scale_factor());
+            if size.width > 0 && size.height > 0 {
+                self.settings.window_size = (size.width, size.height);
+            }
+        }
+        self.settings.panel_open = self.panel.open;
+        self.settings.params = self.viewer.params.clone();
+        self.settings.camera = self.viewer.camera;
+        self.settings.view = self.viewer.view;
+        self.settings.wireframe = self.viewer.wireframe;
+        self.settings.drag_mode = self.viewer.drag_mode;
+        self.settings.force_gain = self.viewer.force_gain;
+        if let Some(path) = settings::settings_path() {
+            if let Err(e) = settings::save(&self.settings, &path) {
+                log::warn!("{e}");
+            }
+        }
+    }
+
+    fn resize(&mut self, width: u32, height: u32) {
+        let Some(g) = &mut self.gfx else { return };
+        if width == 0 || height == 0 {
+            return; // Minimised: keep the old surface, draw nothing.
+        }
+        g.config.width = width;
+        g.config.height = height;
+        g.surface.configure(&g.gpu.device, &g.config);
+        let (msaa, depth) = target_views(&g.gpu, &g.config, g.renderer.sample_count());
+        g.msaa = msaa;
+        g.depth = depth;
+    }
+
+    fn redraw(&mut self) {
+        let now = Instant::now();
+        let dt = (now - self.last_frame).as_secs_f64();
+        self.last_frame = now;
+        let Some(g) = &mut self.gfx else { return };
+        let (w, h) = (g.config.width, g.config.height);
+        if g.window.inner_size().width == 0 || g.window.inner_size().height == 0 {
+            return;
+        }
+        let ppp = g.window.scale_factor() as f32;
+        let panel_px = self
+            .panel_rect
+            .map_or(0.0, |r| r.width() * ppp)
+            .min(w as f32 - 1.0);
+        let scene_w = (w as f32 - panel_px).max(1.0);
+        self.viewer.viewport = Vec2::new(scene_w, h as f32);
+        self.viewer.advance(dt);
+
+        let raw = g.egui_state.take_egui_input(&g.window);
+        let viewer = &mut self.viewer;
+        let panel = &mut self.panel;
+        let mut rect = None;
+        let output = self.egui_ctx.run_ui(raw, |ui| {
+            rect = side_panel(ui, viewer, panel);
+            overlay::overlays(ui.ctx(), viewer, ppp);
+        });
+        self.panel_rect = rect;
+        g.egui_state
+            .handle_platform_output(&g.window, output.platform_output);
+        let jobs = self
+            .egui_ctx
+            .tessellate(output.shapes, output.pixels_per_point);
+        for (id, deltas) in &output.textures_delta.set {
+            for delta in deltas {
+                g.egui_renderer
+                    .update_texture(&g.gpu.device, &g.gpu.queue, *id, delta);
+            }
+        }
+        if std::mem::take(&mut self.panel.screenshot_requested) {
+            self.screenshot = true;
+        }
+
+        g.renderer.prepare(
+            &g.gpu,
+            &self.viewer.sim,
+            &self.viewer.frame_options(),
+            scene_w as u32,
+            h,
+        );
+        let frame = match g.surface.get_current_texture() {
+            wgpu::CurrentSurfaceTexture::Success(t)
+            | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,
+            wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
+                g.surface.configure(&g.gpu.device, &g.config);
+                return;
+            }
+            _ => return,
+        };
+        let view = frame.texture.create_view(&Default::default());
+        let ui_view = frame.texture.create_view(&wgpu::TextureViewDescriptor {
+            format: Some(g.config.format.remove_srgb_suffix()),
+            ..Default::default()
+        });
+        let mut encoder = g.gpu.device.create_command_encoder(&Default::default());
+        let (color, resolve) = match &g.msaa {
+            Some(m) => (m, Some(&view)),
+            None => (&view, None),
+        };
+        g.renderer.render_viewport(
+            &mut encoder,
+            color,
+            resolve,
+            &g.depth,
+            Some([0.0, 0.0, scene_w, h as f32]),
+        );
+        let screen = egui_wgpu::ScreenDescriptor {
+            size_in_pixels: [w, h],
+            pixels_per_point: output.pixels_per_point,
+        };
+        let extra = g.egui_renderer.update_buffers(
+            &g.gpu.device,
+            &g.gpu.queue,
+            &mut encoder,
+            &jobs,
+            &screen,
+        );
+        {
+            let mut pass = encoder
+                .begin_render_pass(&wgpu::RenderPassDescriptor {
+                    label: Some("egui"),
+                    color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                        view: &ui_view,
+                        depth_slice: None,
+                        resolve_target: None,
+                        ops: wgpu::Operations {
+                            load: wgpu::LoadOp::Load,
+                            store: wgpu::StoreOp::Store,
+                        },
+                    })],
+                    depth_stencil_attachment: None,
+                    timestamp_writes: None,
+                    occlusion_query_set: None,
+                    multiview_mask: None,
+                })
+                .forget_lifetime();
+            g.egui_renderer.render(&mut pass, &jobs, &screen);
+        }
+        let shot = std::mem::take(&mut self.screenshot);
+        let readback =
+            (shot && g.config.usage.contains(wgpu::TextureUsages::COPY_SRC)).then(|| {
+                let target = crate::render::offscreen::Readback::new(&g.gpu, w, h);
+                target.copy_from(&mut encoder, &frame.texture);
+                target
+            });
+        g.gpu
+            .queue
+            .submit(extra.into_iter().chain([encoder.finish()]));
+        if let Some(r) = readback {
+            self.viewer.message = Some(match r.read(&g.gpu, g.config.format) {
+                Ok(image) => save_screenshot(&image),
+                Err(e) => e.to_string(),
+            });
+        } else if shot {
+            self.viewer.message = Some("screenshots are not supported by this surface".into());
+        }
+        g.window.pre_present_notify();
+        g.gpu.queue.present(frame);
+        for id in &output.textures_delta.free {
+            g.egui_renderer.free_texture(id);
+        }
+    }
+}
+
+fn save_screenshot(image: &image::RgbaImage) -> String {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    let dir =
+        std::env::var_os("DRAPE_SCREENSHOT_DIR").map_or_else(|| PathBuf::from("."), PathBuf::from);
+    let path = dir.join(format!("drape-{secs}.png"));
+    match image.save_with_format(&path, image::ImageFormat::Png) {
+        Ok(()) => format!("screenshot saved to {}", path.display()),
+        Err(e) => format!("cannot save screenshot {}: {e}", path.display()),
+    }
+}
+
+fn key_of(key: &WKey) -> Option<Key> {
+    match key {
+        WKey::Named(NamedKey::Space) => Some(Key::Space),
+        WKey::Named(NamedKey::F12) => Some(Key::F12),
+        WKey::Named(NamedKey::Escape) => Some(Key::Escape),
+        WKey::Character(c) => match c.to_lowercase().as_str() {
+            "n" => Some(Key::N),
+            "r" => Some(Key::R),
+            "w" => Some(Key::W),
+            "v" => Some(Key::V),
+            "f" => Some(Key::F),
+            "h" | "?" => Some(Key::H),
+            _ => None,
+        },
+        _ => None,
+    }
+}
+
+impl ApplicationHandler for App {
+    fn resumed(&mut self, event_loop: &ActiveEventLoop) {
+        if self.gfx.is_some() {
+            return;
+        }
+        match self.create_gfx(event_loop) {
+            Ok(g) => {
+                g.window.request_redraw();
+                self.gfx = Some(g);
+                self.last_frame = Instant::now();
+            }
+            Err(e) => {
+                self.error = Some(e);
+                event_loop.exit();
+            }
+        }
+    }
+
+    fn window_event(&mut self, event_loop: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
+        let consumed = match &mut self.gfx {
+            Some(g) => g.egui_state.on_window_event(&g.window, &event).consumed,
+            None => false,
+        };
+        let scene_drag = self.viewer.dragging();
+        match event {
+            WindowEvent::CloseRequested => self.quit(event_loop),
+            WindowEvent::Resized(size) => self.resize(size.width, size.height),
+            WindowEvent::RedrawRequested => {
+                self.redraw();
+                if let Some(g) = &self.gfx {
+                    g.window.request_redraw();
+                }
+            }
+            WindowEvent::ModifiersChanged(m) => self.shift = m.state().shift_key(),
+            WindowEvent::CursorMoved { position, .. } => {
+                self.cursor = Vec2::new(position.x as f32, position.y as f32);
+                self.input(InputEvent::Move { pos: self.cursor }, event_loop);
+            }
+            WindowEvent::MouseInput { state, button, .. } => {
+                let button = match button {
+                    MouseButton::Left => Button::Left,
+                    MouseButton::Right => Button::Right,
+                    MouseButton::Middle => Button::Middle,
+                    _ => return,
+                };
+                let over_panel = self.over_panel() && !scene_drag;
+                match state {
+                    ElementState::Pressed => {
+                        let now = Instant::now();
+                        let double = button == Button::Left
+                            && self.last_click.is_some_and(|(t, p)| {
+                                now - t < Duration::from_millis(350)
+                                    && p.distance(self.cursor) < 6.0
+                            });
+                        self.last_click = (button == Button::Left).then_some((now, self.cursor));
+                        if double {
+                            self.input(
+                                InputEvent::DoubleClick {
+                                    pos: self.cursor,
+                                    over_panel,
+                                },
+                                event_loop,
+                            );
+                        } else {
+                            self.input(
+                                InputEvent::Press {
+                                    button,
+                                    pos: self.cursor,
+                                    shift: self.shift,
+                                    over_panel,
+                                },
+                                event_loop,
+                            );
+                        }
+                    }
+                    ElementState::Released => {
+                        self.input(InputEvent::Release { button }, event_loop)
+                    }
+                }
+            }
+            WindowEvent::MouseWheel { delta, .. } => {
+                let lines = match delta {
+                    MouseScrollDelta::LineDelta(_, y) => y,
+                    MouseScrollDelta::PixelDelta(p) => p.y as f32 / 50.0,
+                };
+                let over_panel = self.over_panel();
+                self.input(InputEvent::Wheel { lines, over_panel }, event_loop);
+            }
+            WindowEvent::KeyboardInput { event, .. }
+                if event.state == ElementState::Pressed
+                    && !event.repeat
+                    && !(consumed && self.egui_ctx.egui_wants_keyboard_input()) =>
+            {
+                if let Some(k) = key_of(&event.logical_key) {
+                    self.input(InputEvent::Key(k), event_loop);
+                }
+            }
+            WindowEvent::DroppedFile(path) => {
+                if let Some(g) = &mut self.gfx {
+                    self.viewer.message = Some(match load_texture(&path) {
+                        Ok(image) => {
+                            g.renderer.set_texture(&g.gpu, &image);
+                            format!("texture {}", path.display())
+                        }
+                        Err(e) => e.to_string(),
+                    });
+                }
+            }
+            _ => {}
+        }
+    }
+
+    fn about_to_wait(&mut self, _event_loop: &ActiveEventLoop) {
+        if let Some(g) = &self.gfx {
+            g.window.request_redraw();
+        }
+    }
+}
+
+/// Open the viewer window and run until it is closed.
+pub fn run(options: ViewerOptions) -> Result<(), AppError> {
+    let (settings, warning) = match settings::settings_path() {
+        Some(path) => settings::load(&path),
+        None => (Settings::default(), None),
+    };
+    if let Some(w) = &warning {
+        log::warn!("{w}");
+    }
+    let mut viewer = Viewer::new(settings.params.clone())
+        .unwrap_or_else(|_| Viewer::new(Default::default()).expect("default parameters are valid"));
+    viewer.camera = settings.camera;
+    viewer.view = settings.view;
+    viewer.wireframe = settings.wireframe;
+    viewer.drag_mode = settings.drag_mode;
+    viewer.force_gain = settings.force_gain;
+    viewer.message = warning;
+    if let Some(s) = options.scenario {
+        if let Err(e) = viewer.play(s) {
+            viewer.message = Some(format!("scenario not played: {e}"));
+        }
+    }
+    let mut panel = PanelState::default();
+    panel.open = settings.panel_open;
+    let egui_ctx = egui::Context::default();
+    crate::ui::install_fonts(&egui_ctx);
+    let event_loop = EventLoop::new().map_err(|e| AppError::Window(e.to_string()))?;
+    event_loop.set_control_flow(ControlFlow::Poll);
+    let mut app = App {
+        viewer,
+        panel,
+        settings,
+        egui_ctx,
+        gfx: None,
+        error: None,
+        last_frame: Instant::now(),
+        panel_rect: None,
+        cursor: Vec2::ZERO,
+        shift: false,
+        last_click: None,
+        screenshot: false,
+    };
+    event_loop
+        .run_app(&mut app)
+        .map_err(|e| AppError::Window(e.to_string()))?;
+    match app.error {
+        Some(e) => Err(e),
+        None => Ok(()),
+    }
+}

@@ -1,0 +1,79 @@
+//! The whole window layout drawn offscreen (`drape render --ui`): the scene left of the
+//! side panel, the panel and overlays drawn by egui-wgpu into the same image.
+
+use super::{install_fonts, overlay, side_panel, PanelState};
+use crate::app::viewer::Viewer;
+use crate::render::headless::Headless;
+use crate::render::offscreen::OFFSCREEN_FORMAT;
+use crate::render::RenderError;
+
+/// Render `viewer`'s scene with the panel over it, as the window would show it.
+pub fn render_with_panel(
+    headless: &mut Headless,
+    viewer: &mut Viewer,
+    panel: &mut PanelState,
+) -> Result<image::RgbaImage, RenderError> {
+    let (w, h) = headless.size();
+    let ctx = egui::Context::default();
+    install_fonts(&ctx);
+    let input = || egui::RawInput {
+        screen_rect: Some(egui::Rect::from_min_size(
+            egui::Pos2::ZERO,
+            egui::vec2(w as f32, h as f32),
+        )),
+        ..Default::default()
+    };
+    // The first pass lays out (fonts, panel width); the second is the one drawn.
+    let mut rect = None;
+    let mut output = ctx.run_ui(input(), |ui| {
+        rect = side_panel(ui, viewer, panel);
+    });
+    let mut textures = output.textures_delta;
+    viewer.viewport = glam::Vec2::new(w as f32 - rect.map_or(0.0, |r| r.width()), h as f32);
+    output = ctx.run_ui(input(), |ui| {
+        side_panel(ui, viewer, panel);
+        overlay::overlays(ui.ctx(), viewer, 1.0);
+    });
+    textures.append(output.textures_delta);
+    let jobs = ctx.tessellate(output.shapes, output.pixels_per_point);
+    let scene_width = viewer.viewport.x.max(1.0) as u32;
+    let options = viewer.frame_options();
+    let sim = &viewer.sim;
+    headless.render_with(sim, &options, scene_width, |gpu, encoder, view| {
+        let mut renderer = egui_wgpu::Renderer::new(
+            &gpu.device,
+            OFFSCREEN_FORMAT.remove_srgb_suffix(),
+            egui_wgpu::RendererOptions::default(),
+        );
+        for (id, deltas) in &textures.set {
+            for delta in deltas {
+                renderer.update_texture(&gpu.device, &gpu.queue, *id, delta);
+            }
+        }
+        let screen = egui_wgpu::ScreenDescriptor {
+            size_in_pixels: [w, h],
+            pixels_per_point: output.pixels_per_point,
+        };
+        let extra = renderer.update_buffers(&gpu.device, &gpu.queue, encoder, &jobs, &screen);
+        gpu.queue.submit(extra);
+        let mut pass = encoder
+            .begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("ui"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Load,
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: None,
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            })
+            .forget_lifetime();
+        renderer.render(&mut pass, &jobs, &screen);
+    })
+}

@@ -1,0 +1,125 @@
+//! Drawn over the scene: the controls help (H or ?), the force arrow of force mode with its
+//! value (the paper's Fig. 3), and a slow-motion badge when the solver cannot keep up.
+
+use crate::app::viewer::Viewer;
+use egui::{Align2, Color32, FontId, Id, LayerId, Order, Pos2, Stroke};
+
+/// The controls, as listed in the overlay and the README.
+pub const CONTROLS: &[(&str, &str)] = &[
+    (
+        "Left-drag the pole",
+        "wave it (follow mode) or push it (force mode)",
+    ),
+    ("Left-drag the cloth", "pull the point under the cursor"),
+    ("Right-drag", "orbit"),
+    ("Middle-drag, Shift+drag", "pan"),
+    ("Wheel", "zoom"),
+    ("Double-click, F", "reset the view"),
+    ("Space", "pause / resume"),
+    ("N", "one step"),
+    ("R", "reset the cloth"),
+    ("W", "wireframe"),
+    ("V", "next view mode"),
+    ("F12", "screenshot"),
+    ("H, ?", "this help"),
+    ("Esc", "quit"),
+];
+
+/// Draw the overlays; `ppp` is pixels per point (the viewer works in pixels).
+pub fn overlays(ctx: &egui::Context, viewer: &Viewer, ppp: f32) {
+    let painter = ctx.layer_painter(LayerId::new(Order::Foreground, Id::unique("drape-overlay")));
+    let to_pos = |v: glam::Vec2| Pos2::new(v.x / ppp, v.y / ppp);
+    if let Some((from, to, force)) = viewer.force_arrow() {
+        let (a, b) = (to_pos(from), to_pos(to));
+        let colour = Color32::from_rgb(255, 140, 40);
+        painter.arrow(a, b - a, Stroke::new(3.0, colour));
+        painter.text(
+            b + egui::vec2(10.0, -10.0),
+            Align2::LEFT_BOTTOM,
+            format!("F = {:.1} mN", force.length() * 1000.0),
+            FontId::proportional(16.0),
+            colour,
+        );
+    }
+    if viewer.view == crate::render::ViewMode::Strain {
+        // Labels for the colour bar the shader draws: 40 % of the scene's width, 16 px from
+        // its right edge, 28 px from the bottom.
+        let (w, h) = (viewer.viewport.x, viewer.viewport.y);
+        let bar = w * 0.4;
+        let x0 = w - 16.0 - bar;
+        let tau = viewer.sim.params().tau_c;
+        let font = FontId::proportional(13.0);
+        let white = Color32::WHITE;
+        let at = |x: f32, y: f32| Pos2::new(x / ppp, y / ppp);
+        painter.text(
+            at(x0, h - 42.0),
+            Align2::LEFT_BOTTOM,
+            "strain",
+            font.clone(),
+            white,
+        );
+        painter.text(
+            at(x0, h - 14.0),
+            Align2::LEFT_CENTER,
+            "0",
+            font.clone(),
+            white,
+        );
+        painter.text(
+            at(x0 + bar * 0.5, h - 14.0),
+            Align2::CENTER_CENTER,
+            format!("τc {:.0} %", tau * 100.0),
+            font.clone(),
+            white,
+        );
+        painter.text(
+            at(x0 + bar, h - 14.0),
+            Align2::RIGHT_CENTER,
+            "2τc+",
+            font,
+            white,
+        );
+    }
+    if viewer.slow_motion {
+        painter.text(
+            Pos2::new(12.0, 12.0),
+            Align2::LEFT_TOP,
+            "slow motion: the solver cannot keep up",
+            FontId::proportional(15.0),
+            Color32::from_rgb(255, 200, 60),
+        );
+    }
+    if viewer.paused {
+        painter.text(
+            Pos2::new(12.0, 32.0),
+            Align2::LEFT_TOP,
+            "paused",
+            FontId::proportional(15.0),
+            Color32::WHITE,
+        );
+    }
+    if viewer.show_help {
+        egui::Window::new("Controls")
+            .collapsible(false)
+            .resizable(false)
+            .anchor(Align2::LEFT_BOTTOM, egui::vec2(12.0, -12.0))
+            .show(ctx, |ui| {
+                egui::Grid::new("controls").num_columns(2).show(ui, |ui| {
+                    for (key, what) in CONTROLS {
+                        ui.strong(*key);
+                        ui.label(*what);
+                        ui.end_row();
+                    }
+                });
+            });
+    } else {
+        let rect = ctx.content_rect();
+        painter.text(
+            Pos2::new(12.0, rect.bottom() - 12.0),
+            Align2::LEFT_BOTTOM,
+            "H: controls",
+            FontId::proportional(13.0),
+            Color32::from_white_alpha(160),
+        );
+    }
+}

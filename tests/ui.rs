@@ -1,0 +1,136 @@
+//! The side panel with egui_kittest: its widgets change the solver's parameters; a snapshot
+//! of the panel.
+
+use drape::app::viewer::Viewer;
+use drape::sim::{Method, Params};
+use drape::ui::{panel_contents, PanelState};
+use egui_kittest::kittest::Queryable;
+use egui_kittest::Harness;
+
+type State = (Viewer, PanelState);
+
+fn harness() -> Harness<'static, State> {
+    let viewer = Viewer::new(Params::default()).unwrap();
+    let mut h = Harness::builder()
+        .with_size(egui::vec2(360.0, 1500.0))
+        .build_ui_state(
+            |ui, state: &mut State| panel_contents(ui, &mut state.0, &mut state.1),
+            (viewer, PanelState::default()),
+        );
+    drape::ui::install_fonts(&h.ctx);
+    h.run();
+    h
+}
+
+fn set_slider(h: &mut Harness<'static, State>, label: &str, value: f64) {
+    h.get_by_role_and_label(egui::accesskit::Role::Slider, label)
+        .set_value_accesskit(value);
+    h.run();
+}
+
+#[test]
+fn sliders_change_the_solvers_parameters() {
+    let mut h = harness();
+    set_slider(&mut h, "α (smoothing)", 0.5);
+    set_slider(&mut h, "μ (m/s²)", 40.0);
+    set_slider(&mut h, "k (N/m)", 0.2);
+    let (viewer, _) = h.state();
+    assert_eq!(viewer.sim.params().alpha, 0.5);
+    assert_eq!(viewer.sim.params().mu, 40.0);
+    assert!(
+        (viewer.sim.params().k - 0.2).abs() < 1e-6,
+        "k = {}",
+        viewer.sim.params().k
+    );
+    assert_eq!(viewer.sim.grid().nx, 50);
+
+    set_slider(&mut h, "mesh nx", 20.0);
+    set_slider(&mut h, "mesh ny", 30.0);
+    let (viewer, _) = h.state();
+    assert_eq!((viewer.sim.params().nx, viewer.sim.params().ny), (20, 30));
+    assert_eq!(viewer.sim.positions().len(), 600, "the mesh was rebuilt");
+}
+
+#[test]
+fn switches_and_method_change_the_stages() {
+    let mut h = harness();
+    h.get_by_label("smoothing").click();
+    h.run();
+    assert!(!h.state().0.sim.params().smoothing);
+    h.get_by_label("distribution").click();
+    h.run();
+    let p = h.state().0.sim.params().clone();
+    assert!(!p.distribution);
+    assert_eq!(p.method(), None, "no preset matches any more");
+    h.get_by_label("explicit").click();
+    h.run();
+    assert_eq!(
+        h.state().0.sim.params().integrator,
+        drape::sim::Integrator::Explicit
+    );
+    h.get_by_label("Pause").click();
+    h.run();
+    assert!(h.state().0.paused);
+    let _ = Method::Paper;
+}
+
+#[test]
+fn a_corrupt_preset_shows_an_error_and_changes_nothing_and_a_good_one_loads() {
+    let dir = std::env::temp_dir().join(format!("drape-ui-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let corrupt = dir.join("corrupt.ron");
+    std::fs::write(&corrupt, "(k: 0.3, alpha: ").unwrap();
+    let mut h = harness();
+    let before = h.state().0.sim.params().clone();
+    h.state_mut().1.preset_path = corrupt.display().to_string();
+    h.get_by_label("Load preset").click();
+    h.run();
+    assert_eq!(
+        h.state().0.sim.params(),
+        &before,
+        "a corrupt preset changes nothing"
+    );
+    assert!(
+        h.state()
+            .0
+            .message
+            .as_deref()
+            .is_some_and(|m| m.contains("corrupt.ron:1:")),
+        "{:?}",
+        h.state().0.message
+    );
+
+    let good = dir.join("good.ron");
+    let p = Params {
+        alpha: 0.42,
+        nx: 24,
+        ..Params::default()
+    };
+    drape::ui::panel::save_preset(&p, &good).unwrap();
+    h.state_mut().1.preset_path = good.display().to_string();
+    h.get_by_label("Load preset").click();
+    h.run();
+    assert_eq!(
+        h.state().0.sim.params(),
+        &p,
+        "a loaded preset restores every parameter"
+    );
+    let out_of_range = dir.join("bad-range.ron");
+    std::fs::write(&out_of_range, "(alpha: 3.0)").unwrap();
+    h.state_mut().1.preset_path = out_of_range.display().to_string();
+    h.get_by_label("Load preset").click();
+    h.run();
+    assert_eq!(h.state().0.sim.params(), &p);
+    assert!(h
+        .state()
+        .0
+        .message
+        .as_deref()
+        .is_some_and(|m| m.contains("alpha = 3")));
+}
+
+#[test]
+fn panel_snapshot() {
+    let mut h = harness();
+    h.snapshot("panel");
+}

@@ -1,0 +1,300 @@
+//! The viewer's input mapping without a window: synthetic press, move and release events in
+//! screen coordinates move the pole, grab the cloth and orbit the camera.
+
+use drape::app::viewer::{Button, Command, DragMode, InputEvent, Key, Viewer};
+use drape::render::ViewMode;
+use drape::sim::{Params, PoleDrive};
+use glam::{Vec2, Vec3};
+
+fn viewer() -> Viewer {
+    let params = Params {
+        wind_speed: 0.0,
+        ..Params::default()
+    };
+    let mut v = Viewer::new(params).unwrap();
+    v.viewport = Vec2::new(800.0, 600.0);
+    v
+}
+
+fn press(v: &mut Viewer, pos: Vec2, over_panel: bool) {
+    v.handle(InputEvent::Press {
+        button: Button::Left,
+        pos,
+        shift: false,
+        over_panel,
+    });
+}
+
+/// The pole's point at height `y` on screen.
+fn pole_on_screen(v: &Viewer, y: f32) -> Vec2 {
+    let foot = v.sim.pole_capsule().foot;
+    v.camera.project(foot + Vec3::Y * y, v.viewport).unwrap()
+}
+
+fn run_frames(v: &mut Viewer, n: usize) {
+    for _ in 0..n {
+        v.step_now();
+    }
+}
+
+#[test]
+fn dragging_the_pole_moves_it_and_release_leaves_it_there() {
+    let mut v = viewer();
+    let start = pole_on_screen(&v, 1.0);
+    press(&mut v, start, false);
+    assert!(
+        matches!(v.frame_input().pole, PoleDrive::Follow(_)),
+        "the press grabbed the pole"
+    );
+    v.handle(InputEvent::Move {
+        pos: start + Vec2::new(120.0, 0.0),
+    });
+    run_frames(&mut v, 10);
+    let moved = v.sim.pole().offset;
+    assert!(
+        moved.length() > 0.2,
+        "the pole followed the cursor: {moved}"
+    );
+    // It moved toward the screen's right.
+    let now = pole_on_screen(&v, 1.0);
+    assert!(
+        now.x - start.x > 80.0,
+        "on screen it moved {} px right",
+        now.x - start.x
+    );
+    v.handle(InputEvent::Release {
+        button: Button::Left,
+    });
+    run_frames(&mut v, 20);
+    let after = v.sim.pole().offset;
+    assert!(
+        after.distance(moved) < 1e-3,
+        "the pole stays where it was released: {moved} -> {after}"
+    );
+}
+
+#[test]
+fn force_mode_drag_pushes_the_pole_with_a_force() {
+    let mut v = viewer();
+    v.drag_mode = DragMode::Force;
+    v.force_gain = 0.5;
+    let start = pole_on_screen(&v, 1.2);
+    press(&mut v, start, false);
+    v.handle(InputEvent::Move {
+        pos: start + Vec2::new(0.0, -100.0),
+    });
+    let PoleDrive::Force(f) = v.frame_input().pole else {
+        panic!("force mode gives a force")
+    };
+    assert!(f.y > 0.0 && f.length() > 0.01, "dragging up pushes up: {f}");
+    let (from, to, shown) = v.force_arrow().expect("the arrow is drawn");
+    assert!(from.distance(start) < 2.0 && to.distance(start + Vec2::new(0.0, -100.0)) < 1e-3);
+    assert_eq!(shown, f);
+    run_frames(&mut v, 5);
+    assert!(v.sim.pole().offset.y > 0.0, "the force moved the pole up");
+}
+
+#[test]
+fn dragging_the_cloth_grabs_the_point_under_the_cursor_and_pulls_it() {
+    let mut v = viewer();
+    run_frames(&mut v, 20);
+    let g = v.sim.grid();
+    let target = g.index(g.nx * 3 / 4, g.ny / 2);
+    let at = v
+        .camera
+        .project(v.sim.positions()[target], v.viewport)
+        .unwrap();
+    press(&mut v, at, false);
+    let grabbed = v.grabbed_point().expect("a cloth point was grabbed");
+    let grabbed_pos = v.sim.positions()[grabbed as usize];
+    assert!(
+        grabbed_pos.distance(v.sim.positions()[target]) < 0.1,
+        "the grabbed point is the one under the cursor"
+    );
+    v.handle(InputEvent::Move {
+        pos: at + Vec2::new(0.0, 80.0),
+    });
+    run_frames(&mut v, 3);
+    let now = v.sim.positions()[grabbed as usize];
+    assert!(
+        now.y < grabbed_pos.y - 0.1,
+        "pulled down: {} -> {}",
+        grabbed_pos.y,
+        now.y
+    );
+    v.handle(InputEvent::Release {
+        button: Button::Left,
+    });
+    assert_eq!(v.grabbed_point(), None);
+}
+
+#[test]
+fn right_drag_orbits_middle_pans_wheel_zooms_and_f_resets() {
+    let mut v = viewer();
+    let camera = v.camera;
+    v.handle(InputEvent::Press {
+        button: Button::Right,
+        pos: Vec2::new(400.0, 300.0),
+        shift: false,
+        over_panel: false,
+    });
+    v.handle(InputEvent::Move {
+        pos: Vec2::new(450.0, 320.0),
+    });
+    v.handle(InputEvent::Release {
+        button: Button::Right,
+    });
+    assert!(
+        v.camera.yaw != camera.yaw && v.camera.pitch != camera.pitch,
+        "orbited"
+    );
+    assert_eq!(v.sim.pole().offset, Vec3::ZERO, "orbiting moves no pole");
+    v.handle(InputEvent::Press {
+        button: Button::Middle,
+        pos: Vec2::new(400.0, 300.0),
+        shift: false,
+        over_panel: false,
+    });
+    v.handle(InputEvent::Move {
+        pos: Vec2::new(420.0, 300.0),
+    });
+    v.handle(InputEvent::Release {
+        button: Button::Middle,
+    });
+    assert!(v.camera.target != camera.target, "panned");
+    let d = v.camera.distance;
+    v.handle(InputEvent::Wheel {
+        lines: 2.0,
+        over_panel: false,
+    });
+    let zoomed = v.camera.distance;
+    assert!(zoomed < d, "zoomed in");
+    v.handle(InputEvent::Wheel {
+        lines: 2.0,
+        over_panel: true,
+    });
+    assert_eq!(v.camera.distance, zoomed, "wheel over the panel ignored");
+    v.handle(InputEvent::Key(Key::F));
+    assert_eq!(v.camera, camera, "F resets the view");
+}
+
+#[test]
+fn events_over_the_panel_do_not_reach_the_scene_but_a_scene_drag_continues_over_it() {
+    let mut v = viewer();
+    let start = pole_on_screen(&v, 1.0);
+    press(&mut v, start, true);
+    assert!(!v.dragging(), "a press over the panel starts nothing");
+    v.handle(InputEvent::Move {
+        pos: start + Vec2::new(100.0, 0.0),
+    });
+    run_frames(&mut v, 5);
+    assert_eq!(v.sim.pole().offset, Vec3::ZERO);
+    v.handle(InputEvent::Release {
+        button: Button::Left,
+    });
+
+    press(&mut v, start, false);
+    // The cursor crosses onto the panel; the drag goes on.
+    v.handle(InputEvent::Move {
+        pos: Vec2::new(790.0, start.y),
+    });
+    v.handle(InputEvent::Press {
+        button: Button::Right,
+        pos: Vec2::new(790.0, start.y),
+        shift: false,
+        over_panel: true,
+    });
+    assert!(v.dragging());
+    run_frames(&mut v, 8);
+    assert!(
+        v.sim.pole().offset.length() > 0.2,
+        "the pole kept following over the panel"
+    );
+}
+
+#[test]
+fn keys_pause_step_reset_toggle_views_and_quit() {
+    let mut v = viewer();
+    v.handle(InputEvent::Key(Key::Space));
+    assert!(v.paused);
+    let before = v.sim.frame();
+    v.advance(1.0 / 30.0);
+    assert_eq!(v.sim.frame(), before, "paused: no step");
+    v.handle(InputEvent::Key(Key::N));
+    v.advance(1.0 / 30.0);
+    assert_eq!(v.sim.frame(), before + 1, "N steps once");
+    v.handle(InputEvent::Key(Key::W));
+    assert!(v.wireframe);
+    v.handle(InputEvent::Key(Key::V));
+    assert_eq!(v.view, ViewMode::Strain);
+    v.handle(InputEvent::Key(Key::H));
+    assert!(v.show_help);
+    v.handle(InputEvent::Key(Key::R));
+    assert_eq!(v.sim.frame(), 0);
+    assert_eq!(
+        v.handle(InputEvent::Key(Key::F12)),
+        Some(Command::Screenshot)
+    );
+    assert_eq!(v.handle(InputEvent::Key(Key::Escape)), Some(Command::Quit));
+}
+
+#[test]
+fn fixed_step_is_independent_of_display_rate_and_catch_up_is_capped() {
+    let run = |fps: f64| {
+        let mut v = viewer();
+        let frames = (fps * 2.0) as usize;
+        for _ in 0..frames {
+            v.advance(1.0 / fps);
+        }
+        (v.sim.frame(), v.sim.positions().to_vec())
+    };
+    let (steps30, pos30) = run(30.0);
+    let (steps144, pos144) = run(144.0);
+    assert!(
+        (steps30 as i64 - 60).abs() <= 1 && (steps144 as i64 - 60).abs() <= 1,
+        "{steps30} and {steps144} steps for 2 s"
+    );
+    if steps30 == steps144 {
+        assert_eq!(
+            pos30, pos144,
+            "the same steps give the same cloth at any display rate"
+        );
+    }
+    let mut v = viewer();
+    let steps = v.advance(0.2);
+    assert!(
+        steps <= drape::app::viewer::MAX_CATCH_UP_STEPS,
+        "one long frame catches up at most a few steps: {steps}"
+    );
+    assert!(v.slow_motion);
+}
+
+#[test]
+fn settings_round_trip_and_a_corrupt_file_is_kept_as_bak_with_defaults_used() {
+    use drape::app::settings::{load, save, Settings};
+    let dir = std::env::temp_dir().join(format!("drape-settings-test-{}", std::process::id()));
+    let path = dir.join("settings.ron");
+    let mut s = Settings::default();
+    s.window_size = (900, 640);
+    s.params.alpha = 0.6;
+    s.view = ViewMode::Strain;
+    save(&s, &path).unwrap();
+    let (loaded, warning) = load(&path);
+    assert_eq!(loaded, s);
+    assert!(warning.is_none());
+
+    std::fs::write(&path, "(window_size: (900, ").unwrap();
+    let (loaded, warning) = load(&path);
+    assert_eq!(loaded, Settings::default(), "defaults are used");
+    let warning = warning.expect("the corruption is reported");
+    assert!(
+        warning.contains("settings.ron:1:") && warning.contains(".bak"),
+        "{warning}"
+    );
+    assert!(
+        path.with_extension("ron.bak").exists(),
+        "the corrupt file is kept as .bak"
+    );
+    assert!(!path.exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}

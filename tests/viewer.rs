@@ -274,10 +274,15 @@ fn settings_round_trip_and_a_corrupt_file_is_kept_as_bak_with_defaults_used() {
     use drape::app::settings::{load, save, Settings};
     let dir = std::env::temp_dir().join(format!("drape-settings-test-{}", std::process::id()));
     let path = dir.join("settings.ron");
-    let mut s = Settings::default();
-    s.window_size = (900, 640);
-    s.params.alpha = 0.6;
-    s.view = ViewMode::Strain;
+    let s = Settings {
+        window_size: (900, 640),
+        params: Params {
+            alpha: 0.6,
+            ..Params::default()
+        },
+        view: ViewMode::Strain,
+        ..Settings::default()
+    };
     save(&s, &path).unwrap();
     let (loaded, warning) = load(&path);
     assert_eq!(loaded, s);

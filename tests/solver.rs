@@ -1,6 +1,6 @@
 //! Behaviour of the solver's stages and of whole frames.
 
-use drape::sim::cloth::{ClothGrid, ConstraintOrder, Springs};
+use drape::sim::cloth::{ClothGrid, Springs};
 use drape::sim::constraints::{strain_limit, STRAIN_TOLERANCE};
 use drape::sim::distribute::{distribute_force, DrivenForce};
 use drape::sim::integrate::{kang_step, KangScratch};
@@ -131,7 +131,6 @@ fn two_point_grid(rest: f32) -> ClothGrid {
         rest_positions: vec![Vec3::ZERO, Vec3::X * rest],
         attached: vec![],
         spring_counts: vec![[1, 0, 0], [1, 0, 0]],
-        constrained: ConstraintOrder::default(),
         tethers: vec![],
     }
 }

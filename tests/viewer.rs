@@ -303,3 +303,34 @@ fn settings_round_trip_and_a_corrupt_file_is_kept_as_bak_with_defaults_used() {
     assert!(!path.exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn slider_extremes_never_crash_or_go_non_finite() {
+    let mut v = viewer();
+    let extremes: [(&str, fn(&mut Params)); 6] = [
+        ("largest k", |p| p.k = 1.0e6),
+        ("mu = 0", |p| p.mu = 0.0),
+        ("alpha = 0", |p| p.alpha = 0.0),
+        ("tau_c smallest", |p| p.tau_c = 0.001),
+        ("explicit with largest k", |p| {
+            p.k = 1.0e6;
+            p.integrator = drape::sim::Integrator::Explicit;
+        }),
+        ("512 x 512", |p| {
+            p.nx = 512;
+            p.ny = 512;
+        }),
+    ];
+    for (name, set) in extremes {
+        set(&mut v.params);
+        v.apply_params().unwrap_or_else(|e| panic!("{name}: {e}"));
+        let start = pole_on_screen(&v, 1.0);
+        press(&mut v, start, false);
+        v.handle(InputEvent::Move { pos: start + Vec2::new(60.0, -30.0) });
+        run_frames(&mut v, 3);
+        v.handle(InputEvent::Release { button: Button::Left });
+        assert!(v.sim.positions().iter().all(|x| x.is_finite()), "{name}: positions finite");
+        let m = v.sim.metrics();
+        assert!(m.max_strain.is_finite() && m.total_energy().is_finite(), "{name}: metrics finite");
+    }
+}

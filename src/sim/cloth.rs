@@ -93,23 +93,8 @@ pub struct ClothGrid {
     pub attached: Vec<u32>,
     /// Per point: number of structural, shear and bend springs meeting there.
     pub spring_counts: Vec<[u8; 3]>,
-    /// Structural and shear springs in the order the constraint pass visits them.
-    pub constrained: ConstraintOrder,
     /// Long-range attachments: `(point, anchor in S, rest distance)`.
     pub tethers: Vec<(u32, u32, f32)>,
-}
-
-/// The springs the deformation constraint acts on, ordered breadth-first from S (the end
-/// nearer S first), so one pass carries a correction outward from the pole instead of
-/// needing a pass per spring of distance.
-#[derive(Debug, Clone, Default)]
-pub struct ConstraintOrder {
-    /// The end nearer S.
-    pub a: Vec<u32>,
-    /// The end farther from S.
-    pub b: Vec<u32>,
-    /// Rest length, m.
-    pub rest: Vec<f32>,
 }
 
 impl ClothGrid {
@@ -213,7 +198,6 @@ impl ClothGrid {
             Attachment::Edge => (0..ny).map(|j| idx(0, j) as u32).collect(),
         };
 
-        let constrained = constraint_order(nx, ny, &springs, &attached);
         let is_attached = |p: usize| attached.contains(&(p as u32));
         let mut tethers = Vec::new();
         for p in (0..nx * ny).filter(|&p| !is_attached(p)) {
@@ -228,7 +212,6 @@ impl ClothGrid {
         }
         ClothGrid {
             tethers,
-            constrained,
             nx,
             ny,
             cell,
@@ -259,38 +242,4 @@ pub fn stiffness_by_kind(params: &Params) -> [f32; 3] {
         params.k * params.shear_fraction,
         params.k * params.bend_fraction,
     ]
-}
-
-/// Order structural and shear springs by their distance (in grid steps, diagonals counting
-/// one) from the nearest attached point, each oriented with its nearer end first.
-fn constraint_order(nx: usize, ny: usize, springs: &Springs, attached: &[u32]) -> ConstraintOrder {
-    let distance = |p: u32| -> usize {
-        let (i, j) = ((p as usize % nx) as isize, (p as usize / nx) as isize);
-        attached
-            .iter()
-            .map(|&s| {
-                let (si, sj) = ((s as usize % nx) as isize, (s as usize / nx) as isize);
-                (i - si).unsigned_abs().max((j - sj).unsigned_abs())
-            })
-            .min()
-            .unwrap_or(0)
-    };
-    let _ = ny;
-    let mut order: Vec<(usize, u32, u32, f32)> = (0..springs.constrained_len())
-        .map(|s| {
-            let (a, b) = (springs.a[s], springs.b[s]);
-            let (da, db) = (distance(a), distance(b));
-            if da <= db {
-                (da, a, b, springs.rest[s])
-            } else {
-                (db, b, a, springs.rest[s])
-            }
-        })
-        .collect();
-    order.sort_by_key(|&(d, a, b, _)| (d, a, b));
-    ConstraintOrder {
-        a: order.iter().map(|o| o.1).collect(),
-        b: order.iter().map(|o| o.2).collect(),
-        rest: order.iter().map(|o| o.3).collect(),
-    }
 }

@@ -20,8 +20,8 @@ pub struct ConstraintReport {
 /// Run the constraint pass over structural and shear springs, at most `max_iterations` times.
 ///
 /// Held points (`held[i]`) never move: a spring with one held end moves only its free end,
-/// and one with two held ends is left alone. Springs are visited breadth-first from S
-/// ([`crate::sim::cloth::ConstraintOrder`]), a fixed order, so the result is deterministic.
+/// and one with two held ends is left alone. Springs are visited in their fixed storage order
+/// (structural rows, then columns, then shear), so the result is deterministic.
 pub fn strain_limit(
     grid: &ClothGrid,
     positions: &mut [Vec3],
@@ -29,8 +29,8 @@ pub fn strain_limit(
     tau_c: f32,
     max_iterations: u32,
 ) -> ConstraintReport {
-    let s = &grid.constrained;
-    let m = s.a.len();
+    let s = &grid.springs;
+    let m = s.constrained_len();
     let stretch = 1.0 + tau_c;
     let trigger = stretch * (1.0 + STRAIN_TOLERANCE);
     let (a_idx, b_idx, rest) = (&s.a[..m], &s.b[..m], &s.rest[..m]);

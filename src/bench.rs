@@ -91,19 +91,19 @@ pub struct Report {
     pub rows: Vec<Row>,
 }
 
-/// The base parameters of the benchmark: drape's default flag without wind, and tethers off
-/// so the methods are exactly the paper's.
-pub fn base_params() -> Params {
+/// The base parameters of the benchmark: drape's default flag without wind. Tethers are off
+/// unless asked for, so that the methods are exactly the paper's.
+pub fn base_params(tethers: bool) -> Params {
     Params {
-        tethers: false,
+        tethers,
         wind_speed: 0.0,
         ..Params::default()
     }
 }
 
 /// The scenario of `figure` with `frames` measured frames per row.
-pub fn scenario(figure: Figure, frames: usize) -> Scenario {
-    let p = base_params();
+pub fn scenario(figure: Figure, frames: usize, tethers: bool) -> Scenario {
+    let p = base_params(tethers);
     Scenario {
         figure,
         cloth_size_m: [p.width, p.height()],
@@ -133,8 +133,8 @@ pub fn force_input(force: f32, frame: usize) -> FrameInput {
 }
 
 /// A simulation of `method` at mesh `n × n`, warmed up and ready for the force.
-pub fn prepared(method: Method, n: usize) -> Simulation {
-    let mut p = base_params();
+pub fn prepared(method: Method, n: usize, tethers: bool) -> Simulation {
+    let mut p = base_params(tethers);
     p.nx = n;
     p.ny = n;
     p.apply_method(method);
@@ -146,8 +146,8 @@ pub fn prepared(method: Method, n: usize) -> Simulation {
 }
 
 /// Run one row: `frames` frames of `method` under `force` on an `n × n` cloth.
-pub fn run_row(method: Method, force: f32, n: usize, frames: usize) -> Row {
-    let mut sim = prepared(method, n);
+pub fn run_row(method: Method, force: f32, n: usize, frames: usize, tethers: bool) -> Row {
+    let mut sim = prepared(method, n, tethers);
     let mut solver_time = 0.0f64;
     let (mut iterations, mut iterations_max) = (0u64, 0u32);
     let (mut max_strain, mut superelastic, mut zigzag) = (f32::NEG_INFINITY, 0.0f64, 0.0f64);
@@ -179,7 +179,7 @@ pub fn run_row(method: Method, force: f32, n: usize, frames: usize) -> Row {
 }
 
 /// Run a whole figure for the paper's two methods (and the explicit baseline in 4a).
-pub fn run(figure: Figure, frames: usize, mut progress: impl FnMut(&Row)) -> Report {
+pub fn run(figure: Figure, frames: usize, tethers: bool, mut progress: impl FnMut(&Row)) -> Report {
     let methods: &[Method] = match figure {
         Figure::Fig4a => &[Method::Paper, Method::Provot, Method::Explicit],
         Figure::Fig4b => &[Method::Paper, Method::Provot],
@@ -193,13 +193,13 @@ pub fn run(figure: Figure, frames: usize, mut progress: impl FnMut(&Row)) -> Rep
             } else {
                 frames
             };
-            let row = run_row(method, force, n, frames);
+            let row = run_row(method, force, n, frames, tethers);
             progress(&row);
             rows.push(row);
         }
     }
     Report {
-        scenario: scenario(figure, frames),
+        scenario: scenario(figure, frames, tethers),
         rows,
     }
 }

@@ -105,6 +105,9 @@ struct BenchArgs {
     /// Also draw the figure (frames/s per method) into this PNG file.
     #[arg(long, value_name = "FILE.png")]
     plot: Option<PathBuf>,
+    /// Turn tethers on for every method (the viewer's setting; off is the paper's methods).
+    #[arg(long)]
+    tethers: bool,
 }
 
 fn run_bench(args: &BenchArgs) -> Result<()> {
@@ -115,7 +118,7 @@ fn run_bench(args: &BenchArgs) -> Result<()> {
     };
     let frames = args.frames as usize;
     if !args.json {
-        let s = bench::scenario(figure, frames);
+        let s = bench::scenario(figure, frames, args.tethers);
         println!(
             "scenario: {:?}, cloth {:.2} m x {:.2} m, mass {} kg, h = {:.4} s, {} warm-up + {} frames \
              (a quarter of that at 128^2 and up)\nforce: {}\n",
@@ -123,7 +126,7 @@ fn run_bench(args: &BenchArgs) -> Result<()> {
             s.warmup_frames, s.frames, s.force
         );
     }
-    let report = bench::run(figure, frames, |row| {
+    let report = bench::run(figure, frames, args.tethers, |row| {
         if !args.json {
             eprint!(
                 "\r{} force {} mesh {}x{} done   ",

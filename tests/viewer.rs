@@ -326,11 +326,21 @@ fn slider_extremes_never_crash_or_go_non_finite() {
         v.apply_params().unwrap_or_else(|e| panic!("{name}: {e}"));
         let start = pole_on_screen(&v, 1.0);
         press(&mut v, start, false);
-        v.handle(InputEvent::Move { pos: start + Vec2::new(60.0, -30.0) });
+        v.handle(InputEvent::Move {
+            pos: start + Vec2::new(60.0, -30.0),
+        });
         run_frames(&mut v, 3);
-        v.handle(InputEvent::Release { button: Button::Left });
-        assert!(v.sim.positions().iter().all(|x| x.is_finite()), "{name}: positions finite");
+        v.handle(InputEvent::Release {
+            button: Button::Left,
+        });
+        assert!(
+            v.sim.positions().iter().all(|x| x.is_finite()),
+            "{name}: positions finite"
+        );
         let m = v.sim.metrics();
-        assert!(m.max_strain.is_finite() && m.total_energy().is_finite(), "{name}: metrics finite");
+        assert!(
+            m.max_strain.is_finite() && m.total_energy().is_finite(),
+            "{name}: metrics finite"
+        );
     }
 }

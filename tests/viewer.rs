@@ -307,7 +307,8 @@ fn settings_round_trip_and_a_corrupt_file_is_kept_as_bak_with_defaults_used() {
 #[test]
 fn slider_extremes_never_crash_or_go_non_finite() {
     let mut v = viewer();
-    let extremes: [(&str, fn(&mut Params)); 6] = [
+    type Extreme = (&'static str, fn(&mut Params));
+    let extremes: [Extreme; 6] = [
         ("largest k", |p| p.k = 1.0e6),
         ("mu = 0", |p| p.mu = 0.0),
         ("alpha = 0", |p| p.alpha = 0.0),

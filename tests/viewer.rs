@@ -92,6 +92,24 @@ fn force_mode_drag_pushes_the_pole_with_a_force() {
     assert_eq!(shown, f);
     run_frames(&mut v, 5);
     assert!(v.sim.pole().offset.y > 0.0, "the force moved the pole up");
+    // Held, the damped push brings the grabbed point under the cursor instead of flinging
+    // the pole away.
+    run_frames(&mut v, 150);
+    let (from, to, _) = v.force_arrow().unwrap();
+    let gap = from.distance(to);
+    run_frames(&mut v, 60);
+    let (from, to, _) = v.force_arrow().unwrap();
+    let later = from.distance(to);
+    // A small steady gap remains where the spring balances the cloth hanging from S.
+    assert!(
+        gap < 40.0 && later < 40.0 && (later - gap).abs() < 3.0,
+        "settled near the cursor: {gap} then {later} px"
+    );
+    assert!(
+        v.sim.pole().offset.length() < 1.0,
+        "the pole stayed in view: {}",
+        v.sim.pole().offset
+    );
 }
 
 #[test]

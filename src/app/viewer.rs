@@ -189,7 +189,8 @@ pub struct Viewer {
     drag: Drag,
     cursor: Vec2,
     pole_target: Vec3,
-    force: Option<Vec3>,
+    /// In force mode: the point on the drag plane under the cursor.
+    force_target: Option<Vec3>,
     grab: Option<Grab>,
     step_once: bool,
     accumulator: f64,
@@ -217,7 +218,7 @@ impl Viewer {
             drag: Drag::None,
             cursor: Vec2::ZERO,
             pole_target: Vec3::ZERO,
-            force: None,
+            force_target: None,
             grab: None,
             step_once: false,
             accumulator: 0.0,
@@ -263,7 +264,7 @@ impl Viewer {
         self.sim.reset();
         self.drag = Drag::None;
         self.grab = None;
-        self.force = None;
+        self.force_target = None;
         self.pole_target = Vec3::ZERO;
         if let Some(p) = &self.player {
             self.player = Some(Player::new(p.scenario().clone()));
@@ -282,7 +283,7 @@ impl Viewer {
 
     /// The user's input for the next solver step.
     pub fn frame_input(&self) -> FrameInput {
-        let pole = match (self.drag, self.force) {
+        let pole = match (self.drag, self.pole_force()) {
             (Drag::Pole { .. }, Some(f)) => PoleDrive::Force(f),
             (Drag::Pole { .. }, None) => PoleDrive::Follow(self.pole_target),
             _ => PoleDrive::Hold,
@@ -293,9 +294,22 @@ impl Viewer {
         }
     }
 
+    /// The force-mode push on the pole now: `gain` N per metre from the grabbed point to the
+    /// cursor, critically damped against the pole's velocity (for the cloth's mass, which
+    /// carries the push once distribution shares it), so the pole settles under the cursor
+    /// instead of swinging past it.
+    pub fn pole_force(&self) -> Option<Vec3> {
+        let (Drag::Pole { grab_offset, .. }, Some(target)) = (self.drag, self.force_target) else {
+            return None;
+        };
+        let pole = self.sim.pole();
+        let damping = 2.0 * (self.force_gain * self.sim.params().mass).sqrt();
+        Some((target - (pole.offset + grab_offset)) * self.force_gain - pole.velocity * damping)
+    }
+
     /// The force arrow to draw in force mode: from (screen), to (screen), force in N.
     pub fn force_arrow(&self) -> Option<(Vec2, Vec2, Vec3)> {
-        let (Drag::Pole { grab_offset, .. }, Some(f)) = (self.drag, self.force) else {
+        let (Drag::Pole { grab_offset, .. }, Some(f)) = (self.drag, self.pole_force()) else {
             return None;
         };
         let from = self
@@ -394,7 +408,7 @@ impl Viewer {
             anchor: hit,
         };
         self.pole_target = offset;
-        self.force = (self.drag_mode == DragMode::Force).then_some(Vec3::ZERO);
+        self.force_target = (self.drag_mode == DragMode::Force).then_some(hit);
     }
 
     fn drag_to(&mut self, pos: Vec2, delta: Vec2) {
@@ -408,10 +422,7 @@ impl Viewer {
                 if let Some(hit) = Self::plane_hit(&ray, anchor, normal) {
                     match self.drag_mode {
                         DragMode::Follow => self.pole_target = hit - grab_offset,
-                        DragMode::Force => {
-                            let held = self.sim.pole().offset + grab_offset;
-                            self.force = Some((hit - held) * self.force_gain);
-                        }
+                        DragMode::Force => self.force_target = Some(hit),
                     }
                 }
             }
@@ -461,7 +472,7 @@ impl Viewer {
                 }
                 self.drag = Drag::None;
                 self.grab = None;
-                self.force = None;
+                self.force_target = None;
             }
             InputEvent::Wheel { lines, over_panel } => {
                 if !over_panel {

@@ -210,3 +210,27 @@ fn snapshot_of_the_whole_window_layout() {
     let image = drape::ui::offscreen::render_with_panel(&mut h, &mut viewer, &mut panel).unwrap();
     check_snapshot("window_ui", &image);
 }
+
+#[test]
+fn the_readme_scenario_example_parses_and_plays() {
+    let readme =
+        std::fs::read_to_string(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("README.md"))
+            .unwrap();
+    let start = readme
+        .find("```ron\n")
+        .expect("the README has a RON example")
+        + 7;
+    let end = start + readme[start..].find("```").unwrap();
+    let scenario =
+        Scenario::parse(&readme[start..end], "README.md").unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(scenario.events.len(), 5);
+    let mut params = Params::default();
+    scenario.apply_initial(&mut params).unwrap();
+    let mut sim = Simulation::new(params).unwrap();
+    let mut player = Player::new(scenario);
+    for _ in 0..100 {
+        player.step(&mut sim).unwrap();
+    }
+    assert_eq!(sim.params().alpha, 0.5, "the Set event at frame 90 applied");
+    assert!(sim.positions().iter().all(|x| x.is_finite()));
+}

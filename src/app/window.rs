@@ -137,9 +137,15 @@ impl App {
                 .first()
                 .copied()
                 .unwrap_or(wgpu::CompositeAlphaMode::Auto),
-            // egui blends in gamma space, so it draws through a non-sRGB view of the frame.
-            view_formats: vec![format.remove_srgb_suffix()],
+            // egui blends in gamma space, so it draws through a non-sRGB view of the frame
+            // where the adapter allows one.
+            view_formats: if gpu.supports_view_formats() {
+                vec![format.remove_srgb_suffix()]
+            } else {
+                vec![]
+            },
         };
+        let ui_format = config.view_formats.first().copied().unwrap_or(format);
         surface.configure(&gpu.device, &config);
         let samples = gpu.sample_count(format);
         let renderer = Renderer::new(&gpu, format, samples, &default_flag());
@@ -154,7 +160,7 @@ impl App {
         );
         let egui_renderer = egui_wgpu::Renderer::new(
             &gpu.device,
-            format.remove_srgb_suffix(),
+            ui_format,
             egui_wgpu::RendererOptions::default(),
         );
         Ok(Gfx {
@@ -286,7 +292,13 @@ impl App {
         };
         let view = frame.texture.create_view(&Default::default());
         let ui_view = frame.texture.create_view(&wgpu::TextureViewDescriptor {
-            format: Some(g.config.format.remove_srgb_suffix()),
+            format: Some(
+                g.config
+                    .view_formats
+                    .first()
+                    .copied()
+                    .unwrap_or(g.config.format),
+            ),
             ..Default::default()
         });
         let mut encoder = g.gpu.device.create_command_encoder(&Default::default());

@@ -104,6 +104,9 @@ impl Gpu {
                 adapter: adapter.get_info().name,
                 message: e.to_string(),
             })?;
+        // A wgpu validation error is a bug or an unsupported adapter: log it rather than
+        // panic, so the window stays up and the error can be reported.
+        device.on_uncaptured_error(std::sync::Arc::new(|e| log::error!("GPU error: {e}")));
         Ok(Gpu {
             instance,
             adapter,
@@ -118,6 +121,15 @@ impl Gpu {
             wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
         let adapter = pollster::block_on(choose_adapter(&instance, None))?;
         pollster::block_on(Gpu::from_adapter(instance, adapter))
+    }
+
+    /// Whether textures can have views of another format (an sRGB texture seen as linear,
+    /// for egui). GL adapters often cannot.
+    pub fn supports_view_formats(&self) -> bool {
+        self.adapter
+            .get_downlevel_capabilities()
+            .flags
+            .contains(wgpu::DownlevelFlags::VIEW_FORMATS)
     }
 
     /// The adapter's name and kind, for logs and the UI.

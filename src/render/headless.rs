@@ -57,17 +57,18 @@ impl Headless {
         options: &FrameOptions,
     ) -> Result<image::RgbaImage, RenderError> {
         let width = self.size().0;
-        self.render_with(sim, options, width, |_, _, _| {})
+        self.render_with(sim, options, width, |_, _, _, _| {})
     }
 
     /// Draw the scene into the left `scene_width` pixels, then let `overlay` record more into
-    /// the same encoder on a linear view of the whole image (the UI panel), and read it back.
+    /// the same encoder on a view of the whole image (linear where the adapter allows; its
+    /// format is passed along), for the UI panel, and read it back.
     pub fn render_with(
         &mut self,
         sim: &Simulation,
         options: &FrameOptions,
         scene_width: u32,
-        overlay: impl FnOnce(&Gpu, &mut wgpu::CommandEncoder, &wgpu::TextureView),
+        overlay: impl FnOnce(&Gpu, &mut wgpu::CommandEncoder, &wgpu::TextureView, wgpu::TextureFormat),
     ) -> Result<image::RgbaImage, RenderError> {
         let (w, h) = self.size();
         let scene_width = scene_width.clamp(1, w);
@@ -78,7 +79,8 @@ impl Headless {
         let viewport = (scene_width < w).then_some([0.0, 0.0, scene_width as f32, h as f32]);
         self.renderer
             .render_viewport(&mut encoder, color, resolve, depth, viewport);
-        overlay(&self.gpu, &mut encoder, &self.target.linear_view());
+        let (ui_view, ui_format) = self.target.ui_view();
+        overlay(&self.gpu, &mut encoder, &ui_view, ui_format);
         self.target.copy_out(&mut encoder);
         self.gpu.queue.submit([encoder.finish()]);
         let mut image = self.target.read(&self.gpu)?;

@@ -18,6 +18,7 @@ pub struct OffscreenTarget {
     msaa_view: Option<wgpu::TextureView>,
     depth_view: wgpu::TextureView,
     readback: Readback,
+    linear_view: bool,
 }
 
 /// A buffer that a colour texture is copied into and read back from, row padding handled.
@@ -144,6 +145,8 @@ impl OffscreenTarget {
     /// A target of `width × height` pixels with `samples` samples per pixel.
     pub fn new(gpu: &Gpu, width: u32, height: u32, samples: u32) -> OffscreenTarget {
         let (width, height) = (width.max(1), height.max(1));
+        let linear_view = gpu.supports_view_formats();
+        let linear_formats = [OFFSCREEN_FORMAT.remove_srgb_suffix()];
         let resolved = gpu.device.create_texture(&wgpu::TextureDescriptor {
             label: Some("offscreen colour"),
             size: wgpu::Extent3d {
@@ -157,7 +160,7 @@ impl OffscreenTarget {
             format: OFFSCREEN_FORMAT,
             usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
             // A linear view too, for UI drawn in gamma space (egui) over the scene.
-            view_formats: &[OFFSCREEN_FORMAT.remove_srgb_suffix()],
+            view_formats: if linear_view { &linear_formats } else { &[] },
         });
         let msaa_view = (samples > 1).then(|| {
             texture(
@@ -189,6 +192,7 @@ impl OffscreenTarget {
             msaa_view,
             depth_view,
             readback: Readback::new(gpu, width, height),
+            linear_view,
         }
     }
 
@@ -206,12 +210,19 @@ impl OffscreenTarget {
         }
     }
 
-    /// A linear (non-sRGB) view of the final colour, for UI drawn over the scene.
-    pub fn linear_view(&self) -> wgpu::TextureView {
-        self.resolved.create_view(&wgpu::TextureViewDescriptor {
-            format: Some(OFFSCREEN_FORMAT.remove_srgb_suffix()),
+    /// A view of the final colour for UI drawn over the scene, and its format: linear
+    /// (non-sRGB), as egui expects, where the adapter allows such a view; else the sRGB one.
+    pub fn ui_view(&self) -> (wgpu::TextureView, wgpu::TextureFormat) {
+        let format = if self.linear_view {
+            OFFSCREEN_FORMAT.remove_srgb_suffix()
+        } else {
+            OFFSCREEN_FORMAT
+        };
+        let view = self.resolved.create_view(&wgpu::TextureViewDescriptor {
+            format: Some(format),
             ..Default::default()
-        })
+        });
+        (view, format)
     }
 
     /// Record a copy of the colour into the readback buffer.

@@ -4,7 +4,6 @@
 use super::{install_fonts, overlay, side_panel, PanelState};
 use crate::app::viewer::Viewer;
 use crate::render::headless::Headless;
-use crate::render::offscreen::OFFSCREEN_FORMAT;
 use crate::render::RenderError;
 
 /// Render `viewer`'s scene with the panel over it, as the window would show it.
@@ -39,12 +38,9 @@ pub fn render_with_panel(
     let scene_width = viewer.viewport.x.max(1.0) as u32;
     let options = viewer.frame_options();
     let sim = &viewer.sim;
-    headless.render_with(sim, &options, scene_width, |gpu, encoder, view| {
-        let mut renderer = egui_wgpu::Renderer::new(
-            &gpu.device,
-            OFFSCREEN_FORMAT.remove_srgb_suffix(),
-            egui_wgpu::RendererOptions::default(),
-        );
+    headless.render_with(sim, &options, scene_width, |gpu, encoder, view, format| {
+        let mut renderer =
+            egui_wgpu::Renderer::new(&gpu.device, format, egui_wgpu::RendererOptions::default());
         for (id, deltas) in &textures.set {
             for delta in deltas {
                 renderer.update_texture(&gpu.device, &gpu.queue, *id, delta);

@@ -60,15 +60,7 @@ pub fn load(path: &Path) -> (Settings, Option<String>) {
         Err(_) => return (Settings::default(), None),
     };
     let parsed = ron::from_str::<Settings>(&text)
-        .map_err(|e| {
-            format!(
-                "{}:{}:{}: {}",
-                path.display(),
-                e.span.start.line,
-                e.span.start.col,
-                e.code
-            )
-        })
+        .map_err(|e| ron_error(path, &e))
         .and_then(|s| {
             s.params
                 .validate()
@@ -102,4 +94,15 @@ pub fn save(settings: &Settings, path: &Path) -> Result<(), String> {
     let text = ron::ser::to_string_pretty(settings, ron::ser::PrettyConfig::default())
         .map_err(|e| e.to_string())?;
     std::fs::write(path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))
+}
+
+/// A RON parse error as `file:line:column: what was expected`, one line.
+pub fn ron_error(path: &Path, e: &ron::error::SpannedError) -> String {
+    format!(
+        "{}:{}:{}: {}",
+        path.display(),
+        e.span.start.line,
+        e.span.start.col,
+        e.code
+    )
 }

@@ -324,27 +324,7 @@ impl App {
             &jobs,
             &screen,
         );
-        {
-            let mut pass = encoder
-                .begin_render_pass(&wgpu::RenderPassDescriptor {
-                    label: Some("egui"),
-                    color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                        view: &ui_view,
-                        depth_slice: None,
-                        resolve_target: None,
-                        ops: wgpu::Operations {
-                            load: wgpu::LoadOp::Load,
-                            store: wgpu::StoreOp::Store,
-                        },
-                    })],
-                    depth_stencil_attachment: None,
-                    timestamp_writes: None,
-                    occlusion_query_set: None,
-                    multiview_mask: None,
-                })
-                .forget_lifetime();
-            g.egui_renderer.render(&mut pass, &jobs, &screen);
-        }
+        crate::ui::draw_egui(&g.egui_renderer, &mut encoder, &ui_view, &jobs, &screen);
         let shot = std::mem::take(&mut self.screenshot);
         let readback =
             (shot && g.config.usage.contains(wgpu::TextureUsages::COPY_SRC)).then(|| {

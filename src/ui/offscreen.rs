@@ -52,24 +52,6 @@ pub fn render_with_panel(
         };
         let extra = renderer.update_buffers(&gpu.device, &gpu.queue, encoder, &jobs, &screen);
         gpu.queue.submit(extra);
-        let mut pass = encoder
-            .begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("ui"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Load,
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
-                depth_stencil_attachment: None,
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            })
-            .forget_lifetime();
-        renderer.render(&mut pass, &jobs, &screen);
+        super::draw_egui(&renderer, encoder, view, &jobs, &screen);
     })
 }

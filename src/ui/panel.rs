@@ -426,37 +426,33 @@ fn stats(ui: &mut Ui, viewer: &Viewer) {
     ));
     let frame_ms: Vec<f32> = s.frame_ms.iter().copied().collect();
     let strain: Vec<f32> = s.max_strain.iter().copied().collect();
-    egui_plot::Plot::new("frame-time")
+    history_plot(ui, "frame ms", &frame_ms, None);
+    history_plot(
+        ui,
+        "max strain",
+        &strain,
+        Some(f64::from(viewer.sim.params().tau_c)),
+    );
+}
+
+/// A small scrolling plot of `values` (oldest first), with an optional reference line.
+fn history_plot(ui: &mut Ui, label: &str, values: &[f32], reference: Option<f64>) {
+    egui_plot::Plot::new(label)
         .height(70.0)
         .allow_drag(false)
         .allow_zoom(false)
         .allow_scroll(false)
         .include_y(0.0)
         .show_axes([false, true])
-        .y_axis_label("frame ms")
+        .y_axis_label(label)
         .show(ui, |plot| {
             plot.line(egui_plot::Line::new(
-                "frame ms",
-                egui_plot::PlotPoints::from_ys_f32(&frame_ms),
-            ))
-        });
-    egui_plot::Plot::new("max-strain")
-        .height(70.0)
-        .allow_drag(false)
-        .allow_zoom(false)
-        .allow_scroll(false)
-        .include_y(0.0)
-        .show_axes([false, true])
-        .y_axis_label("max strain")
-        .show(ui, |plot| {
-            plot.line(egui_plot::Line::new(
-                "max strain",
-                egui_plot::PlotPoints::from_ys_f32(&strain),
+                label,
+                egui_plot::PlotPoints::from_ys_f32(values),
             ));
-            plot.hline(egui_plot::HLine::new(
-                "τc",
-                f64::from(viewer.sim.params().tau_c),
-            ));
+            if let Some(y) = reference {
+                plot.hline(egui_plot::HLine::new("τc", y));
+            }
         });
 }
 
@@ -471,15 +467,8 @@ pub fn save_preset(params: &Params, path: &std::path::Path) -> Result<(), String
 pub fn load_preset(path: &std::path::Path) -> Result<Params, String> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| format!("cannot load preset {}: {e}", path.display()))?;
-    let params: Params = ron::from_str(&text).map_err(|e| {
-        format!(
-            "{}:{}:{}: {}",
-            path.display(),
-            e.span.start.line,
-            e.span.start.col,
-            e.code
-        )
-    })?;
+    let params: Params =
+        ron::from_str(&text).map_err(|e| crate::app::settings::ron_error(path, &e))?;
     params
         .validate()
         .map_err(|e| format!("{}: {e}", path.display()))?;

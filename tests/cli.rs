@@ -1,0 +1,162 @@
+//! The `drape` command line: exit codes, one-line errors, JSON output, and written files.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn drape(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_drape"))
+        .args(args)
+        .env("RUST_LOG", "off")
+        .output()
+        .expect("drape runs")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr)
+        .lines()
+        .filter(|l| !l.contains("XDG_RUNTIME_DIR"))
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+fn temp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("drape-cli-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+#[test]
+fn usage_errors_exit_2_with_one_line() {
+    for args in [
+        &["frobnicate"][..],
+        &["bench", "fig9"],
+        &["bench", "fig4a", "--frames", "0"],
+        &["bench", "fig4a", "--frames", "abc"],
+        &["render", "--out", "x.png", "--width", "3"],
+        &["render", "--out", "x.png", "--set", "stiffness=2"],
+        &["render", "--out", "x.png", "--set", "alpha=2"],
+        &["render", "--out", "x.png", "--set", "alpha"],
+        &["render"],
+    ] {
+        let o = drape(args);
+        assert_eq!(
+            o.status.code(),
+            Some(2),
+            "{args:?} exits 2; stderr: {}",
+            stderr(&o)
+        );
+        let err = stderr(&o);
+        assert!(err.starts_with("error:"), "{args:?}: {err}");
+    }
+    let err = stderr(&drape(&["render", "--out", "x.png", "--set", "alpha=2"]));
+    assert_eq!(err.lines().count(), 1, "one line: {err}");
+    assert!(
+        err.contains("alpha = 2") && err.contains("0 ..= 1"),
+        "{err}"
+    );
+    let err = stderr(&drape(&[
+        "render",
+        "--out",
+        "x.png",
+        "--set",
+        "stiffness=2",
+    ]));
+    assert!(
+        err.contains("valid names") && err.contains("tau_c"),
+        "{err}"
+    );
+}
+
+#[test]
+fn bench_json_is_exactly_one_object_with_the_rows_fields() {
+    let o = drape(&["bench", "fig4a", "--frames", "2", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8(o.stdout).unwrap();
+    assert_eq!(out.trim().lines().count(), 1, "one line of JSON");
+    let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 8 * 3, "8 forces x 3 methods");
+    for key in [
+        "method",
+        "force",
+        "nx",
+        "ny",
+        "frames_per_sec",
+        "iterations_mean",
+        "iterations_max",
+        "max_strain",
+        "superelastic_fraction",
+        "zigzag",
+    ] {
+        assert!(rows[0].get(key).is_some(), "row has {key}");
+    }
+    assert!(v["scenario"]["cloth_size_m"].is_array() && v["scenario"]["mass_kg"].is_number());
+    assert!(rows
+        .iter()
+        .all(|r| r["frames_per_sec"].as_f64().unwrap() > 0.0));
+}
+
+#[test]
+fn render_writes_png_frames_and_reports_bad_files() {
+    let dir = temp("render");
+    let out = dir.join("x.png");
+    let frames = dir.join("frames");
+    let o = drape(&[
+        "render",
+        "--out",
+        out.to_str().unwrap(),
+        "--frames",
+        "3",
+        "--width",
+        "64",
+        "--height",
+        "48",
+        "--frames-dir",
+        frames.to_str().unwrap(),
+        "--view",
+        "wireframe",
+        "--set",
+        "nx=12",
+        "--set",
+        "ny=9",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let image = image::open(&out).unwrap();
+    assert_eq!((image.width(), image.height()), (64, 48));
+    for f in 1..=3 {
+        assert!(
+            frames.join(format!("frame_{f:04}.png")).exists(),
+            "frame {f} written"
+        );
+    }
+    assert!(!frames.join("frame_0004.png").exists());
+
+    let o = drape(&["render", "--out", "/nonexistent-dir/x.png"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("cannot write the image /nonexistent-dir/x.png"),
+        "{}",
+        stderr(&o)
+    );
+
+    let bad = dir.join("bad.ron");
+    std::fs::write(
+        &bad,
+        "Scenario(\n  frames: 10,\n  events: [Event(start: 1, end: 3, action: Wobble)],\n)\n",
+    )
+    .unwrap();
+    let o = drape(&[
+        "render",
+        "--out",
+        out.to_str().unwrap(),
+        "--scenario",
+        bad.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = stderr(&o);
+    assert!(
+        err.contains("bad.ron:3:") && err.contains("Wobble") && err.contains("expected one of"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -223,16 +223,6 @@ impl ClothGrid {
             spring_counts,
         }
     }
-
-    /// Per point, the sum of the stiffnesses of its springs (Σ_j k_ij in eq. 4).
-    pub fn stiffness_sums(&self, stiffness: [f32; 3]) -> Vec<f32> {
-        self.spring_counts
-            .iter()
-            .map(|c| {
-                c[0] as f32 * stiffness[0] + c[1] as f32 * stiffness[1] + c[2] as f32 * stiffness[2]
-            })
-            .collect()
-    }
 }
 
 /// Per-kind stiffness `[structural, shear, bend]` from the parameters.

@@ -2,7 +2,7 @@
 //! of the panel.
 
 use drape::app::viewer::Viewer;
-use drape::sim::{Method, Params};
+use drape::sim::Params;
 use drape::ui::{panel_contents, PanelState};
 use egui_kittest::kittest::Queryable;
 use egui_kittest::Harness;
@@ -71,7 +71,6 @@ fn switches_and_method_change_the_stages() {
     h.get_by_label("Pause").click();
     h.run();
     assert!(h.state().0.paused);
-    let _ = Method::Paper;
 }
 
 #[test]

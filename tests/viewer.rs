@@ -363,3 +363,17 @@ fn slider_extremes_never_crash_or_go_non_finite() {
         );
     }
 }
+
+#[test]
+fn a_played_scenarios_parameter_changes_reach_the_panel() {
+    let scenario = drape::scenario::Scenario::parse(
+        r#"Scenario(frames: 10, events: [Event(start: 2, action: Set("alpha", "0.4"))])"#,
+        "inline",
+    )
+    .unwrap();
+    let mut v = viewer();
+    v.play(scenario).unwrap();
+    run_frames(&mut v, 3);
+    assert_eq!(v.sim.params().alpha, 0.4);
+    assert_eq!(v.params.alpha, 0.4, "the panel shows what the scenario set");
+}

@@ -368,18 +368,12 @@ impl Viewer {
         match (cloth_hit, pole_hit) {
             (Some((t, tri, u, v)), pole) if pole.is_none_or(|(_, d)| t < d) => {
                 let tri = self.sim.grid().triangles[tri];
-                // The triangle's corner nearest the hit (largest barycentric weight).
-                let corner = if u > 0.5 {
-                    1
-                } else if v > 0.5 {
-                    2
-                } else if 1.0 - u - v > u.max(v) {
-                    0
-                } else if u > v {
-                    1
-                } else {
-                    2
-                };
+                // The triangle's corner nearest the hit: the largest barycentric weight.
+                let weights = [1.0 - u - v, u, v];
+                let corner = (0..3).fold(
+                    0,
+                    |best, i| if weights[i] > weights[best] { i } else { best },
+                );
                 let point = tri[corner];
                 if self.sim.grid().attached.contains(&point) {
                     return self.start_pole_drag(ray.at(t), forward);
@@ -509,7 +503,11 @@ impl Viewer {
         let report = match &mut self.player {
             Some(p) if p.frame() <= p.scenario().frames && self.drag == Drag::None => {
                 match p.step(&mut self.sim) {
-                    Ok(r) => r,
+                    Ok(r) => {
+                        // A scenario's Set events change parameters behind the panel.
+                        self.params.clone_from(self.sim.params());
+                        r
+                    }
                     Err(e) => {
                         self.message = Some(format!("scenario stopped: {e}"));
                         self.player = None;
@@ -522,7 +520,6 @@ impl Viewer {
                 self.sim.step(&input)
             }
         };
-        self.params = self.sim.params().clone();
         self.stats.report = report;
         report
     }

@@ -510,8 +510,8 @@ pub fn run(options: ViewerOptions) -> Result<(), AppError> {
     if let Some(w) = &warning {
         log::warn!("{w}");
     }
-    let mut viewer = Viewer::new(settings.params.clone())
-        .unwrap_or_else(|_| Viewer::new(Default::default()).expect("default parameters are valid"));
+    let mut viewer =
+        Viewer::new(settings.params.clone()).expect("settings::load validates the parameters");
     viewer.camera = settings.camera;
     viewer.view = settings.view;
     viewer.wireframe = settings.wireframe;

@@ -207,9 +207,8 @@ pub fn panel_contents(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) 
     if rx.changed() || ry.changed() {
         state.pending_mesh = Some((nx, ny));
     }
-    let released = (rx.drag_stopped() || ry.drag_stopped() || !(rx.dragged() || ry.dragged()))
-        && state.pending_mesh.is_some();
-    if released {
+    // Rebuild once the slider is let go (or was set without a drag), not on every tick.
+    if rx.drag_stopped() || ry.drag_stopped() || !(rx.dragged() || ry.dragged()) {
         if let Some((nx, ny)) = state.pending_mesh.take() {
             p.nx = nx;
             p.ny = ny;

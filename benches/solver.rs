@@ -17,7 +17,7 @@ fn frame_bench(c: &mut Criterion, group: &str, points: &[(f32, usize)]) {
         for method in [Method::Paper, Method::Provot] {
             let id = BenchmarkId::new(method.name(), format!("force{force}_{n}x{n}"));
             g.bench_function(id, |b| {
-                let mut sim = prepared(method, n, false);
+                let mut sim = prepared(method, n, false, 1);
                 let mut frame = 0usize;
                 b.iter(|| {
                     let report = sim.step(&force_input(force, frame));

@@ -1,7 +1,7 @@
 //! The paper's Figure 4 as benchmark scenarios: frames per second and quality of each method
 //! as the force on the pole grows (4a) and as the mesh grows (4b).
 
-use crate::sim::{FrameInput, Method, Params, PoleDrive, Simulation};
+use crate::sim::{FrameInput, Method, Params, PoleDrive, Simulation, StageTimes};
 use glam::Vec3;
 use serde::Serialize;
 use std::time::Instant;
@@ -12,6 +12,8 @@ pub const FORCE_UNIT_N: f32 = 1.0e-3;
 pub const WARMUP_FRAMES: usize = 30;
 /// Frames after which the push on the pole reverses (a wave of 2·15 frames = 1 s at 30 fps).
 pub const HALF_PERIOD_FRAMES: usize = 15;
+/// Timed repeats of every row; the row reports their median.
+pub const REPEATS: usize = 3;
 
 /// Which figure to reproduce.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -68,7 +70,9 @@ pub struct Row {
     pub nx: usize,
     /// Grid points along the height.
     pub ny: usize,
-    /// Solver frames per second (the step alone, metrics excluded).
+    /// Solver threads.
+    pub threads: usize,
+    /// Solver frames per second (the step alone, metrics excluded; median of the repeats).
     pub frames_per_sec: f64,
     /// Mean constraint iterations per frame.
     pub iterations_mean: f64,
@@ -132,11 +136,13 @@ pub fn force_input(force: f32, frame: usize) -> FrameInput {
     }
 }
 
-/// A simulation of `method` at mesh `n × n`, warmed up and ready for the force.
-pub fn prepared(method: Method, n: usize, tethers: bool) -> Simulation {
+/// A simulation of `method` at mesh `n × n` on `threads` threads (0 = automatic), warmed up
+/// and ready for the force.
+pub fn prepared(method: Method, n: usize, tethers: bool, threads: u32) -> Simulation {
     let mut p = base_params(tethers);
     p.nx = n;
     p.ny = n;
+    p.threads = threads;
     p.apply_method(method);
     let mut sim = Simulation::new(p).expect("benchmark parameters are valid");
     for _ in 0..WARMUP_FRAMES {
@@ -145,10 +151,32 @@ pub fn prepared(method: Method, n: usize, tethers: bool) -> Simulation {
     sim
 }
 
-/// Run one row: `frames` frames of `method` under `force` on an `n × n` cloth.
-pub fn run_row(method: Method, force: f32, n: usize, frames: usize, tethers: bool) -> Row {
-    let mut sim = prepared(method, n, tethers);
+/// One timed run of a row's frames: the solver's seconds, the stage times summed, the
+/// constraint sweeps summed, and the quality numbers.
+struct Timed {
+    seconds: f64,
+    stages: StageTimes,
+    sweeps: u64,
+    row: Row,
+}
+
+fn median(mut values: Vec<f64>) -> f64 {
+    values.sort_by(f64::total_cmp);
+    values[values.len() / 2]
+}
+
+fn run_once(
+    method: Method,
+    force: f32,
+    n: usize,
+    frames: usize,
+    tethers: bool,
+    threads: u32,
+) -> Timed {
+    let mut sim = prepared(method, n, tethers, threads);
     let mut solver_time = 0.0f64;
+    let mut stages = StageTimes::default();
+    let mut sweeps = 0u64;
     let (mut iterations, mut iterations_max) = (0u64, 0u32);
     let (mut max_strain, mut superelastic, mut zigzag) = (f32::NEG_INFINITY, 0.0f64, 0.0f64);
     for frame in 0..frames {
@@ -156,6 +184,8 @@ pub fn run_row(method: Method, force: f32, n: usize, frames: usize, tethers: boo
         let t = Instant::now();
         let report = sim.step(&input);
         solver_time += t.elapsed().as_secs_f64();
+        stages.add(&report.times);
+        sweeps += u64::from(report.constraint_sweeps);
         iterations += u64::from(report.constraint_iterations);
         iterations_max = iterations_max.max(report.constraint_iterations);
         let m = sim.metrics();
@@ -164,26 +194,64 @@ pub fn run_row(method: Method, force: f32, n: usize, frames: usize, tethers: boo
         zigzag += f64::from(m.zigzag);
     }
     let frames_f = frames.max(1) as f64;
-    Row {
-        method: method.name().to_string(),
-        force,
-        nx: n,
-        ny: n,
-        frames_per_sec: frames_f / solver_time.max(1e-12),
-        iterations_mean: iterations as f64 / frames_f,
-        iterations_max,
-        max_strain,
-        superelastic_fraction: (superelastic / frames_f) as f32,
-        zigzag: (zigzag / frames_f) as f32,
+    Timed {
+        seconds: solver_time,
+        stages,
+        sweeps,
+        row: Row {
+            method: method.name().to_string(),
+            force,
+            nx: n,
+            ny: n,
+            threads: sim.threads(),
+            frames_per_sec: frames_f / solver_time.max(1e-12),
+            iterations_mean: iterations as f64 / frames_f,
+            iterations_max,
+            max_strain,
+            superelastic_fraction: (superelastic / frames_f) as f32,
+            zigzag: (zigzag / frames_f) as f32,
+        },
     }
 }
 
+/// Run one row: `frames` frames of `method` under `force` on an `n × n` cloth, [`REPEATS`]
+/// times, reporting the median frame rate (the quality numbers are the same every time: the
+/// solver is deterministic).
+pub fn run_row(
+    method: Method,
+    force: f32,
+    n: usize,
+    frames: usize,
+    tethers: bool,
+    threads: u32,
+) -> Row {
+    let runs: Vec<Timed> = (0..REPEATS)
+        .map(|_| run_once(method, force, n, frames, tethers, threads))
+        .collect();
+    let fps = median(runs.iter().map(|r| r.row.frames_per_sec).collect());
+    let mut row = runs[0].row.clone();
+    row.frames_per_sec = fps;
+    row
+}
+
+/// Warm the caches, the allocator and the clock before the first timed row.
+pub fn warm_up(threads: u32) {
+    let _ = run_once(Method::Paper, 20.0, 50, 60, false, threads);
+}
+
 /// Run a whole figure for the paper's two methods (and the explicit baseline in 4a).
-pub fn run(figure: Figure, frames: usize, tethers: bool, mut progress: impl FnMut(&Row)) -> Report {
+pub fn run(
+    figure: Figure,
+    frames: usize,
+    tethers: bool,
+    threads: u32,
+    mut progress: impl FnMut(&Row),
+) -> Report {
     let methods: &[Method] = match figure {
         Figure::Fig4a => &[Method::Paper, Method::Provot, Method::Explicit],
         Figure::Fig4b => &[Method::Paper, Method::Provot],
     };
+    warm_up(threads);
     let mut rows = Vec::new();
     for (force, n) in figure.points() {
         for &method in methods {
@@ -193,7 +261,7 @@ pub fn run(figure: Figure, frames: usize, tethers: bool, mut progress: impl FnMu
             } else {
                 frames
             };
-            let row = run_row(method, force, n, frames, tethers);
+            let row = run_row(method, force, n, frames, tethers, threads);
             progress(&row);
             rows.push(row);
         }
@@ -204,13 +272,134 @@ pub fn run(figure: Figure, frames: usize, tethers: bool, mut progress: impl FnMu
     }
 }
 
+/// Mesh sizes of `drape bench scale`.
+pub const SCALE_SIZES: [usize; 4] = [50, 128, 256, 512];
+
+/// Nanoseconds per spring in each stage (the constraint pass: per spring visit).
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct StageNs {
+    /// Spring, gravity and wind forces, per spring of the mesh.
+    pub forces: f64,
+    /// The time integrator, per spring of the mesh.
+    pub integration: f64,
+    /// Provot's pass, per constrained spring visited (sweeps x structural and shear springs).
+    pub constraints: f64,
+    /// Angle smoothing, per spring of the mesh.
+    pub smoothing: f64,
+    /// Contacts and the velocity update, per spring of the mesh.
+    pub contacts: f64,
+}
+
+/// One row of `drape bench scale`.
+#[derive(Debug, Clone, Serialize)]
+pub struct ScaleRow {
+    /// Method preset (`paper`, tethers off).
+    pub method: String,
+    /// Grid points along the width.
+    pub nx: usize,
+    /// Grid points along the height.
+    pub ny: usize,
+    /// Solver threads.
+    pub threads: usize,
+    /// Solver frames per second (median of the repeats).
+    pub frames_per_sec: f64,
+    /// Time per spring per stage (from the median run).
+    pub ns_per_spring: StageNs,
+}
+
+/// The whole `drape bench scale` report.
+#[derive(Debug, Clone, Serialize)]
+pub struct ScaleReport {
+    /// The scene (Figure 4's, at force 20).
+    pub scenario: Scenario,
+    /// One row per mesh size.
+    pub rows: Vec<ScaleRow>,
+}
+
+/// `paper` (tethers off) at each of [`SCALE_SIZES`] with the Figure 4 scene at force 20.
+/// Meshes from 256² up run a quarter of the frames.
+pub fn run_scale(threads: u32, frames: usize, mut progress: impl FnMut(&ScaleRow)) -> ScaleReport {
+    warm_up(threads);
+    let mut rows = Vec::new();
+    for n in SCALE_SIZES {
+        let frames = if n >= 256 {
+            frames.div_ceil(4).max(1)
+        } else {
+            frames
+        };
+        let mut runs: Vec<Timed> = (0..REPEATS)
+            .map(|_| run_once(Method::Paper, 20.0, n, frames, false, threads))
+            .collect();
+        runs.sort_by(|a, b| a.seconds.total_cmp(&b.seconds));
+        let mid = &runs[runs.len() / 2];
+        let springs = crate::sim::lanes::spring_count(n, n) as f64 * frames as f64;
+        let constrained = crate::sim::lanes::constrained_count(n, n) as f64;
+        let per = |s: f64| s * 1e9 / springs;
+        let row = ScaleRow {
+            method: Method::Paper.name().to_string(),
+            nx: n,
+            ny: n,
+            threads: mid.row.threads,
+            frames_per_sec: frames as f64 / mid.seconds.max(1e-12),
+            ns_per_spring: StageNs {
+                forces: per(mid.stages.forces + mid.stages.distribution),
+                integration: per(mid.stages.integration),
+                constraints: mid.stages.constraints * 1e9
+                    / (mid.sweeps as f64 * constrained).max(1.0),
+                smoothing: per(mid.stages.smoothing),
+                contacts: per(mid.stages.contacts),
+            },
+        };
+        progress(&row);
+        rows.push(row);
+    }
+    ScaleReport {
+        scenario: scenario(Figure::Fig4b, frames, false),
+        rows,
+    }
+}
+
+/// The scale report as an aligned text table.
+pub fn scale_table(report: &ScaleReport) -> String {
+    let mut out = format!(
+        "{:<7} {:>9} {:>7} {:>10} {:>8} {:>8} {:>11} {:>8} {:>8}\n",
+        "method",
+        "mesh",
+        "threads",
+        "frames/s",
+        "forces",
+        "integr",
+        "constraints",
+        "smooth",
+        "contacts"
+    );
+    for r in &report.rows {
+        let ns = r.ns_per_spring;
+        out += &format!(
+            "{:<7} {:>9} {:>7} {:>10.1} {:>8.2} {:>8.2} {:>11.2} {:>8.2} {:>8.2}\n",
+            r.method,
+            format!("{}x{}", r.nx, r.ny),
+            r.threads,
+            r.frames_per_sec,
+            ns.forces,
+            ns.integration,
+            ns.constraints,
+            ns.smoothing,
+            ns.contacts
+        );
+    }
+    out += "(ns per spring per stage; constraints: ns per spring visit)\n";
+    out
+}
+
 /// The report as an aligned text table.
 pub fn table(report: &Report) -> String {
     let mut out = format!(
-        "{:<9} {:>6} {:>9} {:>11} {:>9} {:>8} {:>10} {:>8} {:>7}\n",
+        "{:<9} {:>6} {:>9} {:>7} {:>11} {:>9} {:>8} {:>10} {:>8} {:>7}\n",
         "method",
         "force",
         "mesh",
+        "threads",
         "frames/s",
         "iter_mean",
         "iter_max",
@@ -220,10 +409,11 @@ pub fn table(report: &Report) -> String {
     );
     for r in &report.rows {
         out += &format!(
-            "{:<9} {:>6} {:>9} {:>11.1} {:>9.1} {:>8} {:>10.3} {:>7.1}% {:>7.3}\n",
+            "{:<9} {:>6} {:>9} {:>7} {:>11.1} {:>9.1} {:>8} {:>10.3} {:>7.1}% {:>7.3}\n",
             r.method,
             r.force,
             format!("{}x{}", r.nx, r.ny),
+            r.threads,
             r.frames_per_sec,
             r.iterations_mean,
             r.iterations_max,

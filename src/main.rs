@@ -80,6 +80,9 @@ struct RenderArgs {
     /// Draw the viewer's side panel into the last frame too (the whole window layout).
     #[arg(long)]
     ui: bool,
+    /// Solver threads, 0..=256 (0 = automatic); the same as --set threads=N.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(0..=256))]
+    threads: Option<u32>,
 }
 
 #[derive(ValueEnum, Clone, Copy, Debug)]
@@ -90,6 +93,8 @@ enum FigureArg {
     Fig4b,
     /// Offscreen render time at 1280 x 720 for 50 x 50 and 256 x 256 meshes.
     Render,
+    /// `paper` at 50^2, 128^2, 256^2 and 512^2: frames/s and ns per spring per stage.
+    Scale,
 }
 
 #[derive(clap::Args, Debug)]
@@ -108,6 +113,9 @@ struct BenchArgs {
     /// Turn tethers on for every method (the viewer's setting; off is the paper's methods).
     #[arg(long)]
     tethers: bool,
+    /// Solver threads, 0..=256 (0 = automatic: one below 128 x 128 points, else one per core).
+    #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u32).range(0..=256))]
+    threads: u32,
 }
 
 fn run_bench(args: &BenchArgs) -> Result<()> {
@@ -115,6 +123,7 @@ fn run_bench(args: &BenchArgs) -> Result<()> {
         FigureArg::Fig4a => Figure::Fig4a,
         FigureArg::Fig4b => Figure::Fig4b,
         FigureArg::Render => return run_render_bench(args),
+        FigureArg::Scale => return run_scale_bench(args),
     };
     let frames = args.frames as usize;
     if !args.json {
@@ -126,7 +135,7 @@ fn run_bench(args: &BenchArgs) -> Result<()> {
             s.warmup_frames, s.frames, s.force
         );
     }
-    let report = bench::run(figure, frames, args.tethers, |row| {
+    let report = bench::run(figure, frames, args.tethers, args.threads, |row| {
         if !args.json {
             eprint!(
                 "\r{} force {} mesh {}x{} done   ",
@@ -146,6 +155,35 @@ fn run_bench(args: &BenchArgs) -> Result<()> {
         if !args.json {
             println!("plot written to {}", path.display());
         }
+    }
+    Ok(())
+}
+
+fn run_scale_bench(args: &BenchArgs) -> Result<()> {
+    if args.plot.is_some() || args.tethers {
+        return Err(UsageError(
+            "--plot and --tethers go with fig4a or fig4b; scale runs the paper's method as is"
+                .into(),
+        )
+        .into());
+    }
+    let report = bench::run_scale(args.threads, args.frames as usize, |row| {
+        if !args.json {
+            eprint!("\rmesh {}x{} done   ", row.nx, row.ny);
+            let _ = std::io::stderr().flush();
+        }
+    });
+    if args.json {
+        println!("{}", serde_json::to_string(&report)?);
+    } else {
+        eprintln!();
+        println!(
+            "scenario: Figure 4's at force 20, paper method, tethers off; {} frames per row \
+             (a quarter at 256^2 and up), median of {} runs\n",
+            args.frames,
+            bench::REPEATS
+        );
+        print!("{}", bench::scale_table(&report));
     }
     Ok(())
 }
@@ -235,7 +273,12 @@ fn run_render(args: &RenderArgs) -> Result<()> {
         Some(path) => Scenario::load(path)?,
         None => Scenario::default(),
     };
-    let params = render_params(&scenario, &args.set)?;
+    let mut params = render_params(&scenario, &args.set)?;
+    if let Some(threads) = args.threads {
+        params
+            .set("threads", &threads.to_string())
+            .map_err(|e| UsageError(format!("--threads: {e}")))?;
+    }
     if let Some(out) = &args.out {
         check_writable_dir(out, "the image")?;
     }

@@ -4,10 +4,49 @@ use drape::sim::cloth::{ClothGrid, Springs};
 use drape::sim::constraints::{strain_limit, STRAIN_TOLERANCE};
 use drape::sim::distribute::{distribute_force, DrivenForce};
 use drape::sim::integrate::{kang_step, KangScratch};
+use drape::sim::lanes::{Exec, Points};
 use drape::sim::metrics::zigzag_score;
 use drape::sim::smoothing::smooth_angles;
 use drape::sim::*;
 use glam::Vec3;
+
+fn points(v: &[Vec3]) -> Points {
+    let mut p = Points::default();
+    p.load(v);
+    p
+}
+
+fn weights(held: &[bool]) -> Vec<f32> {
+    held.iter().map(|&h| if h { 0.0 } else { 1.0 }).collect()
+}
+
+/// The fast constraint pass on `Vec3` positions, on one thread.
+fn project(
+    grid: &ClothGrid,
+    x: &mut Vec<Vec3>,
+    held: &[bool],
+    tau_c: f32,
+    cap: u32,
+) -> drape::sim::constraints::ConstraintReport {
+    let mut p = points(x);
+    let r = strain_limit(&Exec::serial(), grid, &mut p, &weights(held), tau_c, cap);
+    *x = p.to_vec3();
+    r
+}
+
+/// The fast smoothing on `Vec3` positions, on one thread.
+fn smooth(grid: &ClothGrid, x: &mut Vec<Vec3>, held: &[bool], alpha: f32) {
+    let mut p = points(x);
+    smooth_angles(
+        &Exec::serial(),
+        grid,
+        &mut p,
+        &weights(held),
+        alpha,
+        &mut Points::default(),
+    );
+    *x = p.to_vec3();
+}
 
 fn still_params(n: usize) -> Params {
     Params {
@@ -92,8 +131,9 @@ fn distribution_conserves_total_force_and_off_keeps_it_on_s() {
     ];
     let total: Vec3 = driven.iter().map(|d| d.force).sum();
 
-    let mut on = vec![Vec3::ZERO; n];
-    let dist = distribute_force(&mut on, m, &driven, 5.0, true);
+    let mut on_points = Points::zeros(n);
+    let dist = distribute_force(&mut on_points, m, &driven, 5.0, true);
+    let on = on_points.to_vec3();
     let sum_on: Vec3 = on.iter().copied().sum();
     assert!((sum_on - total).length() < 1.0e-5, "{sum_on} vs {total}");
     assert!(dist.acceleration.length() > 0.0);
@@ -104,8 +144,9 @@ fn distribution_conserves_total_force_and_off_keeps_it_on_s() {
     // An untouched point received exactly its share.
     assert_eq!(on[50], dist.acceleration * m);
 
-    let mut off = vec![Vec3::ZERO; n];
-    let dist = distribute_force(&mut off, m, &driven, 5.0, false);
+    let mut off_points = Points::zeros(n);
+    let dist = distribute_force(&mut off_points, m, &driven, 5.0, false);
+    let off = off_points.to_vec3();
     assert_eq!(dist.acceleration, Vec3::ZERO);
     for d in &driven {
         assert_eq!(off[d.point as usize], d.force);
@@ -156,7 +197,9 @@ fn kang_step_matches_hand_computation_on_two_points() {
     let expected_v = [v[0].x as f64 + dv0, v[1].x as f64 + dv1];
     let expected_x = [h * expected_v[0], 1.5 + h * expected_v[1]];
 
-    kang_step(
+    // The plain reference and the fast kernel both match the hand computation.
+    let (mut xr, mut vr) = (x.clone(), v.clone());
+    drape::sim::reference::kang_step(
         &grid,
         [k as f32, 0.0, 0.0],
         c as f32,
@@ -164,10 +207,27 @@ fn kang_step_matches_hand_computation_on_two_points() {
         h as f32,
         &forces,
         &[],
-        &mut x,
-        &mut v,
+        &mut xr,
+        &mut vr,
+        &mut drape::sim::reference::KangScratch::default(),
+    );
+    let (mut xp, mut vp) = (points(&x), points(&v));
+    kang_step(
+        &Exec::serial(),
+        &grid,
+        [k as f32, 0.0, 0.0],
+        c as f32,
+        m as f32,
+        h as f32,
+        &points(&forces),
+        &[],
+        &mut xp,
+        &mut vp,
         &mut KangScratch::default(),
     );
+    assert_eq!((xp.to_vec3(), vp.to_vec3()), (xr, vr), "fast = reference");
+    x = xp.to_vec3();
+    v = vp.to_vec3();
     for i in 0..2 {
         assert!(
             (v[i].x as f64 - expected_v[i]).abs() < 1e-5,
@@ -245,7 +305,7 @@ fn constraint_pass_converges_and_never_moves_held_points() {
     }
     x[5] = x[0] + (x[5] - x[0]) * (1.05 / 1.6);
     let before: Vec<Vec3> = anchors.iter().map(|&s| x[s as usize]).collect();
-    let report = strain_limit(grid, &mut x, &held, p.tau_c, 20_000);
+    let report = project(grid, &mut x, &held, p.tau_c, 20_000);
     assert!(
         report.converged,
         "converged in {} iterations",
@@ -266,7 +326,7 @@ fn constraint_pass_converges_and_never_moves_held_points() {
     }
     // A capped pass reports that it did not converge.
     let mut y: Vec<Vec3> = grid.rest_positions.iter().map(|r| *r * 1.6).collect();
-    let capped = strain_limit(grid, &mut y, &held, p.tau_c, 2);
+    let capped = project(grid, &mut y, &held, p.tau_c, 2);
     assert_eq!(capped.iterations, 2);
     assert!(!capped.converged);
 }
@@ -290,14 +350,13 @@ fn zigzag_grid(n: usize) -> (ClothGrid, Vec<Vec3>) {
 fn smoothing_identity_at_alpha_one_and_reduces_zigzag() {
     let (grid, x) = zigzag_grid(12);
     let held = vec![false; x.len()];
-    let mut scratch = Vec::new();
 
     let mut same = x.clone();
-    smooth_angles(&grid, &mut same, &held, 1.0, &mut scratch);
+    smooth(&grid, &mut same, &held, 1.0);
     assert_eq!(same, x, "alpha = 1 leaves the cloth untouched");
 
     let mut smoothed = x.clone();
-    smooth_angles(&grid, &mut smoothed, &held, 0.5, &mut scratch);
+    smooth(&grid, &mut smoothed, &held, 0.5);
     let (before, after) = (zigzag_score(&grid, &x), zigzag_score(&grid, &smoothed));
     assert!(after < 0.5 * before, "zigzag {before} -> {after}");
 }
@@ -310,7 +369,7 @@ fn smoothing_leaves_held_points_and_ignores_visiting_order() {
     held[55] = true;
     let alpha = 0.3;
     let mut smoothed = x.clone();
-    smooth_angles(&grid, &mut smoothed, &held, alpha, &mut Vec::new());
+    smooth(&grid, &mut smoothed, &held, alpha);
     assert_eq!(smoothed[0], x[0]);
     assert_eq!(smoothed[55], x[55]);
     // Reference: eq. 7 evaluated point by point in reverse order from the unchanged copy.

@@ -1,6 +1,7 @@
 //! Force distribution (paper §3.1, eq. 5–6), in method.md's momentum-conserving reading:
 //! the part of a strong force on few points beyond `m·μ` is shared by the whole cloth.
 
+use super::lanes::Points;
 use glam::Vec3;
 
 /// An external force on one point of the set of driven points (the pole's S, a grabbed point).
@@ -27,7 +28,7 @@ pub struct Distribution {
 /// way the sum of all forces added equals the sum of the driven forces: only where they act
 /// changes. All points have mass `point_mass`.
 pub fn distribute_force(
-    forces: &mut [Vec3],
+    forces: &mut Points,
     point_mass: f32,
     driven: &[DrivenForce],
     mu: f32,
@@ -44,15 +45,20 @@ pub fn distribute_force(
         } else {
             d.force
         };
-        forces[d.point as usize] += local;
+        let i = d.point as usize;
+        forces.set(i, forces.get(i) + local);
     }
     if excess == Vec3::ZERO {
         return Distribution::default();
     }
     let acceleration = excess / (point_mass * forces.len() as f32);
     let share = acceleration * point_mass;
-    for f in forces.iter_mut() {
-        *f += share;
+    for (axis, add) in [
+        (&mut forces.x, share.x),
+        (&mut forces.y, share.y),
+        (&mut forces.z, share.z),
+    ] {
+        axis.iter_mut().for_each(|f| *f += add);
     }
     Distribution {
         acceleration,

@@ -2,6 +2,11 @@
 //! symplectic Euler as the explicit baseline.
 
 use super::cloth::ClothGrid;
+use super::forces::add_scaled;
+use super::lanes::{
+    banded_points, shifted_pass, simd_kernel, Exec, Family, Points, Shift, Xyz, XyzMut,
+    ANTI_DIAGONAL, BEND_HORIZONTAL, BEND_VERTICAL, DIAGONAL, HORIZONTAL, VERTICAL,
+};
 use glam::Vec3;
 
 /// A point whose velocity at the end of this step is fixed in advance (a kinematic pole or
@@ -14,12 +19,76 @@ pub struct Prescribed {
     pub velocity: Vec3,
 }
 
-/// Scratch buffers the Kang step reuses between frames, so stepping allocates nothing.
+/// Scratch buffers the Kang step reuses between frames, so stepping allocates nothing. The
+/// denominators depend only on the mesh and the step's constants, so they are kept until
+/// those change.
 #[derive(Debug, Clone, Default)]
 pub struct KangScratch {
-    dv_star: Vec<Vec3>,
-    neighbour_sum: Vec<Vec3>,
+    dv_star: Points,
+    neighbour_sum: Points,
     denominator: Vec<f32>,
+    denominator_key: Option<(usize, [u32; 6])>,
+}
+
+/// The neighbour passes in the reference's spring order (see `forces::SPRING_PASSES`); `true`
+/// marks the second end, which receives its first end's estimate.
+const NEIGHBOUR_PASSES: [(Family, bool); 12] = [
+    (HORIZONTAL, true),
+    (HORIZONTAL, false),
+    (VERTICAL, true),
+    (VERTICAL, false),
+    (DIAGONAL, true),
+    (ANTI_DIAGONAL, true),
+    (ANTI_DIAGONAL, false),
+    (DIAGONAL, false),
+    (BEND_HORIZONTAL, true),
+    (BEND_HORIZONTAL, false),
+    (BEND_VERTICAL, true),
+    (BEND_VERTICAL, false),
+];
+
+simd_kernel! {
+    /// Each point's own estimate `Δv* = F h / denominator`.
+    fn own_estimate_row(out: XyzMut<'_>, f: Xyz<'_>, denom: &[f32], h: f32) {
+        let n = out.x.len();
+        let (fx, fy, fz, d) = (&f.x[..n], &f.y[..n], &f.z[..n], &denom[..n]);
+        let (ox, oy, oz) = (&mut out.x[..n], &mut out.y[..n], &mut out.z[..n]);
+        for i in 0..n {
+            let s = h / d[i];
+            ox[i] = fx[i] * s;
+            oy[i] = fy[i] * s;
+            oz[i] = fz[i] * s;
+        }
+    }
+}
+
+simd_kernel! {
+    /// `v += (F h + Σ) / denominator`.
+    fn velocity_row(v: XyzMut<'_>, f: Xyz<'_>, sum: Xyz<'_>, denom: &[f32], h: f32) {
+        let n = v.x.len();
+        let (fx, fy, fz, d) = (&f.x[..n], &f.y[..n], &f.z[..n], &denom[..n]);
+        let (sx, sy, sz) = (&sum.x[..n], &sum.y[..n], &sum.z[..n]);
+        let (vx, vy, vz) = (&mut v.x[..n], &mut v.y[..n], &mut v.z[..n]);
+        for i in 0..n {
+            vx[i] += (fx[i] * h + sx[i]) / d[i];
+            vy[i] += (fy[i] * h + sy[i]) / d[i];
+            vz[i] += (fz[i] * h + sz[i]) / d[i];
+        }
+    }
+}
+
+simd_kernel! {
+    /// `v += F · scale` (symplectic Euler's velocity update).
+    fn explicit_velocity_row(v: XyzMut<'_>, f: Xyz<'_>, scale: f32) {
+        let n = v.x.len();
+        let (fx, fy, fz) = (&f.x[..n], &f.y[..n], &f.z[..n]);
+        let (vx, vy, vz) = (&mut v.x[..n], &mut v.y[..n], &mut v.z[..n]);
+        for i in 0..n {
+            vx[i] += fx[i] * scale;
+            vy[i] += fy[i] * scale;
+            vz[i] += fz[i] * scale;
+        }
+    }
 }
 
 /// One approximate implicit step (eq. 4) followed by `v += Δv, x += h·v` (eq. 1).
@@ -27,85 +96,133 @@ pub struct KangScratch {
 /// Each point's own estimate `Δv* = F h / (m + h C + h² K)` is refined once with its spring
 /// neighbours' estimates: `Δv = (F h + Σ_j (h c + h² k_ij) Δv*_j) / (m + h C + h² K)`, where
 /// `K = Σ_j k_ij` and `C` sums the damping `c` of the point's springs (damping enters the
-/// sweep as Baraff–Witkin's velocity Jacobian, so it is stable at any size).
+/// sweep as Baraff–Witkin's velocity Jacobian, so it is stable at any size). Agrees bit for
+/// bit with [`super::reference::kang_step`].
 #[allow(clippy::too_many_arguments)]
 pub fn kang_step(
+    exec: &Exec,
     grid: &ClothGrid,
     stiffness: [f32; 3],
     damping: f32,
     point_mass: f32,
     h: f32,
-    forces: &[Vec3],
+    forces: &Points,
     prescribed: &[Prescribed],
-    positions: &mut [Vec3],
-    velocities: &mut [Vec3],
+    positions: &mut Points,
+    velocities: &mut Points,
     scratch: &mut KangScratch,
 ) {
-    let n = positions.len();
-    let s = &grid.springs;
-    scratch.dv_star.resize(n, Vec3::ZERO);
-    scratch.neighbour_sum.clear();
-    scratch.neighbour_sum.resize(n, Vec3::ZERO);
-    scratch.denominator.resize(n, 0.0);
+    let (nx, ny) = (grid.nx, grid.ny);
+    let n = grid.len();
     let h2 = h * h;
-    for (i, c) in grid.spring_counts.iter().enumerate() {
-        let springs = (c[0] as f32) + (c[1] as f32) + (c[2] as f32);
-        let k_sum =
-            c[0] as f32 * stiffness[0] + c[1] as f32 * stiffness[1] + c[2] as f32 * stiffness[2];
-        let denom = point_mass + h * damping * springs + h2 * k_sum;
-        scratch.denominator[i] = denom;
-        scratch.dv_star[i] = forces[i] * (h / denom);
+    let key = (
+        n,
+        [
+            stiffness[0].to_bits(),
+            stiffness[1].to_bits(),
+            stiffness[2].to_bits(),
+            damping.to_bits(),
+            point_mass.to_bits(),
+            h.to_bits(),
+        ],
+    );
+    if scratch.denominator_key != Some(key) {
+        scratch.denominator.clear();
+        scratch
+            .denominator
+            .extend(grid.spring_counts.iter().map(|c| {
+                let springs = (c[0] as f32) + (c[1] as f32) + (c[2] as f32);
+                let k_sum = c[0] as f32 * stiffness[0]
+                    + c[1] as f32 * stiffness[1]
+                    + c[2] as f32 * stiffness[2];
+                point_mass + h * damping * springs + h2 * k_sum
+            }));
+        scratch.denominator_key = Some(key);
     }
+    let denom = &scratch.denominator;
+    scratch.dv_star.resize(n);
+    banded_points(exec, nx, ny, &mut scratch.dv_star, |part, r| {
+        own_estimate_row(part, forces.slice(r.clone()), &denom[r], h)
+    });
     for p in prescribed {
         let i = p.point as usize;
-        scratch.dv_star[i] = p.velocity - velocities[i];
+        scratch.dv_star.set(i, p.velocity - velocities.get(i));
     }
-    let ranges = [
-        (0, s.structural_end, stiffness[0]),
-        (s.structural_end, s.shear_end, stiffness[1]),
-        (s.shear_end, s.len(), stiffness[2]),
-    ];
+    scratch.neighbour_sum.resize(n);
+    scratch.neighbour_sum.fill_zero();
     let dv_star = &scratch.dv_star;
-    let sum = &mut scratch.neighbour_sum;
-    for (start, end, k) in ranges {
-        let w = h * damping + h2 * k;
-        for i in start..end {
-            let (a, b) = (s.a[i] as usize, s.b[i] as usize);
-            sum[a] += dv_star[b] * w;
-            sum[b] += dv_star[a] * w;
+    for (family, second) in NEIGHBOUR_PASSES {
+        let w = h * damping + h2 * stiffness[family.kind as usize];
+        let off = family.offset(nx);
+        if second {
+            // The second end receives the first end's estimate (keys are first ends).
+            let shift = Shift::second_end(family, nx, ny);
+            shifted_pass(
+                exec,
+                nx,
+                ny,
+                &mut scratch.neighbour_sum,
+                &shift,
+                |dst, keys| add_scaled(dst, dv_star.slice(keys), w),
+            );
+        } else {
+            let shift = Shift::first_end(family, nx, ny);
+            shifted_pass(
+                exec,
+                nx,
+                ny,
+                &mut scratch.neighbour_sum,
+                &shift,
+                |dst, keys| add_scaled(dst, dv_star.slice(keys.start + off..keys.end + off), w),
+            );
         }
     }
-    for i in 0..n {
-        let dv = (forces[i] * h + sum[i]) / scratch.denominator[i];
-        velocities[i] += dv;
-    }
-    set_prescribed(prescribed, velocities);
-    for (x, v) in positions.iter_mut().zip(velocities.iter()) {
-        *x += *v * h;
-    }
+    let sum = &scratch.neighbour_sum;
+    banded_points(exec, nx, ny, velocities, |part, r| {
+        velocity_row(
+            part,
+            forces.slice(r.clone()),
+            sum.slice(r.clone()),
+            &denom[r],
+            h,
+        )
+    });
+    finish_step(exec, grid, h, prescribed, positions, velocities);
 }
 
 /// One symplectic Euler step: `v += F h / m`, then `x += h·v`.
+#[allow(clippy::too_many_arguments)]
 pub fn explicit_step(
+    exec: &Exec,
+    grid: &ClothGrid,
     point_mass: f32,
     h: f32,
-    forces: &[Vec3],
+    forces: &Points,
     prescribed: &[Prescribed],
-    positions: &mut [Vec3],
-    velocities: &mut [Vec3],
+    positions: &mut Points,
+    velocities: &mut Points,
 ) {
     let scale = h / point_mass;
-    for (v, f) in velocities.iter_mut().zip(forces) {
-        *v += *f * scale;
-    }
-    set_prescribed(prescribed, velocities);
-    for (x, v) in positions.iter_mut().zip(velocities.iter()) {
-        *x += *v * h;
-    }
+    banded_points(exec, grid.nx, grid.ny, velocities, |part, r| {
+        explicit_velocity_row(part, forces.slice(r), scale)
+    });
+    finish_step(exec, grid, h, prescribed, positions, velocities);
 }
 
-fn set_prescribed(prescribed: &[Prescribed], velocities: &mut [Vec3]) {
+/// Prescribed velocities win; then `x += h·v`.
+fn finish_step(
+    exec: &Exec,
+    grid: &ClothGrid,
+    h: f32,
+    prescribed: &[Prescribed],
+    positions: &mut Points,
+    velocities: &mut Points,
+) {
     for p in prescribed {
-        velocities[p.point as usize] = p.velocity;
+        velocities.set(p.point as usize, p.velocity);
     }
+    let v = &*velocities;
+    banded_points(exec, grid.nx, grid.ny, positions, |part, r| {
+        add_scaled(part, v.slice(r), h)
+    });
 }

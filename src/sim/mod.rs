@@ -10,16 +10,20 @@ pub mod contact;
 pub mod distribute;
 pub mod forces;
 pub mod integrate;
+pub mod lanes;
 pub mod metrics;
 pub mod params;
+pub mod reference;
 pub mod smoothing;
 
 use cloth::{stiffness_by_kind, ClothGrid, POLE_LENGTH};
 use constraints::{strain_limit, ConstraintReport};
 use contact::{resolve_contacts, PoleCapsule};
 use distribute::{distribute_force, Distribution, DrivenForce};
+use forces::ForceScratch;
 use glam::Vec3;
 use integrate::{explicit_step, kang_step, KangScratch, Prescribed};
+use lanes::{banded_points, Exec, Points};
 pub use metrics::Metrics;
 pub use params::{Attachment, Integrator, Method, ParamError, Params};
 use serde::Serialize;
@@ -86,6 +90,16 @@ pub struct StageTimes {
 }
 
 impl StageTimes {
+    /// Add another frame's times to these.
+    pub fn add(&mut self, other: &StageTimes) {
+        self.forces += other.forces;
+        self.distribution += other.distribution;
+        self.integration += other.integration;
+        self.constraints += other.constraints;
+        self.smoothing += other.smoothing;
+        self.contacts += other.contacts;
+    }
+
     /// Sum of all stages, s.
     pub fn total(&self) -> f64 {
         self.forces
@@ -102,6 +116,9 @@ impl StageTimes {
 pub struct StepReport {
     /// Constraint iterations summed over the frame's sub-steps.
     pub constraint_iterations: u32,
+    /// Sweeps over all constrained springs summed over the sub-steps (each iteration, plus
+    /// the sweep that finds nothing left or checks the capped result).
+    pub constraint_sweeps: u32,
     /// True when every sub-step's constraint pass converged (or the pass is off).
     pub converged: bool,
     /// The acceleration the distribution shared out in the last sub-step, m/s².
@@ -110,6 +127,22 @@ pub struct StepReport {
     pub times: StageTimes,
     /// True when the frame went non-finite and the last good state was restored.
     pub recovered: bool,
+}
+
+/// The solver's scratch: the state in the kernels' layout during a frame, and every buffer
+/// the stages reuse. It holds nothing between frames that cannot be rebuilt.
+#[derive(Debug, Clone, Default)]
+struct Workspace {
+    x: Points,
+    v: Points,
+    forces: Points,
+    substep_start: Points,
+    weights: Vec<f32>,
+    smooth: Points,
+    force_scratch: ForceScratch,
+    kang: KangScratch,
+    driven: Vec<DrivenForce>,
+    prescribed: Vec<Prescribed>,
 }
 
 /// A flag on a pole: the cloth's state, its parameters and the stepping loop.
@@ -123,13 +156,8 @@ pub struct Simulation {
     time: f64,
     frame: u64,
     recoveries: u64,
-    held: Vec<bool>,
-    forces: Vec<Vec3>,
-    substep_start: Vec<Vec3>,
-    smooth_scratch: Vec<Vec3>,
-    kang_scratch: KangScratch,
-    driven: Vec<DrivenForce>,
-    prescribed: Vec<Prescribed>,
+    exec: Exec,
+    ws: Workspace,
     good: (Vec<Vec3>, Vec<Vec3>, Pole),
 }
 
@@ -139,6 +167,7 @@ impl Simulation {
         params.validate()?;
         let grid = ClothGrid::new(&params);
         let n = grid.len();
+        let params_threads = params.threads;
         let mut sim = Simulation {
             params,
             positions: grid.rest_positions.clone(),
@@ -148,13 +177,8 @@ impl Simulation {
             time: 0.0,
             frame: 0,
             recoveries: 0,
-            held: vec![false; n],
-            forces: vec![Vec3::ZERO; n],
-            substep_start: Vec::with_capacity(n),
-            smooth_scratch: Vec::with_capacity(n),
-            kang_scratch: KangScratch::default(),
-            driven: Vec::new(),
-            prescribed: Vec::new(),
+            exec: Exec::for_mesh(params_threads, n),
+            ws: Workspace::default(),
             good: (
                 Vec::with_capacity(n),
                 Vec::with_capacity(n),
@@ -179,6 +203,9 @@ impl Simulation {
     pub fn set_params(&mut self, params: Params) -> Result<(), ParamError> {
         params.validate()?;
         let rebuild = self.params.needs_rebuild(&params);
+        if params.threads != self.params.threads {
+            self.exec = Exec::for_mesh(params.threads, self.grid.len());
+        }
         self.params = params;
         if rebuild {
             let pole = self.pole.offset;
@@ -245,6 +272,11 @@ impl Simulation {
         self.params.mass / self.grid.len() as f32
     }
 
+    /// Threads the solver's kernels run on.
+    pub fn threads(&self) -> usize {
+        self.exec.threads()
+    }
+
     /// The cloth's quality measures now.
     pub fn metrics(&self) -> Metrics {
         let (max_strain, superelastic_fraction) =
@@ -287,6 +319,8 @@ impl Simulation {
                 && g.target.is_finite()
                 && !self.grid.attached.contains(&g.point)
         });
+        self.ws.x.load(&self.positions);
+        self.ws.v.load(&self.velocities);
         for s in 0..n {
             let fraction = (s + 1) as f32 / n as f32;
             let drive = match input.pole {
@@ -307,6 +341,8 @@ impl Simulation {
             });
             self.substep(h, drive, sub_grab, &mut report);
         }
+        self.ws.x.store(&mut self.positions);
+        self.ws.v.store(&mut self.velocities);
         self.frame += 1;
 
         let finite = self
@@ -347,49 +383,95 @@ impl Simulation {
     }
 
     fn substep(&mut self, h: f32, drive: PoleDrive, grab: Option<Grab>, report: &mut StepReport) {
-        let params = &self.params;
-        let grid = &self.grid;
-        let m = params.mass / grid.len() as f32;
-        let stiffness = stiffness_by_kind(params);
-        let attached = &grid.attached;
-
-        self.substep_start.clone_from(&self.positions);
-        self.held.iter_mut().for_each(|h| *h = false);
-        for &s in attached {
-            self.held[s as usize] = true;
+        let m = self.point_mass();
+        let n = self.grid.len();
+        let ws = &mut self.ws;
+        ws.substep_start.copy_from(&ws.x);
+        ws.weights.clear();
+        ws.weights.resize(n, 1.0);
+        for &s in &self.grid.attached {
+            ws.weights[s as usize] = 0.0;
         }
         if let Some(g) = grab {
-            self.held[g.point as usize] = true;
+            ws.weights[g.point as usize] = 0.0;
         }
 
-        // Stage 0: forces.
         let t0 = Instant::now();
-        self.forces.iter_mut().for_each(|f| *f = Vec3::ZERO);
+        self.stage_forces(h, m);
+        let t1 = Instant::now();
+        let pole_velocity = self.stage_driven_forces(h, m, drive, grab, report);
+        let t2 = Instant::now();
+        self.stage_integrate(h, m, drive, pole_velocity, grab);
+        let t3 = Instant::now();
+        self.stage_constraints(report);
+        let t4 = Instant::now();
+        if self.params.smoothing {
+            let ws = &mut self.ws;
+            smoothing::smooth_angles(
+                &self.exec,
+                &self.grid,
+                &mut ws.x,
+                &ws.weights,
+                self.params.alpha,
+                &mut ws.smooth,
+            );
+        }
+        let t5 = Instant::now();
+        self.stage_contacts(h, grab);
+        let t6 = Instant::now();
+        self.time += f64::from(h);
+
+        let t = &mut report.times;
+        t.forces += (t1 - t0).as_secs_f64();
+        t.distribution += (t2 - t1).as_secs_f64();
+        t.integration += (t3 - t2).as_secs_f64();
+        t.constraints += (t4 - t3).as_secs_f64();
+        t.smoothing += (t5 - t4).as_secs_f64();
+        t.contacts += (t6 - t5).as_secs_f64();
+    }
+
+    /// Stage 0: springs, gravity, drag and wind.
+    fn stage_forces(&mut self, h: f32, m: f32) {
+        let (params, grid, ws) = (&self.params, &self.grid, &mut self.ws);
+        ws.forces.resize(grid.len());
+        ws.forces.fill_zero();
         forces::add_spring_forces(
+            &self.exec,
             grid,
-            stiffness,
+            stiffness_by_kind(params),
             params.damping,
-            &self.positions,
-            &self.velocities,
-            &mut self.forces,
+            &ws.x,
+            &ws.v,
+            &mut ws.forces,
+            &mut ws.force_scratch,
         );
         let wind = forces::wind_at(params, self.time as f32);
         forces::add_external_forces(
+            &self.exec,
             grid,
             params,
             wind,
             h,
             m,
-            &self.held,
-            &self.positions,
-            &self.velocities,
-            &mut self.forces,
+            &ws.weights,
+            &ws.x,
+            &ws.v,
+            &mut ws.forces,
+            &mut ws.force_scratch,
         );
+    }
 
-        // Stage 1a: the driven forces (pole, grab) and their distribution.
-        let t1 = Instant::now();
-        self.driven.clear();
-        self.prescribed.clear();
+    /// Stage 1a: the driven forces (pole, grab) and their distribution. Returns the pole's
+    /// prescribed velocity in follow mode.
+    fn stage_driven_forces(
+        &mut self,
+        h: f32,
+        m: f32,
+        drive: PoleDrive,
+        grab: Option<Grab>,
+        report: &mut StepReport,
+    ) -> Option<Vec3> {
+        let attached = &self.grid.attached;
         let s_mass = m * attached.len() as f32;
         let mut pole_velocity = None;
         let pole_force = match drive {
@@ -402,79 +484,94 @@ impl Simulation {
             PoleDrive::Force(f) => f,
             PoleDrive::Hold => Vec3::ZERO,
         };
+        let grab_force = grab.map(|g| {
+            let i = g.point as usize;
+            let v_req = (g.target - self.ws.x.get(i)) / h;
+            let a_req = (v_req - self.ws.v.get(i)) / h;
+            (self.inverse_dynamics(a_req, m), v_req)
+        });
+        let ws = &mut self.ws;
+        ws.driven.clear();
+        ws.prescribed.clear();
         let per_point = pole_force / attached.len() as f32;
         for &s in attached {
-            self.driven.push(DrivenForce {
+            ws.driven.push(DrivenForce {
                 point: s,
                 force: per_point,
             });
             if let Some(v) = pole_velocity {
-                self.prescribed.push(Prescribed {
+                ws.prescribed.push(Prescribed {
                     point: s,
                     velocity: v,
                 });
             }
         }
-        if let Some(g) = grab {
-            let i = g.point as usize;
-            let v_req = (g.target - self.positions[i]) / h;
-            let a_req = (v_req - self.velocities[i]) / h;
-            let force = self.inverse_dynamics(a_req, m);
-            self.driven.push(DrivenForce {
+        if let (Some(g), Some((force, velocity))) = (grab, grab_force) {
+            ws.driven.push(DrivenForce {
                 point: g.point,
                 force,
             });
-            self.prescribed.push(Prescribed {
+            ws.prescribed.push(Prescribed {
                 point: g.point,
-                velocity: v_req,
+                velocity,
             });
         }
-        let params = &self.params;
-        let grid = &self.grid;
         let distribution: Distribution = distribute_force(
-            &mut self.forces,
+            &mut ws.forces,
             m,
-            &self.driven,
-            params.mu,
-            params.distribution,
+            &ws.driven,
+            self.params.mu,
+            self.params.distribution,
         );
         report.distributed_acceleration = distribution.acceleration;
+        pole_velocity
+    }
 
-        // Stage 1b: integrate.
-        let t2 = Instant::now();
+    /// Stage 1b: integrate, then move S rigidly with the pole and a grabbed point to its
+    /// target.
+    fn stage_integrate(
+        &mut self,
+        h: f32,
+        m: f32,
+        drive: PoleDrive,
+        pole_velocity: Option<Vec3>,
+        grab: Option<Grab>,
+    ) {
+        let (params, grid, ws) = (&self.params, &self.grid, &mut self.ws);
         match params.integrator {
             Integrator::Kang => kang_step(
+                &self.exec,
                 grid,
-                stiffness,
+                stiffness_by_kind(params),
                 params.damping,
                 m,
                 h,
-                &self.forces,
-                &self.prescribed,
-                &mut self.positions,
-                &mut self.velocities,
-                &mut self.kang_scratch,
+                &ws.forces,
+                &ws.prescribed,
+                &mut ws.x,
+                &mut ws.v,
+                &mut ws.kang,
             ),
             Integrator::Explicit => explicit_step(
+                &self.exec,
+                grid,
                 m,
                 h,
-                &self.forces,
-                &self.prescribed,
-                &mut self.positions,
-                &mut self.velocities,
+                &ws.forces,
+                &ws.prescribed,
+                &mut ws.x,
+                &mut ws.v,
             ),
         }
         // The pole is rigid: S moves as one, exactly with it.
+        let attached = &grid.attached;
         match drive {
             PoleDrive::Follow(target) => {
                 self.pole.velocity = pole_velocity.unwrap_or(Vec3::ZERO);
                 self.pole.offset = target;
             }
             _ => {
-                let mean = attached
-                    .iter()
-                    .map(|&s| self.velocities[s as usize])
-                    .sum::<Vec3>()
+                let mean = attached.iter().map(|&s| ws.v.get(s as usize)).sum::<Vec3>()
                     / attached.len() as f32;
                 self.pole.velocity = mean;
                 self.pole.offset += mean * h;
@@ -482,81 +579,61 @@ impl Simulation {
         }
         for &s in attached {
             let s = s as usize;
-            self.positions[s] = grid.rest_positions[s] + self.pole.offset;
-            self.velocities[s] = self.pole.velocity;
+            ws.x.set(s, grid.rest_positions[s] + self.pole.offset);
+            ws.v.set(s, self.pole.velocity);
         }
         if let Some(g) = grab {
-            self.positions[g.point as usize] = g.target;
+            ws.x.set(g.point as usize, g.target);
         }
+    }
 
-        // Stage 2a: Provot's constraint pass.
-        let t3 = Instant::now();
-        let constraint = if params.constraints {
-            if params.tethers {
-                constraints::tether(grid, &mut self.positions, &self.held, params.tau_c);
-            }
-            strain_limit(
-                grid,
-                &mut self.positions,
-                &self.held,
-                params.tau_c,
-                params.max_iterations,
-            )
-        } else {
-            ConstraintReport {
-                iterations: 0,
-                converged: true,
-            }
-        };
-        report.constraint_iterations += constraint.iterations;
-        report.converged &= constraint.converged;
-
-        // Stage 2b: angle smoothing.
-        let t4 = Instant::now();
-        if params.smoothing {
-            smoothing::smooth_angles(
-                grid,
-                &mut self.positions,
-                &self.held,
-                params.alpha,
-                &mut self.smooth_scratch,
-            );
+    /// Stage 2a: tethers and Provot's constraint pass.
+    fn stage_constraints(&mut self, report: &mut StepReport) {
+        let (params, grid, ws) = (&self.params, &self.grid, &mut self.ws);
+        if !params.constraints {
+            return;
         }
+        if params.tethers {
+            constraints::tether(grid, &mut ws.x, &ws.weights, params.tau_c);
+        }
+        let c: ConstraintReport = strain_limit(
+            &self.exec,
+            grid,
+            &mut ws.x,
+            &ws.weights,
+            params.tau_c,
+            params.max_iterations,
+        );
+        report.constraint_iterations += c.iterations;
+        report.constraint_sweeps += c.sweeps;
+        report.converged &= c.converged;
+    }
 
-        // Contacts, then velocities consistent with the corrected positions.
-        let t5 = Instant::now();
+    /// Contacts, then velocities consistent with the corrected positions.
+    fn stage_contacts(&mut self, h: f32, grab: Option<Grab>) {
         let capsule = self.pole_capsule();
+        let (grid, ws) = (&self.grid, &mut self.ws);
         resolve_contacts(
-            &mut self.positions,
-            &self.substep_start,
-            &self.held,
+            &mut ws.x,
+            &ws.substep_start,
+            &ws.weights,
             self.params.ground_height,
             &capsule,
         );
         let inv_h = 1.0 / h;
-        for ((v, x), (x0, &held)) in self
-            .velocities
-            .iter_mut()
-            .zip(&self.positions)
-            .zip(self.substep_start.iter().zip(&self.held))
-        {
-            if !held {
-                *v = (*x - *x0) * inv_h;
-            }
-        }
+        let (x, x0, w) = (&ws.x, &ws.substep_start, &ws.weights);
+        banded_points(&self.exec, grid.nx, grid.ny, &mut ws.v, |part, r| {
+            contact::velocity_from_positions(
+                part,
+                x.slice(r.clone()),
+                x0.slice(r.clone()),
+                &w[r],
+                inv_h,
+            )
+        });
         if let Some(g) = grab {
             let i = g.point as usize;
-            self.velocities[i] = (g.target - self.substep_start[i]) * inv_h;
+            ws.v.set(i, (g.target - ws.substep_start.get(i)) * inv_h);
         }
-        let t6 = Instant::now();
-        self.time += f64::from(h);
-
-        let t = &mut report.times;
-        t.forces += (t1 - t0).as_secs_f64();
-        t.distribution += (t2 - t1).as_secs_f64();
-        t.integration += (t3 - t2).as_secs_f64();
-        t.constraints += (t4 - t3).as_secs_f64();
-        t.smoothing += (t5 - t4).as_secs_f64();
-        t.contacts += (t6 - t5).as_secs_f64();
     }
 }

@@ -167,6 +167,9 @@ pub struct Params {
     pub pole_radius: f32,
     /// Height of the ground plane in metres (the pole's foot stands on it).
     pub ground_height: f32,
+    /// Solver threads; 0 picks automatically (one below 128 x 128 points, else one per
+    /// core). Results are bit-identical for any value; only speed changes.
+    pub threads: u32,
 }
 
 impl Default for Params {
@@ -218,6 +221,8 @@ pub mod range {
     pub const POLE_RADIUS: RangeInclusive<f32> = 0.001..=0.5;
     /// Ground height, m.
     pub const GROUND_HEIGHT: RangeInclusive<f32> = -100.0..=100.0;
+    /// Solver threads (0 = automatic).
+    pub const THREADS: RangeInclusive<u32> = 0..=256;
 }
 
 fn check_f32(field: &'static str, value: f32, r: RangeInclusive<f32>) -> Result<(), ParamError> {
@@ -279,6 +284,7 @@ pub const PARAM_NAMES: &[&str] = &[
     "attachment",
     "pole_radius",
     "ground_height",
+    "threads",
     "method",
 ];
 
@@ -327,6 +333,7 @@ impl Params {
             attachment: Attachment::Corners,
             pole_radius: 0.008,
             ground_height: 0.0,
+            threads: 0,
         };
         p.apply_method(method);
         p
@@ -389,6 +396,7 @@ impl Params {
         check_f32("alpha", self.alpha, range::ALPHA)?;
         check_f32("pole_radius", self.pole_radius, range::POLE_RADIUS)?;
         check_f32("ground_height", self.ground_height, range::GROUND_HEIGHT)?;
+        check_int("threads", self.threads, range::THREADS)?;
         Ok(())
     }
 
@@ -454,6 +462,7 @@ impl Params {
             }
             "pole_radius" => p.pole_radius = parse("pole_radius", value, NUM)?,
             "ground_height" => p.ground_height = parse("ground_height", value, NUM)?,
+            "threads" => p.threads = parse("threads", value, INT)?,
             "method" => {
                 let m: Method = value.trim().parse().map_err(|_| ParamError::BadValue {
                     field: "method",

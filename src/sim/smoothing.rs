@@ -2,43 +2,100 @@
 //! `P'_i = α P_i + (1 − α) (P_{i−1} + P_{i+1}) / 2` along rows and columns.
 
 use super::cloth::ClothGrid;
-use glam::Vec3;
+use super::lanes::{banded_points, simd_kernel, Exec, Points, Xyz, XyzMut};
+
+simd_kernel! {
+    /// Interior points: `out = c α + ((l + r + u + d) / 4) (1 − α)` where free.
+    fn smooth_four(out: XyzMut<'_>, c: Xyz<'_>, n: [Xyz<'_>; 4], w: &[f32], alpha: f32) {
+        let len = out.x.len();
+        let [l, r, u, d] = n;
+        let beta = 1.0 - alpha;
+        macro_rules! axis {
+            ($o:expr, $c:expr, $l:expr, $r:expr, $u:expr, $d:expr) => {{
+                let (o, c) = (&mut $o[..len], &$c[..len]);
+                let (l, r, u, d) = (&$l[..len], &$r[..len], &$u[..len], &$d[..len]);
+                let w = &w[..len];
+                for i in 0..len {
+                    let mid = (l[i] + r[i] + u[i] + d[i]) * 0.25;
+                    o[i] = if w[i] > 0.0 { c[i] * alpha + mid * beta } else { c[i] };
+                }
+            }};
+        }
+        axis!(out.x, c.x, l.x, r.x, u.x, d.x);
+        axis!(out.y, c.y, l.y, r.y, u.y, d.y);
+        axis!(out.z, c.z, l.z, r.z, u.z, d.z);
+    }
+}
+
+simd_kernel! {
+    /// Edge points: `out = c α + ((p + q) / 2) (1 − α)` where free.
+    fn smooth_two(out: XyzMut<'_>, c: Xyz<'_>, p: Xyz<'_>, q: Xyz<'_>, w: &[f32], alpha: f32) {
+        let len = out.x.len();
+        let beta = 1.0 - alpha;
+        macro_rules! axis {
+            ($o:expr, $c:expr, $p:expr, $q:expr) => {{
+                let (o, c, p, q) = (&mut $o[..len], &$c[..len], &$p[..len], &$q[..len]);
+                let w = &w[..len];
+                for i in 0..len {
+                    let mid = (p[i] + q[i]) * 0.5;
+                    o[i] = if w[i] > 0.0 { c[i] * alpha + mid * beta } else { c[i] };
+                }
+            }};
+        }
+        axis!(out.x, c.x, p.x, q.x);
+        axis!(out.y, c.y, p.y, q.y);
+        axis!(out.z, c.z, p.z, q.z);
+    }
+}
 
 /// Pull each free point toward the midpoint of its row and column neighbours.
 ///
 /// α is the weight a point keeps of itself (1 leaves the cloth untouched). A point with two
 /// neighbours in both directions uses the mean of the two midpoints; on an edge, the one
-/// direction it has; corners and held points stay. New positions are computed from a copy
-/// (`scratch`), so the result does not depend on the order points are visited.
+/// direction it has; corners and held points (`weights[i] == 0`) stay. New positions are
+/// computed from a copy (`scratch`), so the result does not depend on the order points are
+/// visited. Agrees bit for bit with [`super::reference::smooth_angles`].
 pub fn smooth_angles(
+    exec: &Exec,
     grid: &ClothGrid,
-    positions: &mut [Vec3],
-    held: &[bool],
+    positions: &mut Points,
+    weights: &[f32],
     alpha: f32,
-    scratch: &mut Vec<Vec3>,
+    scratch: &mut Points,
 ) {
     if alpha >= 1.0 {
         return;
     }
     let (nx, ny) = (grid.nx, grid.ny);
-    scratch.clear();
-    scratch.extend_from_slice(positions);
-    let old = &scratch[..];
-    for j in 0..ny {
-        let interior_row = j > 0 && j + 1 < ny;
-        for i in 0..nx {
-            let p = j * nx + i;
-            if held[p] {
-                continue;
+    scratch.copy_from(positions);
+    let old = &*scratch;
+    banded_points(exec, nx, ny, positions, |mut part, range| {
+        for j in range.start / nx..range.end / nx {
+            let row = j * nx;
+            let local = row - range.start;
+            let at = |lo: usize, hi: usize| row + lo..row + hi;
+            let interior_row = j > 0 && j + 1 < ny;
+            if nx >= 3 {
+                let mid = at(1, nx - 1);
+                let (l, r) = (at(0, nx - 2), at(2, nx));
+                let out = part.sub(local + 1..local + nx - 1);
+                if interior_row {
+                    let (u, d) = (mid.start - nx..mid.end - nx, mid.start + nx..mid.end + nx);
+                    let n = [old.slice(l), old.slice(r), old.slice(u), old.slice(d)];
+                    smooth_four(out, old.slice(mid.clone()), n, &weights[mid], alpha);
+                } else {
+                    let (l, r) = (old.slice(l), old.slice(r));
+                    smooth_two(out, old.slice(mid.clone()), l, r, &weights[mid], alpha);
+                }
             }
-            let interior_col = i > 0 && i + 1 < nx;
-            let mid = match (interior_col, interior_row) {
-                (true, true) => (old[p - 1] + old[p + 1] + old[p - nx] + old[p + nx]) * 0.25,
-                (true, false) => (old[p - 1] + old[p + 1]) * 0.5,
-                (false, true) => (old[p - nx] + old[p + nx]) * 0.5,
-                (false, false) => continue,
-            };
-            positions[p] = old[p] * alpha + mid * (1.0 - alpha);
+            if interior_row {
+                for i in [0, nx - 1] {
+                    let p = row + i;
+                    let (u, d) = (old.slice(p - nx..p - nx + 1), old.slice(p + nx..p + nx + 1));
+                    let out = part.sub(local + i..local + i + 1);
+                    smooth_two(out, old.slice(p..p + 1), u, d, &weights[p..p + 1], alpha);
+                }
+            }
         }
-    }
+    });
 }

@@ -1,0 +1,226 @@
+//! Criterion benchmarks of each solver stage alone, the fast kernel beside the plain reference,
+//! at 50 x 50 and 256 x 256, on one thread. The state is a hanging flag after the Figure 4
+//! warm-up, so the constraint pass has real work.
+
+use criterion::{criterion_group, criterion_main, BatchSize, BenchmarkId, Criterion};
+use drape::bench::prepared;
+use drape::sim::cloth::{stiffness_by_kind, ClothGrid};
+use drape::sim::constraints::strain_limit;
+use drape::sim::contact::{resolve_contacts, PoleCapsule};
+use drape::sim::forces::{add_external_forces, add_spring_forces, ForceScratch};
+use drape::sim::integrate::{kang_step, KangScratch};
+use drape::sim::lanes::{Exec, Points};
+use drape::sim::smoothing::smooth_angles;
+use drape::sim::{reference, Method, Params};
+use glam::Vec3;
+use std::hint::black_box;
+use std::time::Duration;
+
+struct State {
+    params: Params,
+    grid: ClothGrid,
+    x: Vec<Vec3>,
+    v: Vec<Vec3>,
+    held: Vec<bool>,
+    weights: Vec<f32>,
+    pole: PoleCapsule,
+}
+
+fn state(n: usize) -> State {
+    let sim = prepared(Method::Paper, n, false, 1);
+    // Stretch the hanging flag by 20 %, so every constraint sweep corrects springs.
+    let origin = sim.positions()[0];
+    let x: Vec<Vec3> = sim
+        .positions()
+        .iter()
+        .map(|p| origin + (*p - origin) * 1.2)
+        .collect();
+    let mut held = vec![false; x.len()];
+    for &s in &sim.grid().attached {
+        held[s as usize] = true;
+    }
+    State {
+        params: sim.params().clone(),
+        grid: sim.grid().clone(),
+        weights: held.iter().map(|&h| if h { 0.0 } else { 1.0 }).collect(),
+        x,
+        v: sim.velocities().to_vec(),
+        held,
+        pole: sim.pole_capsule(),
+    }
+}
+
+fn points(v: &[Vec3]) -> Points {
+    let mut p = Points::default();
+    p.load(v);
+    p
+}
+
+fn stages(c: &mut Criterion) {
+    let mut g = c.benchmark_group("stage");
+    g.sample_size(20)
+        .warm_up_time(Duration::from_millis(300))
+        .measurement_time(Duration::from_secs(1));
+    let exec = Exec::serial();
+    for n in [50, 256] {
+        let s = state(n);
+        let (h, m) = (s.params.time_step, s.params.mass / s.grid.len() as f32);
+        let k = stiffness_by_kind(&s.params);
+        let (x, v) = (points(&s.x), points(&s.v));
+        let wind = Vec3::new(6.0, 0.0, -1.0);
+
+        g.bench_function(BenchmarkId::new("forces/fast", n), |b| {
+            let mut f = Points::zeros(s.grid.len());
+            let mut scratch = ForceScratch::default();
+            b.iter(|| {
+                f.fill_zero();
+                add_spring_forces(
+                    &exec,
+                    &s.grid,
+                    k,
+                    s.params.damping,
+                    &x,
+                    &v,
+                    &mut f,
+                    &mut scratch,
+                );
+                add_external_forces(
+                    &exec,
+                    &s.grid,
+                    &s.params,
+                    wind,
+                    h,
+                    m,
+                    &s.weights,
+                    &x,
+                    &v,
+                    &mut f,
+                    &mut scratch,
+                );
+                black_box(&f);
+            })
+        });
+        g.bench_function(BenchmarkId::new("forces/reference", n), |b| {
+            let mut f = vec![Vec3::ZERO; s.grid.len()];
+            b.iter(|| {
+                f.fill(Vec3::ZERO);
+                reference::add_spring_forces(&s.grid, k, s.params.damping, &s.x, &s.v, &mut f);
+                reference::add_external_forces(
+                    &s.grid, &s.params, wind, h, m, &s.held, &s.x, &s.v, &mut f,
+                );
+                black_box(&f);
+            })
+        });
+
+        let forces = points(&vec![Vec3::new(0.0, -0.001, 0.0); s.grid.len()]);
+        let forces_v = forces.to_vec3();
+        g.bench_function(BenchmarkId::new("kang/fast", n), |b| {
+            let mut scratch = KangScratch::default();
+            let (mut xx, mut vv) = (x.clone(), v.clone());
+            b.iter(|| {
+                kang_step(
+                    &exec,
+                    &s.grid,
+                    k,
+                    s.params.damping,
+                    m,
+                    h,
+                    &forces,
+                    &[],
+                    &mut xx,
+                    &mut vv,
+                    &mut scratch,
+                );
+                black_box(&xx);
+            })
+        });
+        g.bench_function(BenchmarkId::new("kang/reference", n), |b| {
+            let mut scratch = reference::KangScratch::default();
+            let (mut xx, mut vv) = (s.x.clone(), s.v.clone());
+            b.iter(|| {
+                reference::kang_step(
+                    &s.grid,
+                    k,
+                    s.params.damping,
+                    m,
+                    h,
+                    &forces_v,
+                    &[],
+                    &mut xx,
+                    &mut vv,
+                    &mut scratch,
+                );
+                black_box(&xx);
+            })
+        });
+
+        // Ten sweeps from the same stretched state each time (the paper's cap).
+        g.bench_function(BenchmarkId::new("constraints10/fast", n), |b| {
+            b.iter_batched_ref(
+                || x.clone(),
+                |xx| {
+                    black_box(strain_limit(
+                        &exec,
+                        &s.grid,
+                        xx,
+                        &s.weights,
+                        s.params.tau_c,
+                        10,
+                    ))
+                },
+                BatchSize::SmallInput,
+            )
+        });
+        g.bench_function(BenchmarkId::new("constraints10/reference", n), |b| {
+            b.iter_batched_ref(
+                || s.x.clone(),
+                |xx| {
+                    black_box(reference::strain_limit(
+                        &s.grid,
+                        xx,
+                        &s.held,
+                        s.params.tau_c,
+                        10,
+                    ))
+                },
+                BatchSize::SmallInput,
+            )
+        });
+
+        g.bench_function(BenchmarkId::new("smoothing/fast", n), |b| {
+            let mut scratch = Points::default();
+            b.iter_batched_ref(
+                || x.clone(),
+                |xx| smooth_angles(&exec, &s.grid, xx, &s.weights, 0.9, &mut scratch),
+                BatchSize::SmallInput,
+            )
+        });
+        g.bench_function(BenchmarkId::new("smoothing/reference", n), |b| {
+            let mut scratch = Vec::new();
+            b.iter_batched_ref(
+                || s.x.clone(),
+                |xx| reference::smooth_angles(&s.grid, xx, &s.held, 0.9, &mut scratch),
+                BatchSize::SmallInput,
+            )
+        });
+
+        g.bench_function(BenchmarkId::new("contacts/fast", n), |b| {
+            b.iter_batched_ref(
+                || x.clone(),
+                |xx| black_box(resolve_contacts(xx, &v, &s.weights, 0.0, &s.pole)),
+                BatchSize::SmallInput,
+            )
+        });
+        g.bench_function(BenchmarkId::new("contacts/reference", n), |b| {
+            b.iter_batched_ref(
+                || s.x.clone(),
+                |xx| black_box(reference::resolve_contacts(xx, &s.v, &s.held, 0.0, &s.pole)),
+                BatchSize::SmallInput,
+            )
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, stages);
+criterion_main!(benches);

@@ -1,0 +1,528 @@
+//! The data-parallel layout the fast kernels share: points as structure-of-arrays, the grid's
+//! spring families as constant index offsets, runtime SIMD dispatch and fixed row bands for
+//! threads.
+//!
+//! Every kernel computes each element from inputs no other element of the same loop writes,
+//! so the result is the same bit for bit whatever the SIMD width, the band split or the number
+//! of threads.
+
+use super::cloth::SpringKind;
+use glam::Vec3;
+use std::ops::Range;
+use std::sync::Arc;
+
+/// Define a kernel once and compile it twice: for the baseline target and for AVX2, chosen
+/// at run time. The body must be branch-free straight-line loops for the AVX2 copy to pay.
+/// No FMA is enabled, so both copies round identically.
+macro_rules! simd_kernel {
+    ($(#[$m:meta])* $vis:vis fn $name:ident($($arg:ident : $ty:ty),* $(,)?) $(-> $ret:ty)? $body:block) => {
+        $(#[$m])*
+        #[allow(clippy::too_many_arguments)]
+        $vis fn $name($($arg: $ty),*) $(-> $ret)? {
+            #[inline(always)]
+            #[allow(clippy::too_many_arguments)]
+            fn body($($arg: $ty),*) $(-> $ret)? $body
+            #[cfg(target_arch = "x86_64")]
+            {
+                #[target_feature(enable = "avx2")]
+                #[allow(clippy::too_many_arguments)]
+                unsafe fn avx2($($arg: $ty),*) $(-> $ret)? { body($($arg),*) }
+                if std::arch::is_x86_feature_detected!("avx2") {
+                    // SAFETY: the processor supports AVX2, checked just above.
+                    return unsafe { avx2($($arg),*) };
+                }
+            }
+            body($($arg),*)
+        }
+    };
+}
+pub(crate) use simd_kernel;
+
+/// Points as three parallel arrays of coordinates, so vector loops read them without gathers.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Points {
+    /// x coordinates.
+    pub x: Vec<f32>,
+    /// y coordinates.
+    pub y: Vec<f32>,
+    /// z coordinates.
+    pub z: Vec<f32>,
+}
+
+/// A read-only window of [`Points`] (the same index range of each coordinate array).
+#[derive(Debug, Clone, Copy)]
+pub struct Xyz<'a> {
+    /// x coordinates.
+    pub x: &'a [f32],
+    /// y coordinates.
+    pub y: &'a [f32],
+    /// z coordinates.
+    pub z: &'a [f32],
+}
+
+/// A writable window of [`Points`].
+#[derive(Debug)]
+pub struct XyzMut<'a> {
+    /// x coordinates.
+    pub x: &'a mut [f32],
+    /// y coordinates.
+    pub y: &'a mut [f32],
+    /// z coordinates.
+    pub z: &'a mut [f32],
+}
+
+impl Points {
+    /// `n` points at the origin.
+    pub fn zeros(n: usize) -> Points {
+        Points {
+            x: vec![0.0; n],
+            y: vec![0.0; n],
+            z: vec![0.0; n],
+        }
+    }
+
+    /// Number of points.
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+
+    /// True when there are no points.
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+
+    /// Copy `from` into these arrays, resizing them.
+    pub fn load(&mut self, from: &[Vec3]) {
+        self.resize(from.len());
+        for (i, p) in from.iter().enumerate() {
+            self.x[i] = p.x;
+            self.y[i] = p.y;
+            self.z[i] = p.z;
+        }
+    }
+
+    /// Write these points into `to` (which must have the same length).
+    pub fn store(&self, to: &mut [Vec3]) {
+        for (i, p) in to.iter_mut().enumerate() {
+            *p = Vec3::new(self.x[i], self.y[i], self.z[i]);
+        }
+    }
+
+    /// The points as a `Vec3` vector.
+    pub fn to_vec3(&self) -> Vec<Vec3> {
+        let mut out = vec![Vec3::ZERO; self.len()];
+        self.store(&mut out);
+        out
+    }
+
+    /// Resize to `n` points (new ones at the origin).
+    pub fn resize(&mut self, n: usize) {
+        self.x.resize(n, 0.0);
+        self.y.resize(n, 0.0);
+        self.z.resize(n, 0.0);
+    }
+
+    /// Copy another set of points of any length into this one.
+    pub fn copy_from(&mut self, other: &Points) {
+        self.x.clone_from(&other.x);
+        self.y.clone_from(&other.y);
+        self.z.clone_from(&other.z);
+    }
+
+    /// Set every coordinate to zero.
+    pub fn fill_zero(&mut self) {
+        self.x.fill(0.0);
+        self.y.fill(0.0);
+        self.z.fill(0.0);
+    }
+
+    /// Point `i`.
+    #[inline]
+    pub fn get(&self, i: usize) -> Vec3 {
+        Vec3::new(self.x[i], self.y[i], self.z[i])
+    }
+
+    /// Set point `i`.
+    #[inline]
+    pub fn set(&mut self, i: usize, p: Vec3) {
+        self.x[i] = p.x;
+        self.y[i] = p.y;
+        self.z[i] = p.z;
+    }
+
+    /// Points `r` for reading.
+    #[inline]
+    pub fn slice(&self, r: Range<usize>) -> Xyz<'_> {
+        Xyz {
+            x: &self.x[r.clone()],
+            y: &self.y[r.clone()],
+            z: &self.z[r],
+        }
+    }
+
+    /// Points `r` for writing.
+    #[inline]
+    pub fn slice_mut(&mut self, r: Range<usize>) -> XyzMut<'_> {
+        XyzMut {
+            x: &mut self.x[r.clone()],
+            y: &mut self.y[r.clone()],
+            z: &mut self.z[r],
+        }
+    }
+
+    /// All points for writing.
+    #[inline]
+    pub fn all_mut(&mut self) -> XyzMut<'_> {
+        let n = self.len();
+        self.slice_mut(0..n)
+    }
+}
+
+impl<'a> XyzMut<'a> {
+    /// The same points, read-only.
+    #[inline]
+    pub fn as_ref(&self) -> Xyz<'_> {
+        Xyz {
+            x: self.x,
+            y: self.y,
+            z: self.z,
+        }
+    }
+
+    /// A narrower window, for writing.
+    #[inline]
+    pub fn sub(&mut self, r: Range<usize>) -> XyzMut<'_> {
+        XyzMut {
+            x: &mut self.x[r.clone()],
+            y: &mut self.y[r.clone()],
+            z: &mut self.z[r],
+        }
+    }
+
+    /// Split into `[0, mid)` and `[mid, len)`.
+    #[inline]
+    pub fn split_at(self, mid: usize) -> (XyzMut<'a>, XyzMut<'a>) {
+        let (x0, x1) = self.x.split_at_mut(mid);
+        let (y0, y1) = self.y.split_at_mut(mid);
+        let (z0, z1) = self.z.split_at_mut(mid);
+        (
+            XyzMut {
+                x: x0,
+                y: y0,
+                z: z0,
+            },
+            XyzMut {
+                x: x1,
+                y: y1,
+                z: z1,
+            },
+        )
+    }
+
+    /// Cut into consecutive windows of `chunk` points (the last may be shorter).
+    pub fn chunks(self, chunk: usize) -> Vec<XyzMut<'a>> {
+        self.x
+            .chunks_mut(chunk)
+            .zip(self.y.chunks_mut(chunk))
+            .zip(self.z.chunks_mut(chunk))
+            .map(|((x, y), z)| XyzMut { x, y, z })
+            .collect()
+    }
+}
+
+impl<'a> Xyz<'a> {
+    /// A narrower window.
+    #[inline]
+    pub fn sub(&self, r: Range<usize>) -> Xyz<'a> {
+        Xyz {
+            x: &self.x[r.clone()],
+            y: &self.y[r.clone()],
+            z: &self.z[r],
+        }
+    }
+}
+
+/// One family of springs on the regular grid: each joins point `(i, j)` to `(i + di, j + dj)`.
+/// Springs are keyed by their first end `a`; the second end is `a + offset`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Family {
+    /// Column step from the first end to the second.
+    pub di: isize,
+    /// Row step from the first end to the second.
+    pub dj: usize,
+    /// Which stiffness the family uses.
+    pub kind: SpringKind,
+}
+
+/// Structural springs along rows, (i, j)–(i + 1, j).
+pub const HORIZONTAL: Family = Family {
+    di: 1,
+    dj: 0,
+    kind: SpringKind::Structural,
+};
+/// Structural springs along columns, (i, j)–(i, j + 1).
+pub const VERTICAL: Family = Family {
+    di: 0,
+    dj: 1,
+    kind: SpringKind::Structural,
+};
+/// Shear springs on the falling diagonal, (i, j)–(i + 1, j + 1).
+pub const DIAGONAL: Family = Family {
+    di: 1,
+    dj: 1,
+    kind: SpringKind::Shear,
+};
+/// Shear springs on the rising diagonal, (i + 1, j)–(i, j + 1).
+pub const ANTI_DIAGONAL: Family = Family {
+    di: -1,
+    dj: 1,
+    kind: SpringKind::Shear,
+};
+/// Bend springs along rows, (i, j)–(i + 2, j).
+pub const BEND_HORIZONTAL: Family = Family {
+    di: 2,
+    dj: 0,
+    kind: SpringKind::Bend,
+};
+/// Bend springs along columns, (i, j)–(i, j + 2).
+pub const BEND_VERTICAL: Family = Family {
+    di: 0,
+    dj: 2,
+    kind: SpringKind::Bend,
+};
+
+impl Family {
+    /// The index step from a spring's first end to its second on a grid `nx` wide.
+    #[inline]
+    pub fn offset(self, nx: usize) -> usize {
+        ((self.dj * nx) as isize + self.di) as usize
+    }
+
+    /// Columns of the first ends.
+    #[inline]
+    pub fn columns(self, nx: usize) -> Range<usize> {
+        let lo = (-self.di).max(0) as usize;
+        let hi = nx.saturating_sub(self.di.max(0) as usize);
+        lo..hi.max(lo)
+    }
+
+    /// Rows of the first ends.
+    #[inline]
+    pub fn rows(self, ny: usize) -> Range<usize> {
+        0..ny.saturating_sub(self.dj)
+    }
+
+    /// Rest length on a grid of square cells `cell` wide.
+    pub fn rest(self, cell: f32) -> f32 {
+        let (di, dj) = (self.di.unsigned_abs() as f32, self.dj as f32);
+        if di != 0.0 && dj != 0.0 {
+            cell * std::f32::consts::SQRT_2
+        } else {
+            cell * (di + dj)
+        }
+    }
+
+    /// Number of springs in this family on an `nx × ny` grid.
+    pub fn count(self, nx: usize, ny: usize) -> usize {
+        self.columns(nx).len() * self.rows(ny).len()
+    }
+}
+
+/// Every spring family, in the order the reference's spring list stores them.
+pub const FAMILIES: [Family; 6] = [
+    HORIZONTAL,
+    VERTICAL,
+    DIAGONAL,
+    ANTI_DIAGONAL,
+    BEND_HORIZONTAL,
+    BEND_VERTICAL,
+];
+
+/// Springs of all kinds on an `nx × ny` grid.
+pub fn spring_count(nx: usize, ny: usize) -> usize {
+    FAMILIES.iter().map(|f| f.count(nx, ny)).sum()
+}
+
+/// Structural and shear springs (those the constraint pass visits) on an `nx × ny` grid.
+pub fn constrained_count(nx: usize, ny: usize) -> usize {
+    FAMILIES[..4].iter().map(|f| f.count(nx, ny)).sum()
+}
+
+/// How a stage spreads its rows over threads. Bands are fixed by the mesh and the thread
+/// count alone, and every element is computed the same way in any band, so results do not
+/// depend on scheduling.
+#[derive(Debug, Clone, Default)]
+pub struct Exec {
+    pool: Option<Arc<rayon::ThreadPool>>,
+}
+
+/// Meshes with fewer points than this stay on one thread when `threads` is automatic: below
+/// it a thread hand-off costs more than the work it shares.
+pub const AUTO_THREADS_MIN_POINTS: usize = 128 * 128;
+
+impl Exec {
+    /// One thread: every band runs in order on the caller's thread.
+    pub fn serial() -> Exec {
+        Exec { pool: None }
+    }
+
+    /// The executor for `threads` (0 = automatic) on a mesh of `points` points.
+    pub fn for_mesh(threads: u32, points: usize) -> Exec {
+        let n = match threads {
+            0 if points < AUTO_THREADS_MIN_POINTS => 1,
+            0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+            n => n as usize,
+        };
+        if n <= 1 {
+            return Exec::serial();
+        }
+        match rayon::ThreadPoolBuilder::new().num_threads(n).build() {
+            Ok(pool) => Exec {
+                pool: Some(Arc::new(pool)),
+            },
+            Err(e) => {
+                log::warn!("could not start {n} solver threads ({e}); using one");
+                Exec::serial()
+            }
+        }
+    }
+
+    /// Threads this executor uses.
+    pub fn threads(&self) -> usize {
+        self.pool.as_ref().map_or(1, |p| p.current_num_threads())
+    }
+
+    /// Run `f(band, window)` on consecutive windows of `chunk` points of `data`, in parallel
+    /// when there is a pool; true if any call returned true. Without a pool the whole of
+    /// `data` is one band (callers size `chunk` with [`Exec::band_rows`], which then covers it).
+    pub fn any_band(
+        &self,
+        data: XyzMut<'_>,
+        chunk: usize,
+        f: impl Fn(usize, XyzMut<'_>) -> bool + Sync + Send,
+    ) -> bool {
+        match &self.pool {
+            None => f(0, data),
+            Some(pool) => {
+                use rayon::prelude::*;
+                let chunks = data.chunks(chunk);
+                pool.install(|| {
+                    chunks
+                        .into_par_iter()
+                        .enumerate()
+                        .map(|(b, c)| f(b, c))
+                        .reduce(|| false, |a, b| a | b)
+                })
+            }
+        }
+    }
+
+    /// [`Exec::any_band`] for work that returns nothing.
+    pub fn each_band(
+        &self,
+        data: XyzMut<'_>,
+        chunk: usize,
+        f: impl Fn(usize, XyzMut<'_>) + Sync + Send,
+    ) {
+        self.any_band(data, chunk, |b, c| {
+            f(b, c);
+            false
+        });
+    }
+
+    /// Rows per band for a grid `ny` rows high: one band without a pool, else a few per
+    /// thread. Always even, so bands start on even rows (which the constraint colours need).
+    pub fn band_rows(&self, ny: usize) -> usize {
+        match &self.pool {
+            None => ny.max(2).next_multiple_of(2),
+            Some(pool) => {
+                let bands = pool.current_num_threads() * 4;
+                ny.div_ceil(bands).max(2).next_multiple_of(2)
+            }
+        }
+    }
+}
+
+/// Which cells a shifted pass reads and where it writes: the key `(i, j)` with `i` in
+/// `cols` and `j` in `rows` adds into the point `(i + di, j + dj)`.
+#[derive(Debug, Clone)]
+pub struct Shift {
+    /// Key columns.
+    pub cols: Range<usize>,
+    /// Key rows.
+    pub rows: Range<usize>,
+    /// Column step from key to target.
+    pub di: isize,
+    /// Row step from key to target.
+    pub dj: usize,
+}
+
+impl Shift {
+    /// The first end of each spring of `family`: target = key.
+    pub fn first_end(family: Family, nx: usize, ny: usize) -> Shift {
+        Shift {
+            cols: family.columns(nx),
+            rows: family.rows(ny),
+            di: 0,
+            dj: 0,
+        }
+    }
+
+    /// The second end of each spring of `family`.
+    pub fn second_end(family: Family, nx: usize, ny: usize) -> Shift {
+        Shift {
+            cols: family.columns(nx),
+            rows: family.rows(ny),
+            di: family.di,
+            dj: family.dj,
+        }
+    }
+}
+
+/// Run `kernel(dst_row_part, src_range)` for every target row of `shift`, banded over the
+/// executor's threads by target rows. `dst` is the full point set of an `nx`-wide grid;
+/// `src_range` indexes the keys the row's targets come from.
+pub fn shifted_pass(
+    exec: &Exec,
+    nx: usize,
+    ny: usize,
+    dst: &mut Points,
+    shift: &Shift,
+    kernel: impl Fn(XyzMut<'_>, Range<usize>) + Sync + Send,
+) {
+    if shift.cols.is_empty() || shift.rows.is_empty() {
+        return;
+    }
+    let band = exec.band_rows(ny);
+    exec.each_band(dst.all_mut(), band * nx, |b, mut chunk| {
+        let first_row = b * band;
+        let rows_here = chunk.x.len() / nx;
+        for local in 0..rows_here {
+            let t = first_row + local;
+            if t < shift.dj || !shift.rows.contains(&(t - shift.dj)) {
+                continue;
+            }
+            let s = t - shift.dj;
+            let lo = (shift.cols.start as isize + shift.di) as usize;
+            let hi = (shift.cols.end as isize + shift.di) as usize;
+            let part = chunk.sub(local * nx + lo..local * nx + hi);
+            kernel(part, s * nx + shift.cols.start..s * nx + shift.cols.end);
+        }
+    });
+}
+
+/// Run `kernel(points_part, index_range)` over consecutive bands of whole rows.
+pub fn banded_points(
+    exec: &Exec,
+    nx: usize,
+    ny: usize,
+    points: &mut Points,
+    kernel: impl Fn(XyzMut<'_>, Range<usize>) + Sync + Send,
+) {
+    let chunk = exec.band_rows(ny) * nx;
+    exec.each_band(points.all_mut(), chunk, |b, part| {
+        let start = b * chunk;
+        let end = start + part.x.len();
+        kernel(part, start..end);
+    });
+}

@@ -5,7 +5,7 @@
 use criterion::{criterion_group, criterion_main, BatchSize, BenchmarkId, Criterion};
 use drape::bench::prepared;
 use drape::sim::cloth::{stiffness_by_kind, ClothGrid};
-use drape::sim::constraints::strain_limit;
+use drape::sim::constraints::{strain_limit, ConstraintScratch};
 use drape::sim::contact::{resolve_contacts, PoleCapsule};
 use drape::sim::forces::{add_external_forces, add_spring_forces, ForceScratch};
 use drape::sim::integrate::{kang_step, KangScratch};
@@ -156,6 +156,7 @@ fn stages(c: &mut Criterion) {
 
         // Ten sweeps from the same stretched state each time (the paper's cap).
         g.bench_function(BenchmarkId::new("constraints10/fast", n), |b| {
+            let mut scratch = ConstraintScratch::default();
             b.iter_batched_ref(
                 || x.clone(),
                 |xx| {
@@ -166,6 +167,7 @@ fn stages(c: &mut Criterion) {
                         &s.weights,
                         s.params.tau_c,
                         10,
+                        &mut scratch,
                     ))
                 },
                 BatchSize::SmallInput,

@@ -2,7 +2,7 @@
 //! determinism across thread counts.
 
 use drape::sim::cloth::{stiffness_by_kind, ClothGrid};
-use drape::sim::constraints::{strain_limit, STRAIN_TOLERANCE};
+use drape::sim::constraints::{strain_limit, ConstraintScratch, STRAIN_TOLERANCE};
 use drape::sim::contact::{resolve_contacts, velocity_from_positions, PoleCapsule};
 use drape::sim::forces::{add_external_forces, add_spring_forces, wind_at, ForceScratch};
 use drape::sim::integrate::{explicit_step, kang_step, KangScratch, Prescribed};
@@ -85,7 +85,7 @@ fn executors(n: usize) -> Vec<Exec> {
     vec![Exec::serial(), Exec::for_mesh(2, n), Exec::for_mesh(3, n)]
 }
 
-const SIZES: [(usize, usize); 3] = [(13, 9), (2, 2), (40, 37)];
+const SIZES: [(usize, usize); 4] = [(13, 9), (2, 2), (40, 37), (12, 70)];
 
 #[test]
 fn forces_match_the_reference_bit_for_bit() {
@@ -293,7 +293,15 @@ fn constraint_pass_meets_the_reference_criterion_on_any_thread_count() {
         let mut results = Vec::new();
         for exec in executors(c.grid.len()) {
             let mut x = points(&c.x);
-            let f = strain_limit(&exec, &c.grid, &mut x, &weights(&c.held), tau_c, 50_000);
+            let f = strain_limit(
+                &exec,
+                &c.grid,
+                &mut x,
+                &weights(&c.held),
+                tau_c,
+                50_000,
+                &mut ConstraintScratch::default(),
+            );
             assert!(f.converged, "fast pass converged on {nx} x {ny}");
             assert_eq!(f.sweeps, f.iterations + 1);
             let x = x.to_vec3();
@@ -326,6 +334,7 @@ fn constraint_pass_meets_the_reference_criterion_on_any_thread_count() {
             &weights(&c.held),
             tau_c,
             1,
+            &mut ConstraintScratch::default(),
         );
         let mut y = c.x.clone();
         let capped_ref = reference::strain_limit(&c.grid, &mut y, &c.held, tau_c, 1);
@@ -338,11 +347,18 @@ fn constraint_pass_meets_the_reference_criterion_on_any_thread_count() {
 
 #[test]
 fn frames_are_bit_identical_whatever_the_thread_count() {
-    for method in ["paper", "provot", "explicit"] {
+    // 30 rows is one constraint band; 70 rows are three, which must give the same bits on one
+    // thread as on several.
+    for (method, ny) in [
+        ("paper", 30),
+        ("provot", 30),
+        ("explicit", 30),
+        ("paper", 70),
+    ] {
         let run = |threads: u32| {
             let mut p = Params {
                 nx: 37,
-                ny: 30,
+                ny,
                 tethers: true,
                 threads,
                 ..Params::default()
@@ -355,7 +371,7 @@ fn frames_are_bit_identical_whatever_the_thread_count() {
                 sim.step(&FrameInput {
                     pole: PoleDrive::Follow(Vec3::new(0.0, 0.1 * x, x)),
                     grab: (f > 10).then_some(Grab {
-                        point: 30 * 37 - 1,
+                        point: (ny * 37 - 1) as u32,
                         target: Vec3::new(1.2, 1.5, 0.3),
                     }),
                 });

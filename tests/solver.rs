@@ -1,7 +1,7 @@
 //! Behaviour of the solver's stages and of whole frames.
 
 use drape::sim::cloth::{ClothGrid, Springs};
-use drape::sim::constraints::{strain_limit, STRAIN_TOLERANCE};
+use drape::sim::constraints::{strain_limit, ConstraintScratch, STRAIN_TOLERANCE};
 use drape::sim::distribute::{distribute_force, DrivenForce};
 use drape::sim::integrate::{kang_step, KangScratch};
 use drape::sim::lanes::{Exec, Points};
@@ -29,7 +29,15 @@ fn project(
     cap: u32,
 ) -> drape::sim::constraints::ConstraintReport {
     let mut p = points(x);
-    let r = strain_limit(&Exec::serial(), grid, &mut p, &weights(held), tau_c, cap);
+    let r = strain_limit(
+        &Exec::serial(),
+        grid,
+        &mut p,
+        &weights(held),
+        tau_c,
+        cap,
+        &mut ConstraintScratch::default(),
+    );
     *x = p.to_vec3();
     r
 }

@@ -36,7 +36,7 @@ struct Limit {
 simd_kernel! {
     /// Project each spring `a[i]–b[i]` back to `target` where it is longer than the trigger;
     /// `wa`, `wb` are the ends' inverse-mass weights (0 = held). True if any was over.
-    fn project_rows(a: XyzMut<'_>, b: XyzMut<'_>, wa: &[f32], wb: &[f32], lim: Limit) -> bool {
+    fn project_rows_portable(a: XyzMut<'_>, b: XyzMut<'_>, wa: &[f32], wb: &[f32], lim: Limit) -> bool {
         let n = a.x.len();
         let (ax, ay, az) = (&mut a.x[..n], &mut a.y[..n], &mut a.z[..n]);
         let (bx, by, bz) = (&mut b.x[..n], &mut b.y[..n], &mut b.z[..n]);
@@ -64,34 +64,25 @@ simd_kernel! {
 }
 
 simd_kernel! {
-    /// The corrections of the row springs `a[i]–b[i] = (i, i + 1)` with `i` of the given
-    /// parity, into `c` (zero for the others); true if any was over. Computing every spring and
-    /// masking half keeps the loop contiguous, which vectorises where a stride of two does not.
-    fn row_corrections(
-        a: Xyz<'_>,
-        b: Xyz<'_>,
-        wa: &[f32],
-        wb: &[f32],
-        lim: Limit,
-        parity: usize,
-        c: XyzMut<'_>,
-    ) -> bool {
+    /// The corrections `c[k] = d s` of the row springs `(k, k + 1)` of one colour, where
+    /// `scale[k]` is `1 / (w_k + w_(k+1))` for the colour's springs and 0 for the others and
+    /// for the phantom spring across a row's end; true if any was over.
+    fn row_corrections_portable(a: Xyz<'_>, b: Xyz<'_>, scale: &[f32], lim: Limit, c: XyzMut<'_>) -> bool {
         let n = c.x.len();
         let (ax, ay, az) = (&a.x[..n], &a.y[..n], &a.z[..n]);
         let (bx, by, bz) = (&b.x[..n], &b.y[..n], &b.z[..n]);
-        let (wa, wb) = (&wa[..n], &wb[..n]);
+        let scale = &scale[..n];
         let (cx, cy, cz) = (&mut c.x[..n], &mut c.y[..n], &mut c.z[..n]);
         let mut found = false;
         for i in 0..n {
             let (dx, dy, dz) = (bx[i] - ax[i], by[i] - ay[i], bz[i] - az[i]);
             let len2 = dx * dx + dy * dy + dz * dz;
-            let wsum = wa[i] + wb[i];
-            let over = len2 > lim.trigger2 && wsum > 0.0 && (i & 1) == parity;
+            let over = len2 > lim.trigger2 && scale[i] > 0.0;
             let len = len2.sqrt();
-            let s = (len - lim.target) / (len * wsum);
-            cx[i] = if over { dx * s } else { 0.0 };
-            cy[i] = if over { dy * s } else { 0.0 };
-            cz[i] = if over { dz * s } else { 0.0 };
+            let s = if over { (len - lim.target) / len * scale[i] } else { 0.0 };
+            cx[i] = dx * s;
+            cy[i] = dy * s;
+            cz[i] = dz * s;
             found |= over;
         }
         found
@@ -119,8 +110,8 @@ simd_kernel! {
 }
 
 simd_kernel! {
-    /// [`project_rows`] where every end is free: each moves half the excess.
-    fn project_rows_free(a: XyzMut<'_>, b: XyzMut<'_>, lim: Limit) -> bool {
+    /// [`project_rows_portable`] where every end is free: each moves half the excess.
+    fn project_rows_free_portable(a: XyzMut<'_>, b: XyzMut<'_>, lim: Limit) -> bool {
         let n = a.x.len();
         let (ax, ay, az) = (&mut a.x[..n], &mut a.y[..n], &mut a.z[..n]);
         let (bx, by, bz) = (&mut b.x[..n], &mut b.y[..n], &mut b.z[..n]);
@@ -173,60 +164,94 @@ fn limit(family: Family, cell: f32, tau_c: f32) -> Limit {
     }
 }
 
-/// Longest row the stack buffers of [`project_horizontal`] hold (the grid's largest size).
-const MAX_ROW: usize = 512;
+/// Buffers the constraint pass reuses: each row colour's per-spring scale, and one
+/// correction buffer per thread band.
+#[derive(Debug, Clone, Default)]
+pub struct ConstraintScratch {
+    scale: [Vec<f32>; 2],
+    corrections: Vec<Points>,
+}
 
-/// One colour of the row springs: `(i, j)–(i + 1, j)` with `i` of the given parity.
+impl ConstraintScratch {
+    /// Fill the row springs' scales for `weights` on a grid `nx` wide.
+    fn prepare(&mut self, nx: usize, weights: &[f32]) {
+        for (parity, scale) in self.scale.iter_mut().enumerate() {
+            scale.clear();
+            scale.resize(weights.len(), 0.0);
+            for (s, w) in scale.chunks_mut(nx).zip(weights.chunks(nx)) {
+                for i in (parity..nx.saturating_sub(1)).step_by(2) {
+                    let wsum = w[i] + w[i + 1];
+                    s[i] = if wsum > 0.0 { 1.0 / wsum } else { 0.0 };
+                }
+            }
+        }
+    }
+}
+
+/// One colour of the row springs, `(i, j)–(i + 1, j)` with `i` of the given parity, over the
+/// whole grid at once (the scale masks the other colour and the rows' ends).
 fn project_horizontal(
     exec: &Exec,
     grid: &ClothGrid,
     x: &mut Points,
     w: &[f32],
+    scratch: &mut ConstraintScratch,
     parity: usize,
     lim: Limit,
 ) -> bool {
     let nx = grid.nx;
-    assert!(nx <= MAX_ROW, "rows are at most {MAX_ROW} points");
     let band = exec.band_rows(grid.ny) * nx;
-    exec.any_band(x.all_mut(), band, |b, mut chunk| {
-        // c[0] and c[nx] stay zero: the row's ends have no spring beyond them.
-        let mut c = [[0.0f32; MAX_ROW + 1]; 3];
-        let mut found = false;
-        for row in 0..chunk.x.len() / nx {
-            let start = b * band + row * nx;
-            let mut xs = chunk.sub(row * nx..(row + 1) * nx);
-            let [cx, cy, cz] = &mut c;
-            let out = XyzMut {
-                x: &mut cx[1..nx],
-                y: &mut cy[1..nx],
-                z: &mut cz[1..nx],
-            };
-            let r = xs.as_ref();
-            let ws = &w[start..start + nx];
-            found |= row_corrections(
-                r.sub(0..nx - 1),
-                r.sub(1..nx),
-                &ws[..nx - 1],
-                &ws[1..],
-                lim,
-                parity,
-                out,
-            );
-            let lo = Xyz {
-                x: &cx[..nx],
-                y: &cy[..nx],
-                z: &cz[..nx],
-            };
-            let hi = Xyz {
-                x: &cx[1..nx + 1],
-                y: &cy[1..nx + 1],
-                z: &cz[1..nx + 1],
-            };
-            apply_row_corrections(xs.sub(0..nx), ws, lo, hi);
-        }
-        found
-    })
+    let n = x.len();
+    let bands = n.div_ceil(band).max(1);
+    scratch.corrections.resize_with(bands, Points::default);
+    let scale = &scratch.scale[parity];
+    // Blocks of whole rows small enough that the corrections stay in the L1 cache.
+    let block = (CORRECTION_BLOCK / nx).max(1) * nx;
+    exec.any_band_with(
+        x.all_mut(),
+        band,
+        &mut scratch.corrections,
+        |b, mut chunk, c| {
+            let mut found = false;
+            let mut start_in_band = 0;
+            while start_in_band < chunk.x.len() {
+                let len = block.min(chunk.x.len() - start_in_band);
+                let start = b * band + start_in_band;
+                let mut part = chunk.sub(start_in_band..start_in_band + len);
+                // c[0] and c[len] stay zero: nothing pulls across a block's first or last point.
+                c.resize(len + 1);
+                c.x[0] = 0.0;
+                c.y[0] = 0.0;
+                c.z[0] = 0.0;
+                found |= {
+                    let r = part.as_ref();
+                    row_corrections(
+                        r.sub(0..len - 1),
+                        r.sub(1..len),
+                        &scale[start..start + len - 1],
+                        lim,
+                        c.slice_mut(1..len),
+                    )
+                };
+                c.x[len] = 0.0;
+                c.y[len] = 0.0;
+                c.z[len] = 0.0;
+                apply_row_corrections(
+                    part.sub(0..len),
+                    &w[start..start + len],
+                    c.slice(0..len),
+                    c.slice(1..len + 1),
+                );
+                start_in_band += len;
+            }
+            found
+        },
+    )
 }
+
+/// Points per block of [`project_horizontal`]: three correction arrays of this many floats
+/// fit in the L1 cache beside the positions.
+const CORRECTION_BLOCK: usize = 2048;
 
 /// One colour of a family joining row `j` to row `j + 1`: the springs of rows `j` with the
 /// given parity.
@@ -377,18 +402,20 @@ fn project_banded(
 
 /// One Gauss–Seidel sweep: row springs in two colours, then columns, then both diagonals
 /// (in `order`); true if any spring was corrected.
+#[allow(clippy::too_many_arguments)]
 fn sweep(
     exec: &Exec,
     grid: &ClothGrid,
     x: &mut Points,
     w: &[f32],
+    scratch: &mut ConstraintScratch,
     free_rows: &[bool],
     tau_c: f32,
     order: RowOrder,
 ) -> bool {
     let lim = limit(HORIZONTAL, grid.cell, tau_c);
-    let mut found = project_horizontal(exec, grid, x, w, 0, lim);
-    found |= project_horizontal(exec, grid, x, w, 1, lim);
+    let mut found = project_horizontal(exec, grid, x, w, scratch, 0, lim);
+    found |= project_horizontal(exec, grid, x, w, scratch, 1, lim);
     match order {
         RowOrder::Banded => {
             found |= project_banded(exec, grid, &[VERTICAL], x, w, free_rows, tau_c);
@@ -427,6 +454,7 @@ pub fn strain_limit(
     weights: &[f32],
     tau_c: f32,
     max_iterations: u32,
+    scratch: &mut ConstraintScratch,
 ) -> ConstraintReport {
     strain_limit_ordered(
         exec,
@@ -435,12 +463,14 @@ pub fn strain_limit(
         weights,
         tau_c,
         max_iterations,
+        scratch,
         RowOrder::default(),
     )
 }
 
 /// [`strain_limit`] with a chosen order for the springs between rows (for the convergence
 /// measurements in the README).
+#[allow(clippy::too_many_arguments)]
 pub fn strain_limit_ordered(
     exec: &Exec,
     grid: &ClothGrid,
@@ -448,8 +478,10 @@ pub fn strain_limit_ordered(
     weights: &[f32],
     tau_c: f32,
     max_iterations: u32,
+    scratch: &mut ConstraintScratch,
     order: RowOrder,
 ) -> ConstraintReport {
+    scratch.prepare(grid.nx, weights);
     // Rows with no held point take the kernels without weights.
     let free_rows: Vec<bool> = weights
         .chunks(grid.nx)
@@ -462,7 +494,9 @@ pub fn strain_limit_ordered(
         if iterations == max_iterations {
             break !any_super_elastic(grid, positions, weights, tau_c);
         }
-        if !sweep(exec, grid, positions, weights, &free_rows, tau_c, order) {
+        if !sweep(
+            exec, grid, positions, weights, scratch, &free_rows, tau_c, order,
+        ) {
             break true;
         }
         iterations += 1;
@@ -496,4 +530,253 @@ pub fn tether(grid: &ClothGrid, positions: &mut Points, weights: &[f32], tau_c: 
         }
     }
     moved
+}
+
+/// The projection of springs `a[i]–b[i]` between two rows with weights: AVX2 with a refined
+/// reciprocal square root where the processor has it, else the portable kernel.
+fn project_rows(a: XyzMut<'_>, b: XyzMut<'_>, wa: &[f32], wb: &[f32], lim: Limit) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: AVX2 is present, checked just above.
+        return unsafe { avx2::project_weighted(a, b, wa, wb, lim) };
+    }
+    project_rows_portable(a, b, wa, wb, lim)
+}
+
+/// [`project_rows`] where every end is free.
+fn project_rows_free(a: XyzMut<'_>, b: XyzMut<'_>, lim: Limit) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: AVX2 is present, checked just above.
+        return unsafe { avx2::project_free(a, b, lim) };
+    }
+    project_rows_free_portable(a, b, lim)
+}
+
+/// The row springs' corrections (see [`row_corrections_portable`]), AVX2 where available.
+fn row_corrections(a: Xyz<'_>, b: Xyz<'_>, scale: &[f32], lim: Limit, c: XyzMut<'_>) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: AVX2 is present, checked just above.
+        return unsafe { avx2::row_corrections(a, b, scale, lim, c) };
+    }
+    row_corrections_portable(a, b, scale, lim, c)
+}
+
+/// Hand-written AVX2 kernels for the pass: the square root and division of the portable
+/// kernels are the bottleneck (both run on the one divider), so these use the hardware's
+/// reciprocal square root estimate refined by one Newton step (about 23 bits), and skip the
+/// stores of any eight springs none of which is over. Results differ from the portable
+/// kernels in the last bits, and are the same on every run and thread count.
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use super::Limit;
+    use crate::sim::lanes::{Xyz, XyzMut};
+    use std::arch::x86_64::*;
+
+    #[inline(always)]
+    unsafe fn rsqrt(x: __m256) -> __m256 {
+        let y = _mm256_rsqrt_ps(x);
+        let half_x = _mm256_mul_ps(_mm256_set1_ps(0.5), x);
+        let t = _mm256_sub_ps(
+            _mm256_set1_ps(1.5),
+            _mm256_mul_ps(half_x, _mm256_mul_ps(y, y)),
+        );
+        _mm256_mul_ps(y, t)
+    }
+
+    #[inline(always)]
+    unsafe fn length2(dx: __m256, dy: __m256, dz: __m256) -> __m256 {
+        _mm256_add_ps(
+            _mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)),
+            _mm256_mul_ps(dz, dz),
+        )
+    }
+
+    /// Lanes `0..count` set: the mask of a partial last vector.
+    #[inline(always)]
+    unsafe fn first_lanes(count: usize) -> __m256i {
+        let lanes = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+        _mm256_cmpgt_epi32(_mm256_set1_epi32(count as i32), lanes)
+    }
+
+    /// Eight lanes of positions or weights at `p`, only the `mask` lanes read (the rest 0).
+    #[inline(always)]
+    unsafe fn load(p: *const f32, mask: Option<__m256i>) -> __m256 {
+        match mask {
+            None => _mm256_loadu_ps(p),
+            Some(m) => _mm256_maskload_ps(p, m),
+        }
+    }
+
+    #[inline(always)]
+    unsafe fn store(p: *mut f32, v: __m256, mask: Option<__m256i>) {
+        match mask {
+            None => _mm256_storeu_ps(p, v),
+            Some(m) => _mm256_maskstore_ps(p, m, v),
+        }
+    }
+
+    /// The eight springs at `i` (only the `mask` lanes when given): with weights (`wa`,
+    /// `wb` non-null), each end moves by its weight over their sum; without, half each.
+    /// Returns the over-limit lanes as bits.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    unsafe fn lane8<const WEIGHTED: bool>(
+        a: [*mut f32; 3],
+        b: [*mut f32; 3],
+        wa: *const f32,
+        wb: *const f32,
+        i: usize,
+        mask: Option<__m256i>,
+        trigger2: __m256,
+        target: __m256,
+    ) -> i32 {
+        let one = _mm256_set1_ps(1.0);
+        let [ax, ay, az] = a.map(|p| p.add(i));
+        let [bx, by, bz] = b.map(|p| p.add(i));
+        let (pax, pay, paz) = (load(ax, mask), load(ay, mask), load(az, mask));
+        let (pbx, pby, pbz) = (load(bx, mask), load(by, mask), load(bz, mask));
+        let (dx, dy, dz) = (
+            _mm256_sub_ps(pbx, pax),
+            _mm256_sub_ps(pby, pay),
+            _mm256_sub_ps(pbz, paz),
+        );
+        let len2 = length2(dx, dy, dz);
+        let mut over = _mm256_cmp_ps::<_CMP_GT_OQ>(len2, trigger2);
+        let (mut ka, mut kb, mut share) = (one, one, _mm256_set1_ps(0.5));
+        if WEIGHTED {
+            ka = load(wa.add(i), mask);
+            kb = load(wb.add(i), mask);
+            let wsum = _mm256_add_ps(ka, kb);
+            over = _mm256_and_ps(over, _mm256_cmp_ps::<_CMP_GT_OQ>(wsum, _mm256_setzero_ps()));
+            share = _mm256_div_ps(one, _mm256_max_ps(wsum, one));
+        }
+        let bits = _mm256_movemask_ps(over);
+        if bits != 0 {
+            let inv = rsqrt(len2);
+            let s = _mm256_mul_ps(_mm256_sub_ps(one, _mm256_mul_ps(target, inv)), share);
+            let s = _mm256_and_ps(s, over);
+            let (cx, cy, cz) = (
+                _mm256_mul_ps(dx, s),
+                _mm256_mul_ps(dy, s),
+                _mm256_mul_ps(dz, s),
+            );
+            if WEIGHTED {
+                store(ax, _mm256_add_ps(pax, _mm256_mul_ps(cx, ka)), mask);
+                store(ay, _mm256_add_ps(pay, _mm256_mul_ps(cy, ka)), mask);
+                store(az, _mm256_add_ps(paz, _mm256_mul_ps(cz, ka)), mask);
+                store(bx, _mm256_sub_ps(pbx, _mm256_mul_ps(cx, kb)), mask);
+                store(by, _mm256_sub_ps(pby, _mm256_mul_ps(cy, kb)), mask);
+                store(bz, _mm256_sub_ps(pbz, _mm256_mul_ps(cz, kb)), mask);
+            } else {
+                store(ax, _mm256_add_ps(pax, cx), mask);
+                store(ay, _mm256_add_ps(pay, cy), mask);
+                store(az, _mm256_add_ps(paz, cz), mask);
+                store(bx, _mm256_sub_ps(pbx, cx), mask);
+                store(by, _mm256_sub_ps(pby, cy), mask);
+                store(bz, _mm256_sub_ps(pbz, cz), mask);
+            }
+        }
+        bits
+    }
+
+    #[inline(always)]
+    unsafe fn project_impl<const WEIGHTED: bool>(
+        a: XyzMut<'_>,
+        b: XyzMut<'_>,
+        wa: &[f32],
+        wb: &[f32],
+        lim: Limit,
+    ) -> bool {
+        let n = a.x.len();
+        assert!(b.x.len() >= n && b.y.len() >= n && b.z.len() >= n);
+        assert!(a.y.len() >= n && a.z.len() >= n);
+        assert!(!WEIGHTED || (wa.len() >= n && wb.len() >= n));
+        let pa = [a.x.as_mut_ptr(), a.y.as_mut_ptr(), a.z.as_mut_ptr()];
+        let pb = [b.x.as_mut_ptr(), b.y.as_mut_ptr(), b.z.as_mut_ptr()];
+        let (wa, wb) = (wa.as_ptr(), wb.as_ptr());
+        let trigger2 = _mm256_set1_ps(lim.trigger2);
+        let target = _mm256_set1_ps(lim.target);
+        let mut any = 0;
+        let mut i = 0;
+        while i + 8 <= n {
+            any |= lane8::<WEIGHTED>(pa, pb, wa, wb, i, None, trigger2, target);
+            i += 8;
+        }
+        if i < n {
+            let mask = Some(first_lanes(n - i));
+            any |= lane8::<WEIGHTED>(pa, pb, wa, wb, i, mask, trigger2, target);
+        }
+        any != 0
+    }
+
+    /// Project springs `a[i]–b[i]`, each end moving by its weight over the two weights' sum.
+    #[target_feature(enable = "avx2")]
+    pub unsafe fn project_weighted(
+        a: XyzMut<'_>,
+        b: XyzMut<'_>,
+        wa: &[f32],
+        wb: &[f32],
+        lim: Limit,
+    ) -> bool {
+        project_impl::<true>(a, b, wa, wb, lim)
+    }
+
+    /// Project springs `a[i]–b[i]` whose ends are all free: half each.
+    #[target_feature(enable = "avx2")]
+    pub unsafe fn project_free(a: XyzMut<'_>, b: XyzMut<'_>, lim: Limit) -> bool {
+        project_impl::<false>(a, b, &[], &[], lim)
+    }
+
+    /// The row springs' corrections `c = d s`, with `s = (1 − l0/len) scale` where over.
+    #[target_feature(enable = "avx2")]
+    pub unsafe fn row_corrections(
+        a: Xyz<'_>,
+        b: Xyz<'_>,
+        scale: &[f32],
+        lim: Limit,
+        c: XyzMut<'_>,
+    ) -> bool {
+        let n = c.x.len();
+        assert!(a.x.len() >= n && a.y.len() >= n && a.z.len() >= n);
+        assert!(b.x.len() >= n && b.y.len() >= n && b.z.len() >= n);
+        assert!(scale.len() >= n && c.y.len() >= n && c.z.len() >= n);
+        let trigger2 = _mm256_set1_ps(lim.trigger2);
+        let target = _mm256_set1_ps(lim.target);
+        let one = _mm256_set1_ps(1.0);
+        let zero = _mm256_setzero_ps();
+        let (cx, cy, cz) = (c.x.as_mut_ptr(), c.y.as_mut_ptr(), c.z.as_mut_ptr());
+        let mut any = 0;
+        let mut i = 0;
+        // Every lane uses the same formula, the partial last vector too (masked), so results
+        // do not depend on where a band or block ends.
+        while i < n {
+            let mask = (i + 8 > n).then(|| first_lanes(n - i));
+            let ld = |p: *const f32| load(p.add(i), mask);
+            let dx = _mm256_sub_ps(ld(b.x.as_ptr()), ld(a.x.as_ptr()));
+            let dy = _mm256_sub_ps(ld(b.y.as_ptr()), ld(a.y.as_ptr()));
+            let dz = _mm256_sub_ps(ld(b.z.as_ptr()), ld(a.z.as_ptr()));
+            let k = ld(scale.as_ptr());
+            let len2 = length2(dx, dy, dz);
+            let over = _mm256_and_ps(
+                _mm256_cmp_ps::<_CMP_GT_OQ>(len2, trigger2),
+                _mm256_cmp_ps::<_CMP_GT_OQ>(k, zero),
+            );
+            let bits = _mm256_movemask_ps(over);
+            let s = if bits != 0 {
+                any |= bits;
+                let inv = rsqrt(len2);
+                let s = _mm256_mul_ps(_mm256_sub_ps(one, _mm256_mul_ps(target, inv)), k);
+                _mm256_and_ps(s, over)
+            } else {
+                zero
+            };
+            store(cx.add(i), _mm256_mul_ps(dx, s), mask);
+            store(cy.add(i), _mm256_mul_ps(dy, s), mask);
+            store(cz.add(i), _mm256_mul_ps(dz, s), mask);
+            i += 8;
+        }
+        any != 0
+    }
 }

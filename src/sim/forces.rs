@@ -3,7 +3,7 @@
 
 use super::cloth::{ClothGrid, SpringKind};
 use super::lanes::{
-    banded_points, shifted_pass, simd_kernel, Exec, Family, Points, Shift, Xyz, XyzMut,
+    banded_points, shifted_span, simd_kernel, Exec, Family, Points, Shift, Xyz, XyzMut,
     ANTI_DIAGONAL, BEND_HORIZONTAL, BEND_VERTICAL, DIAGONAL, HORIZONTAL, VERTICAL,
 };
 use super::params::Params;
@@ -210,7 +210,8 @@ fn stiffness_of(kind: SpringKind, stiffness: [f32; 3]) -> f32 {
     stiffness[kind as usize]
 }
 
-/// Fill `out` with the force of every spring of `family`, keyed by its first end.
+/// Fill `out` with the force of every spring of `family`, keyed by its first end, over the
+/// keys' contiguous span; the phantom springs across the rows' ends are set to zero.
 #[allow(clippy::too_many_arguments)]
 fn family_forces(
     exec: &Exec,
@@ -223,30 +224,54 @@ fn family_forces(
     out: &mut Points,
 ) {
     let (nx, ny) = (grid.nx, grid.ny);
-    let cols = family.columns(nx);
-    let rows = family.rows(ny);
+    let keys = Shift::first_end(family, nx, ny).key_span(nx);
     let off = family.offset(nx);
     let rest = family.rest(grid.cell);
+    let cols = family.columns(nx);
     banded_points(exec, nx, ny, out, |mut part, range| {
-        for j in rows.clone() {
-            let a = j * nx + cols.start..j * nx + cols.end;
-            if cols.is_empty() || a.start < range.start || a.end > range.end {
-                continue;
-            }
-            let b = a.start + off..a.end + off;
-            let local = a.start - range.start..a.end - range.start;
-            spring_force_row(
-                x.slice(a.clone()),
-                x.slice(b.clone()),
-                v.slice(a),
-                v.slice(b),
-                part.sub(local),
-                k,
-                rest,
-                damping,
-            );
+        let lo = range.start.max(keys.start);
+        let hi = range.end.min(keys.end);
+        if lo >= hi {
+            return;
         }
+        let local = lo - range.start..hi - range.start;
+        spring_force_row(
+            x.slice(lo..hi),
+            x.slice(lo + off..hi + off),
+            v.slice(lo..hi),
+            v.slice(lo + off..hi + off),
+            part.sub(local),
+            k,
+            rest,
+            damping,
+        );
+        zero_phantoms(&mut part, range.start, lo..hi, nx, &cols);
     });
+}
+
+/// Zero the entries of `part` (which starts at index `first`) inside `span` whose column is
+/// not in `cols`: the phantom springs or cells that wrap from one row's end to the next.
+fn zero_phantoms(
+    part: &mut XyzMut<'_>,
+    first: usize,
+    span: std::ops::Range<usize>,
+    nx: usize,
+    cols: &std::ops::Range<usize>,
+) {
+    if cols.start == 0 && cols.end == nx {
+        return;
+    }
+    for row in span.start / nx..span.end.div_ceil(nx) {
+        for c in (0..cols.start).chain(cols.end..nx) {
+            let p = row * nx + c;
+            if span.contains(&p) {
+                let i = p - first;
+                part.x[i] = 0.0;
+                part.y[i] = 0.0;
+                part.z[i] = 0.0;
+            }
+        }
+    }
 }
 
 /// Add a per-key force field into `f` at the targets of `shift`.
@@ -258,7 +283,7 @@ fn scatter(
     shift: &Shift,
     op: Scatter<'_>,
 ) {
-    shifted_pass(exec, grid.nx, grid.ny, f, shift, |dst, keys| match op {
+    shifted_span(exec, grid.nx, grid.ny, f, shift, |dst, keys| match op {
         Scatter::Add => add_row(dst, src.slice(keys)),
         Scatter::Sub => sub_row(dst, src.slice(keys)),
         Scatter::AddFree(w) => {
@@ -385,23 +410,25 @@ pub fn add_external_forces(
     // and the triangles (a, c, b) and (b, c, d).
     let cells = nx - 1;
     for (second, out) in [(false, &mut scratch.first), (true, &mut scratch.second)] {
+        let span = 0..(ny - 2) * nx + cells;
         banded_points(exec, nx, ny, out, |mut part, range| {
-            for j in 0..ny - 1 {
-                let a = j * nx..j * nx + cells;
-                if a.start < range.start || a.end > range.end {
-                    continue;
-                }
-                let b = a.start + 1..a.end + 1;
-                let c = a.start + nx..a.end + nx;
-                let d = a.start + nx + 1..a.end + nx + 1;
-                let corners = if second { [b, c, d] } else { [a.clone(), c, b] };
-                let t = TriangleRow {
-                    p: corners.clone().map(|r| positions.slice(r)),
-                    v: corners.map(|r| velocities.slice(r)),
-                };
-                let local = a.start - range.start..a.end - range.start;
-                triangle_force_row(t, part.sub(local), wind, params.aero, cap);
+            let lo = range.start.max(span.start);
+            let hi = range.end.min(span.end);
+            if lo >= hi {
+                return;
             }
+            let a = lo..hi;
+            let b = lo + 1..hi + 1;
+            let c = lo + nx..hi + nx;
+            let d = lo + nx + 1..hi + nx + 1;
+            let corners = if second { [b, c, d] } else { [a, c, b] };
+            let t = TriangleRow {
+                p: corners.clone().map(|r| positions.slice(r)),
+                v: corners.map(|r| velocities.slice(r)),
+            };
+            let local = lo - range.start..hi - range.start;
+            triangle_force_row(t, part.sub(local), wind, params.aero, cap);
+            zero_phantoms(&mut part, range.start, lo..hi, nx, &(0..cells));
         });
     }
     // Each point receives its triangles in the reference's order (cells row by row, the

@@ -387,14 +387,23 @@ impl Exec {
         }
     }
 
+    /// Run `f` on one of the pool's threads (or here without a pool), so that the bands of
+    /// every stage inside it are handed out by a worker that is already awake: entering the
+    /// pool once per frame instead of once per stage saves a wake-up per stage.
+    pub fn install<R: Send>(&self, f: impl FnOnce() -> R + Send) -> R {
+        match &self.pool {
+            None => f(),
+            Some(pool) => pool.install(f),
+        }
+    }
+
     /// Threads this executor uses.
     pub fn threads(&self) -> usize {
         self.pool.as_ref().map_or(1, |p| p.current_num_threads())
     }
 
     /// Run `f(band, window)` on consecutive windows of `chunk` points of `data`, in parallel
-    /// when there is a pool; true if any call returned true. Without a pool the whole of
-    /// `data` is one band (callers size `chunk` with [`Exec::band_rows`], which then covers it).
+    /// when there is a pool, else in order; true if any call returned true.
     pub fn any_band(
         &self,
         data: XyzMut<'_>,
@@ -402,7 +411,12 @@ impl Exec {
         f: impl Fn(usize, XyzMut<'_>) -> bool + Sync + Send,
     ) -> bool {
         match &self.pool {
-            None => f(0, data),
+            None if chunk >= data.x.len() => f(0, data),
+            None => data
+                .chunks(chunk)
+                .into_iter()
+                .enumerate()
+                .fold(false, |acc, (b, c)| f(b, c) | acc),
             Some(pool) => {
                 use rayon::prelude::*;
                 let chunks = data.chunks(chunk);
@@ -411,6 +425,36 @@ impl Exec {
                         .into_par_iter()
                         .enumerate()
                         .map(|(b, c)| f(b, c))
+                        .reduce(|| false, |a, b| a | b)
+                })
+            }
+        }
+    }
+
+    /// [`Exec::any_band`] with one scratch value per band (`scratch` must have a value for
+    /// every band).
+    pub fn any_band_with<S: Send>(
+        &self,
+        data: XyzMut<'_>,
+        chunk: usize,
+        scratch: &mut [S],
+        f: impl Fn(usize, XyzMut<'_>, &mut S) -> bool + Sync + Send,
+    ) -> bool {
+        let chunks = data.chunks(chunk.max(1));
+        match &self.pool {
+            None => chunks
+                .into_iter()
+                .zip(scratch.iter_mut())
+                .enumerate()
+                .fold(false, |acc, (b, (c, s))| f(b, c, s) | acc),
+            Some(pool) => {
+                use rayon::prelude::*;
+                pool.install(|| {
+                    chunks
+                        .into_par_iter()
+                        .zip(scratch.par_iter_mut())
+                        .enumerate()
+                        .map(|(b, (c, s))| f(b, c, s))
                         .reduce(|| false, |a, b| a | b)
                 })
             }
@@ -507,6 +551,51 @@ pub fn shifted_pass(
             let hi = (shift.cols.end as isize + shift.di) as usize;
             let part = chunk.sub(local * nx + lo..local * nx + hi);
             kernel(part, s * nx + shift.cols.start..s * nx + shift.cols.end);
+        }
+    });
+}
+
+impl Shift {
+    /// The keys as one contiguous index range, row ends included: `[first, last)`. Keys
+    /// outside `cols` in it are phantoms that callers must make contribute nothing.
+    pub fn key_span(&self, nx: usize) -> Range<usize> {
+        if self.cols.is_empty() || self.rows.is_empty() {
+            return 0..0;
+        }
+        self.rows.start * nx + self.cols.start..(self.rows.end - 1) * nx + self.cols.end
+    }
+
+    /// Index step from a key to its target.
+    pub fn offset(&self, nx: usize) -> isize {
+        (self.dj * nx) as isize + self.di
+    }
+}
+
+/// Like [`shifted_pass`], but one `kernel(dst_part, key_range)` call per band over the keys'
+/// whole contiguous span, phantoms at the rows' ends included: for sources that are zero
+/// there, or kernels that mask them.
+pub fn shifted_span(
+    exec: &Exec,
+    nx: usize,
+    ny: usize,
+    dst: &mut Points,
+    shift: &Shift,
+    kernel: impl Fn(XyzMut<'_>, Range<usize>) + Sync + Send,
+) {
+    let keys = shift.key_span(nx);
+    if keys.is_empty() {
+        return;
+    }
+    let off = shift.offset(nx);
+    let targets = (keys.start as isize + off) as usize..(keys.end as isize + off) as usize;
+    let chunk = exec.band_rows(ny) * nx;
+    exec.each_band(dst.all_mut(), chunk, |b, mut part| {
+        let band = b * chunk..b * chunk + part.x.len();
+        let lo = band.start.max(targets.start);
+        let hi = band.end.min(targets.end);
+        if lo < hi {
+            let k = (lo as isize - off) as usize..(hi as isize - off) as usize;
+            kernel(part.sub(lo - band.start..hi - band.start), k);
         }
     });
 }

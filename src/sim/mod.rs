@@ -17,7 +17,7 @@ pub mod reference;
 pub mod smoothing;
 
 use cloth::{stiffness_by_kind, ClothGrid, POLE_LENGTH};
-use constraints::{strain_limit, ConstraintReport};
+use constraints::{strain_limit, ConstraintReport, ConstraintScratch};
 use contact::{resolve_contacts, PoleCapsule};
 use distribute::{distribute_force, Distribution, DrivenForce};
 use forces::ForceScratch;
@@ -141,6 +141,7 @@ struct Workspace {
     smooth: Points,
     force_scratch: ForceScratch,
     kang: KangScratch,
+    constraints: ConstraintScratch,
     driven: Vec<DrivenForce>,
     prescribed: Vec<Prescribed>,
 }
@@ -321,26 +322,8 @@ impl Simulation {
         });
         self.ws.x.load(&self.positions);
         self.ws.v.load(&self.velocities);
-        for s in 0..n {
-            let fraction = (s + 1) as f32 / n as f32;
-            let drive = match input.pole {
-                PoleDrive::Hold => PoleDrive::Follow(start_offset),
-                PoleDrive::Follow(target) if target.is_finite() => {
-                    PoleDrive::Follow(start_offset.lerp(target, fraction))
-                }
-                PoleDrive::Follow(_) => PoleDrive::Follow(start_offset),
-                PoleDrive::Force(f) if f.is_finite() => PoleDrive::Force(f),
-                PoleDrive::Force(_) => PoleDrive::Force(Vec3::ZERO),
-            };
-            let sub_grab = grab.map(|g| {
-                let from = self.good.0[g.point as usize];
-                Grab {
-                    point: g.point,
-                    target: from.lerp(g.target, fraction),
-                }
-            });
-            self.substep(h, drive, sub_grab, &mut report);
-        }
+        let exec = self.exec.clone();
+        exec.install(|| self.substeps(n, h, start_offset, input, grab, &mut report));
         self.ws.x.store(&mut self.positions);
         self.ws.v.store(&mut self.velocities);
         self.frame += 1;
@@ -367,6 +350,38 @@ impl Simulation {
             );
         }
         report
+    }
+
+    /// The frame's sub-steps, each with its share of the pole's motion and the grab.
+    fn substeps(
+        &mut self,
+        n: u32,
+        h: f32,
+        start_offset: Vec3,
+        input: &FrameInput,
+        grab: Option<Grab>,
+        report: &mut StepReport,
+    ) {
+        for s in 0..n {
+            let fraction = (s + 1) as f32 / n as f32;
+            let drive = match input.pole {
+                PoleDrive::Hold => PoleDrive::Follow(start_offset),
+                PoleDrive::Follow(target) if target.is_finite() => {
+                    PoleDrive::Follow(start_offset.lerp(target, fraction))
+                }
+                PoleDrive::Follow(_) => PoleDrive::Follow(start_offset),
+                PoleDrive::Force(f) if f.is_finite() => PoleDrive::Force(f),
+                PoleDrive::Force(_) => PoleDrive::Force(Vec3::ZERO),
+            };
+            let sub_grab = grab.map(|g| {
+                let from = self.good.0[g.point as usize];
+                Grab {
+                    point: g.point,
+                    target: from.lerp(g.target, fraction),
+                }
+            });
+            self.substep(h, drive, sub_grab, report);
+        }
     }
 
     /// The force on the whole pole that gives S the acceleration `a` once distribution has
@@ -603,6 +618,7 @@ impl Simulation {
             &ws.weights,
             params.tau_c,
             params.max_iterations,
+            &mut ws.constraints,
         );
         report.constraint_iterations += c.iterations;
         report.constraint_sweeps += c.sweeps;

@@ -29,26 +29,78 @@ pub fn resolve_contacts(
 ) -> usize {
     let mut moved = 0;
     let top = pole.foot.y + pole.length;
-    for (i, &w) in weights.iter().enumerate() {
-        if w == 0.0 {
-            continue;
-        }
-        let mut touched = false;
-        if positions.y[i] < ground {
-            positions.y[i] = ground;
-            touched = true;
-        }
-        let y = positions.y[i];
-        if y <= top && y >= pole.foot.y {
-            let mut x = positions.get(i);
-            if push_out_of_pole(&mut x, previous.get(i), pole) {
-                positions.set(i, x);
+    let n = positions.len();
+    let mut flags = [0u32; CONTACT_CHUNK];
+    for start in (0..n).step_by(CONTACT_CHUNK) {
+        let end = (start + CONTACT_CHUNK).min(n);
+        let near = Reach {
+            ground,
+            foot: pole.foot,
+            top,
+            radius: pole.radius,
+        };
+        contact_candidates(
+            positions.slice(start..end),
+            previous.slice(start..end),
+            &weights[start..end],
+            near,
+            &mut flags[..end - start],
+        );
+        for (k, _) in flags[..end - start]
+            .iter()
+            .enumerate()
+            .filter(|(_, &f)| f != 0)
+        {
+            let i = start + k;
+            let mut touched = false;
+            if positions.y[i] < ground {
+                positions.y[i] = ground;
                 touched = true;
             }
+            let y = positions.y[i];
+            if y <= top && y >= pole.foot.y {
+                let mut x = positions.get(i);
+                if push_out_of_pole(&mut x, previous.get(i), pole) {
+                    positions.set(i, x);
+                    touched = true;
+                }
+            }
+            moved += touched as usize;
         }
-        moved += touched as usize;
     }
     moved
+}
+
+/// Points per batch of the contact pre-test.
+const CONTACT_CHUNK: usize = 256;
+
+/// What a point must come near to need the exact contact test.
+#[derive(Debug, Clone, Copy)]
+struct Reach {
+    ground: f32,
+    foot: Vec3,
+    top: f32,
+    radius: f32,
+}
+
+simd_kernel! {
+    /// Flag the free points that are below the ground, or whose path since the step's start
+    /// has a bounding box overlapping the pole's: only those need the exact test.
+    fn contact_candidates(x: Xyz<'_>, x0: Xyz<'_>, w: &[f32], reach: Reach, flags: &mut [u32]) {
+        let n = flags.len();
+        let (px, py, pz) = (&x.x[..n], &x.y[..n], &x.z[..n]);
+        let (qx, qz, w) = (&x0.x[..n], &x0.z[..n], &w[..n]);
+        let r = reach.radius;
+        for i in 0..n {
+            let below = py[i] < reach.ground;
+            let y = if below { reach.ground } else { py[i] };
+            let in_height = y <= reach.top && y >= reach.foot.y;
+            let (ax, bx) = (px[i] - reach.foot.x, qx[i] - reach.foot.x);
+            let (az, bz) = (pz[i] - reach.foot.z, qz[i] - reach.foot.z);
+            let apart = ax.min(bx) > r || ax.max(bx) < -r || az.min(bz) > r || az.max(bz) < -r;
+            flags[i] = (w[i] > 0.0 && (below || (in_height && !apart))) as u32;
+        }
+    }
 }
 
 simd_kernel! {

@@ -4,7 +4,7 @@
 use super::cloth::ClothGrid;
 use super::forces::add_scaled;
 use super::lanes::{
-    banded_points, shifted_pass, simd_kernel, Exec, Family, Points, Shift, Xyz, XyzMut,
+    banded_points, shifted_span, simd_kernel, Exec, Family, Points, Shift, Xyz, XyzMut,
     ANTI_DIAGONAL, BEND_HORIZONTAL, BEND_VERTICAL, DIAGONAL, HORIZONTAL, VERTICAL,
 };
 use glam::Vec3;
@@ -28,6 +28,10 @@ pub struct KangScratch {
     neighbour_sum: Points,
     denominator: Vec<f32>,
     denominator_key: Option<(usize, [u32; 6])>,
+    /// Per family, 1 for the keys of real springs and 0 for the phantoms across the rows'
+    /// ends, for the grid `masks_for`.
+    masks: Vec<Vec<f32>>,
+    masks_for: (usize, usize),
 }
 
 /// The neighbour passes in the reference's spring order (see `forces::SPRING_PASSES`); `true`
@@ -46,6 +50,25 @@ const NEIGHBOUR_PASSES: [(Family, bool); 12] = [
     (BEND_VERTICAL, true),
     (BEND_VERTICAL, false),
 ];
+
+simd_kernel! {
+    /// `dst += src · w` where `mask > 0`.
+    fn add_scaled_masked(dst: XyzMut<'_>, src: Xyz<'_>, mask: &[f32], w: f32) {
+        let n = dst.x.len();
+        let mask = &mask[..n];
+        macro_rules! axis {
+            ($d:expr, $s:expr) => {{
+                let (d, s) = (&mut $d[..n], &$s[..n]);
+                for i in 0..n {
+                    d[i] = if mask[i] > 0.0 { d[i] + s[i] * w } else { d[i] };
+                }
+            }};
+        }
+        axis!(dst.x, src.x);
+        axis!(dst.y, src.y);
+        axis!(dst.z, src.z);
+    }
+}
 
 simd_kernel! {
     /// Each point's own estimate `Δv* = F h / denominator`.
@@ -151,29 +174,56 @@ pub fn kang_step(
     scratch.neighbour_sum.resize(n);
     scratch.neighbour_sum.fill_zero();
     let dv_star = &scratch.dv_star;
-    for (family, second) in NEIGHBOUR_PASSES {
+    if scratch.masks_for != (nx, ny) || scratch.masks.len() != NEIGHBOUR_PASSES.len() {
+        scratch.masks = NEIGHBOUR_PASSES
+            .iter()
+            .map(|&(family, _)| {
+                let cols = family.columns(nx);
+                (0..n)
+                    .map(|k| if cols.contains(&(k % nx)) { 1.0 } else { 0.0 })
+                    .collect()
+            })
+            .collect();
+        scratch.masks_for = (nx, ny);
+    }
+    for (pass, &(family, second)) in NEIGHBOUR_PASSES.iter().enumerate() {
         let w = h * damping + h2 * stiffness[family.kind as usize];
         let off = family.offset(nx);
+        let mask = &scratch.masks[pass];
+        let whole_rows = family.di == 0;
         if second {
             // The second end receives the first end's estimate (keys are first ends).
             let shift = Shift::second_end(family, nx, ny);
-            shifted_pass(
+            shifted_span(
                 exec,
                 nx,
                 ny,
                 &mut scratch.neighbour_sum,
                 &shift,
-                |dst, keys| add_scaled(dst, dv_star.slice(keys), w),
+                |dst, keys| {
+                    if whole_rows {
+                        add_scaled(dst, dv_star.slice(keys), w)
+                    } else {
+                        add_scaled_masked(dst, dv_star.slice(keys.clone()), &mask[keys], w)
+                    }
+                },
             );
         } else {
             let shift = Shift::first_end(family, nx, ny);
-            shifted_pass(
+            shifted_span(
                 exec,
                 nx,
                 ny,
                 &mut scratch.neighbour_sum,
                 &shift,
-                |dst, keys| add_scaled(dst, dv_star.slice(keys.start + off..keys.end + off), w),
+                |dst, keys| {
+                    let src = dv_star.slice(keys.start + off..keys.end + off);
+                    if whole_rows {
+                        add_scaled(dst, src, w)
+                    } else {
+                        add_scaled_masked(dst, src, &mask[keys], w)
+                    }
+                },
             );
         }
     }

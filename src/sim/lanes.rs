@@ -242,6 +242,43 @@ impl<'a> Xyz<'a> {
     }
 }
 
+simd_kernel! {
+    /// True when every point is finite and closer to the origin than `limit`.
+    fn within_kernel(p: Xyz<'_>, limit2: f32) -> bool {
+        let n = p.x.len();
+        let (x, y, z) = (&p.x[..n], &p.y[..n], &p.z[..n]);
+        let mut ok = true;
+        for i in 0..n {
+            // A NaN or an infinity fails the comparison.
+            ok &= x[i] * x[i] + y[i] * y[i] + z[i] * z[i] < limit2;
+        }
+        ok
+    }
+}
+
+simd_kernel! {
+    /// True when every coordinate is finite.
+    fn finite_kernel(p: Xyz<'_>) -> bool {
+        let n = p.x.len();
+        let (x, y, z) = (&p.x[..n], &p.y[..n], &p.z[..n]);
+        let mut ok = true;
+        for i in 0..n {
+            ok &= (x[i] - x[i]) == 0.0 && (y[i] - y[i]) == 0.0 && (z[i] - z[i]) == 0.0;
+        }
+        ok
+    }
+}
+
+/// True when every point is finite and less than `limit` from the origin.
+pub fn all_within(points: &Points, limit: f32) -> bool {
+    within_kernel(points.slice(0..points.len()), limit * limit)
+}
+
+/// True when every coordinate of every point is finite.
+pub fn all_finite(points: &Points) -> bool {
+    finite_kernel(points.slice(0..points.len()))
+}
+
 /// One family of springs on the regular grid: each joins point `(i, j)` to `(i + di, j + dj)`.
 /// Springs are keyed by their first end `a`; the second end is `a + offset`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -328,11 +328,8 @@ impl Simulation {
         self.ws.v.store(&mut self.velocities);
         self.frame += 1;
 
-        let finite = self
-            .positions
-            .iter()
-            .all(|x| x.is_finite() && x.length_squared() < BLOWUP_DISTANCE * BLOWUP_DISTANCE)
-            && self.velocities.iter().all(|v| v.is_finite())
+        let finite = lanes::all_within(&self.ws.x, BLOWUP_DISTANCE)
+            && lanes::all_finite(&self.ws.v)
             && self.pole.offset.is_finite()
             && self.pole.velocity.is_finite();
         if !finite {

@@ -263,7 +263,8 @@ simd_kernel! {
         let (x, y, z) = (&p.x[..n], &p.y[..n], &p.z[..n]);
         let mut ok = true;
         for i in 0..n {
-            ok &= (x[i] - x[i]) == 0.0 && (y[i] - y[i]) == 0.0 && (z[i] - z[i]) == 0.0;
+            // Infinity times zero and NaN times zero are NaN, which is not equal to zero.
+            ok &= x[i] * 0.0 == 0.0 && y[i] * 0.0 == 0.0 && z[i] * 0.0 == 0.0;
         }
         ok
     }

@@ -201,6 +201,19 @@ fn project_horizontal(
 ) -> bool {
     let nx = grid.nx;
     let band = exec.band_rows(grid.ny) * nx;
+    #[cfg(target_arch = "x86_64")]
+    if has_avx2() {
+        return exec.any_band(x.all_mut(), band, |b, mut chunk| {
+            let mut found = false;
+            for row in 0..chunk.x.len() / nx {
+                let start = b * band + row * nx + parity;
+                let part = chunk.sub(row * nx + parity..(row + 1) * nx);
+                // SAFETY: AVX2 is present, checked just above.
+                found |= unsafe { avx2::project_pairs(part, &w[start..start + nx - parity], lim) };
+            }
+            found
+        });
+    }
     let n = x.len();
     let bands = n.div_ceil(band).max(1);
     scratch.corrections.resize_with(bands, Points::default);
@@ -481,7 +494,9 @@ pub fn strain_limit_ordered(
     scratch: &mut ConstraintScratch,
     order: RowOrder,
 ) -> ConstraintReport {
-    scratch.prepare(grid.nx, weights);
+    if !has_avx2() {
+        scratch.prepare(grid.nx, weights);
+    }
     // Rows with no held point take the kernels without weights.
     let free_rows: Vec<bool> = weights
         .chunks(grid.nx)
@@ -530,6 +545,18 @@ pub fn tether(grid: &ClothGrid, positions: &mut Points, weights: &[f32], tau_c: 
         }
     }
     moved
+}
+
+/// Whether the hand-written AVX2 kernels run here.
+fn has_avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
 }
 
 /// The projection of springs `a[i]–b[i]` between two rows with weights: AVX2 with a refined
@@ -727,6 +754,92 @@ mod avx2 {
     #[target_feature(enable = "avx2")]
     pub unsafe fn project_free(a: XyzMut<'_>, b: XyzMut<'_>, lim: Limit) -> bool {
         project_impl::<false>(a, b, &[], &[], lim)
+    }
+
+    /// Project the springs `(2m, 2m + 1)` of one row window, eight at a time: sixteen points
+    /// are loaded as two vectors and split into first and second ends by shuffles, then put
+    /// back. The last few pairs (fewer than eight, fixed by the row's length) use the
+    /// portable formula.
+    #[target_feature(enable = "avx2")]
+    pub unsafe fn project_pairs(row: XyzMut<'_>, w: &[f32], lim: Limit) -> bool {
+        let n = row.x.len();
+        assert!(row.y.len() >= n && row.z.len() >= n && w.len() >= n);
+        let p = [row.x.as_mut_ptr(), row.y.as_mut_ptr(), row.z.as_mut_ptr()];
+        let trigger2 = _mm256_set1_ps(lim.trigger2);
+        let target = _mm256_set1_ps(lim.target);
+        let one = _mm256_set1_ps(1.0);
+        let zero = _mm256_setzero_ps();
+        // Within each 128-bit half: lanes 0 and 2 of both inputs, or lanes 1 and 3.
+        let split = |lo: __m256, hi: __m256| {
+            (
+                _mm256_shuffle_ps::<0b10_00_10_00>(lo, hi),
+                _mm256_shuffle_ps::<0b11_01_11_01>(lo, hi),
+            )
+        };
+        let mut any = 0;
+        let mut i = 0;
+        while i + 16 <= n {
+            let mut first = [zero; 3];
+            let mut second = [zero; 3];
+            for (axis, ptr) in p.iter().enumerate() {
+                let (a, b) = split(_mm256_loadu_ps(ptr.add(i)), _mm256_loadu_ps(ptr.add(i + 8)));
+                first[axis] = a;
+                second[axis] = b;
+            }
+            let (ka, kb) = split(
+                _mm256_loadu_ps(w.as_ptr().add(i)),
+                _mm256_loadu_ps(w.as_ptr().add(i + 8)),
+            );
+            let d = [0, 1, 2].map(|k| _mm256_sub_ps(second[k], first[k]));
+            let len2 = length2(d[0], d[1], d[2]);
+            let wsum = _mm256_add_ps(ka, kb);
+            let over = _mm256_and_ps(
+                _mm256_cmp_ps::<_CMP_GT_OQ>(len2, trigger2),
+                _mm256_cmp_ps::<_CMP_GT_OQ>(wsum, zero),
+            );
+            let bits = _mm256_movemask_ps(over);
+            if bits != 0 {
+                any |= bits;
+                let share = _mm256_div_ps(one, _mm256_max_ps(wsum, one));
+                let inv = rsqrt(len2);
+                let s = _mm256_mul_ps(_mm256_sub_ps(one, _mm256_mul_ps(target, inv)), share);
+                let s = _mm256_and_ps(s, over);
+                for (axis, ptr) in p.iter().enumerate() {
+                    let c = _mm256_mul_ps(d[axis], s);
+                    let a = _mm256_add_ps(first[axis], _mm256_mul_ps(c, ka));
+                    let b = _mm256_sub_ps(second[axis], _mm256_mul_ps(c, kb));
+                    _mm256_storeu_ps(ptr.add(i), _mm256_unpacklo_ps(a, b));
+                    _mm256_storeu_ps(ptr.add(i + 8), _mm256_unpackhi_ps(a, b));
+                }
+            }
+            i += 16;
+        }
+        let mut found = any != 0;
+        let (x, y, z) = (p[0], p[1], p[2]);
+        while i + 2 <= n {
+            let (a, b) = (i, i + 1);
+            let (dx, dy, dz) = (
+                *x.add(b) - *x.add(a),
+                *y.add(b) - *y.add(a),
+                *z.add(b) - *z.add(a),
+            );
+            let len2 = dx * dx + dy * dy + dz * dz;
+            let wsum = w[a] + w[b];
+            if len2 > lim.trigger2 && wsum > 0.0 {
+                found = true;
+                let len = len2.sqrt();
+                let s = (len - lim.target) / (len * wsum);
+                let (cx, cy, cz) = (dx * s, dy * s, dz * s);
+                *x.add(a) += cx * w[a];
+                *y.add(a) += cy * w[a];
+                *z.add(a) += cz * w[a];
+                *x.add(b) -= cx * w[b];
+                *y.add(b) -= cy * w[b];
+                *z.add(b) -= cz * w[b];
+            }
+            i += 2;
+        }
+        found
     }
 
     /// The row springs' corrections `c = d s`, with `s = (1 − l0/len) scale` where over.

@@ -238,7 +238,7 @@ fn project_horizontal(
                 c.z[0] = 0.0;
                 found |= {
                     let r = part.as_ref();
-                    row_corrections(
+                    row_corrections_portable(
                         r.sub(0..len - 1),
                         r.sub(1..len),
                         &scale[start..start + len - 1],
@@ -547,11 +547,20 @@ pub fn tether(grid: &ClothGrid, positions: &mut Points, weights: &[f32], tau_c: 
     moved
 }
 
+static PORTABLE_ONLY: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Use the portable constraint kernels even where AVX2 is present: for testing the path other
+/// processors take. Set it before stepping; it is global to the process.
+pub fn use_portable_kernels(on: bool) {
+    PORTABLE_ONLY.store(on, std::sync::atomic::Ordering::Relaxed);
+}
+
 /// Whether the hand-written AVX2 kernels run here.
 fn has_avx2() -> bool {
     #[cfg(target_arch = "x86_64")]
     {
-        std::arch::is_x86_feature_detected!("avx2")
+        !PORTABLE_ONLY.load(std::sync::atomic::Ordering::Relaxed)
+            && std::arch::is_x86_feature_detected!("avx2")
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
@@ -563,7 +572,7 @@ fn has_avx2() -> bool {
 /// reciprocal square root where the processor has it, else the portable kernel.
 fn project_rows(a: XyzMut<'_>, b: XyzMut<'_>, wa: &[f32], wb: &[f32], lim: Limit) -> bool {
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
+    if has_avx2() {
         // SAFETY: AVX2 is present, checked just above.
         return unsafe { avx2::project_weighted(a, b, wa, wb, lim) };
     }
@@ -573,21 +582,11 @@ fn project_rows(a: XyzMut<'_>, b: XyzMut<'_>, wa: &[f32], wb: &[f32], lim: Limit
 /// [`project_rows`] where every end is free.
 fn project_rows_free(a: XyzMut<'_>, b: XyzMut<'_>, lim: Limit) -> bool {
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
+    if has_avx2() {
         // SAFETY: AVX2 is present, checked just above.
         return unsafe { avx2::project_free(a, b, lim) };
     }
     project_rows_free_portable(a, b, lim)
-}
-
-/// The row springs' corrections (see [`row_corrections_portable`]), AVX2 where available.
-fn row_corrections(a: Xyz<'_>, b: Xyz<'_>, scale: &[f32], lim: Limit, c: XyzMut<'_>) -> bool {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: AVX2 is present, checked just above.
-        return unsafe { avx2::row_corrections(a, b, scale, lim, c) };
-    }
-    row_corrections_portable(a, b, scale, lim, c)
 }
 
 /// Hand-written AVX2 kernels for the pass: the square root and division of the portable
@@ -598,7 +597,7 @@ fn row_corrections(a: Xyz<'_>, b: Xyz<'_>, scale: &[f32], lim: Limit, c: XyzMut<
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
     use super::Limit;
-    use crate::sim::lanes::{Xyz, XyzMut};
+    use crate::sim::lanes::XyzMut;
     use std::arch::x86_64::*;
 
     #[inline(always)]
@@ -840,56 +839,5 @@ mod avx2 {
             i += 2;
         }
         found
-    }
-
-    /// The row springs' corrections `c = d s`, with `s = (1 − l0/len) scale` where over.
-    #[target_feature(enable = "avx2")]
-    pub unsafe fn row_corrections(
-        a: Xyz<'_>,
-        b: Xyz<'_>,
-        scale: &[f32],
-        lim: Limit,
-        c: XyzMut<'_>,
-    ) -> bool {
-        let n = c.x.len();
-        assert!(a.x.len() >= n && a.y.len() >= n && a.z.len() >= n);
-        assert!(b.x.len() >= n && b.y.len() >= n && b.z.len() >= n);
-        assert!(scale.len() >= n && c.y.len() >= n && c.z.len() >= n);
-        let trigger2 = _mm256_set1_ps(lim.trigger2);
-        let target = _mm256_set1_ps(lim.target);
-        let one = _mm256_set1_ps(1.0);
-        let zero = _mm256_setzero_ps();
-        let (cx, cy, cz) = (c.x.as_mut_ptr(), c.y.as_mut_ptr(), c.z.as_mut_ptr());
-        let mut any = 0;
-        let mut i = 0;
-        // Every lane uses the same formula, the partial last vector too (masked), so results
-        // do not depend on where a band or block ends.
-        while i < n {
-            let mask = (i + 8 > n).then(|| first_lanes(n - i));
-            let ld = |p: *const f32| load(p.add(i), mask);
-            let dx = _mm256_sub_ps(ld(b.x.as_ptr()), ld(a.x.as_ptr()));
-            let dy = _mm256_sub_ps(ld(b.y.as_ptr()), ld(a.y.as_ptr()));
-            let dz = _mm256_sub_ps(ld(b.z.as_ptr()), ld(a.z.as_ptr()));
-            let k = ld(scale.as_ptr());
-            let len2 = length2(dx, dy, dz);
-            let over = _mm256_and_ps(
-                _mm256_cmp_ps::<_CMP_GT_OQ>(len2, trigger2),
-                _mm256_cmp_ps::<_CMP_GT_OQ>(k, zero),
-            );
-            let bits = _mm256_movemask_ps(over);
-            let s = if bits != 0 {
-                any |= bits;
-                let inv = rsqrt(len2);
-                let s = _mm256_mul_ps(_mm256_sub_ps(one, _mm256_mul_ps(target, inv)), k);
-                _mm256_and_ps(s, over)
-            } else {
-                zero
-            };
-            store(cx.add(i), _mm256_mul_ps(dx, s), mask);
-            store(cy.add(i), _mm256_mul_ps(dy, s), mask);
-            store(cz.add(i), _mm256_mul_ps(dz, s), mask);
-            i += 8;
-        }
-        any != 0
     }
 }

@@ -107,7 +107,8 @@ struct BenchArgs {
     /// Print exactly one JSON object {"scenario": ..., "rows": [...]} instead of a table.
     #[arg(long)]
     json: bool,
-    /// Also draw the figure (frames/s per method) into this PNG file.
+    /// Also draw the figure into this PNG file (frames/s per method; for scale, per thread
+    /// count, running one thread and all cores).
     #[arg(long, value_name = "FILE.png")]
     plot: Option<PathBuf>,
     /// Turn tethers on for every method (the viewer's setting; off is the paper's methods).
@@ -160,21 +161,35 @@ fn run_bench(args: &BenchArgs) -> Result<()> {
 }
 
 fn run_scale_bench(args: &BenchArgs) -> Result<()> {
-    if args.plot.is_some() || args.tethers {
+    if args.tethers {
         return Err(UsageError(
-            "--plot and --tethers go with fig4a or fig4b; scale runs the paper's method as is"
-                .into(),
+            "--tethers goes with fig4a or fig4b; scale runs the paper's method as is".into(),
         )
         .into());
     }
-    let report = bench::run_scale(args.threads, args.frames as usize, |row| {
-        if !args.json {
-            eprint!("\rmesh {}x{} done   ", row.nx, row.ny);
-            let _ = std::io::stderr().flush();
-        }
-    });
+    // With --plot, one run per thread count (one, and the machine's cores), for the figure.
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get()) as u32;
+    let mut counts = vec![args.threads];
+    if args.plot.is_some() {
+        counts = vec![1, cores.max(2)];
+    }
+    let mut reports = Vec::new();
+    for threads in counts {
+        let report = bench::run_scale(threads, args.frames as usize, |row| {
+            if !args.json {
+                eprint!(
+                    "\rmesh {}x{}, {} threads done   ",
+                    row.nx, row.ny, row.threads
+                );
+                let _ = std::io::stderr().flush();
+            }
+        });
+        reports.push(report);
+    }
     if args.json {
-        println!("{}", serde_json::to_string(&report)?);
+        let rows: Vec<_> = reports.iter().flat_map(|r| r.rows.clone()).collect();
+        let out = serde_json::json!({ "scenario": reports[0].scenario, "rows": rows });
+        println!("{out}");
     } else {
         eprintln!();
         println!(
@@ -183,7 +198,15 @@ fn run_scale_bench(args: &BenchArgs) -> Result<()> {
             args.frames,
             bench::REPEATS
         );
-        print!("{}", bench::scale_table(&report));
+        for r in &reports {
+            print!("{}", bench::scale_table(r));
+        }
+    }
+    if let Some(path) = &args.plot {
+        drape::plot::scale_plot(&reports, path).with_context(|| "writing the scale plot")?;
+        if !args.json {
+            println!("plot written to {}", path.display());
+        }
     }
     Ok(())
 }

@@ -121,3 +121,78 @@ pub fn plot(report: &Report, path: &Path) -> Result<(), PlotError> {
     root.present().map_err(|e| err(&e))?;
     Ok(())
 }
+
+/// Write `drape bench scale` results as frames/s against mesh size, one line per thread
+/// count (log-log), to `path` (PNG).
+pub fn scale_plot(reports: &[crate::bench::ScaleReport], path: &Path) -> Result<(), PlotError> {
+    let err = |e: &dyn std::fmt::Display| PlotError::Draw {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    };
+    register_bundled_font().map_err(|_| err(&"bundled font is invalid"))?;
+    let rows = reports.iter().flat_map(|r| r.rows.iter());
+    let (n_max, fps_max, fps_min) = rows.fold((1.0f64, 1.0f64, f64::MAX), |a, r| {
+        (
+            a.0.max(r.nx as f64),
+            a.1.max(r.frames_per_sec),
+            a.2.min(r.frames_per_sec),
+        )
+    });
+    let root = BitMapBackend::new(path, (900, 560)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            "paper method: solver frames/s against mesh size",
+            ("sans-serif", 24),
+        )
+        .margin(16)
+        .x_label_area_size(44)
+        .y_label_area_size(64)
+        .build_cartesian_2d(
+            (30.0..n_max * 1.3).log_scale(),
+            ((fps_min * 0.5).max(0.1)..fps_max * 2.0).log_scale(),
+        )
+        .map_err(|e| err(&e))?;
+    chart
+        .configure_mesh()
+        .x_desc("mesh n (n x n, log)")
+        .y_desc("solver frames/s (log)")
+        .label_style(("sans-serif", 15))
+        .draw()
+        .map_err(|e| err(&e))?;
+    let colours = [
+        RGBColor(214, 69, 65),
+        RGBColor(52, 101, 164),
+        RGBColor(115, 115, 115),
+    ];
+    for (k, report) in reports.iter().enumerate() {
+        let c = colours[k % colours.len()];
+        let threads = report.rows.first().map_or(1, |r| r.threads);
+        let points: Vec<(f64, f64)> = report
+            .rows
+            .iter()
+            .map(|r| (r.nx as f64, r.frames_per_sec))
+            .collect();
+        chart
+            .draw_series(LineSeries::new(points.clone(), c.stroke_width(3)))
+            .map_err(|e| err(&e))?
+            .label(format!(
+                "{threads} thread{}",
+                if threads == 1 { "" } else { "s" }
+            ))
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(3)));
+        chart
+            .draw_series(points.into_iter().map(|p| Circle::new(p, 4, c.filled())))
+            .map_err(|e| err(&e))?;
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 16))
+        .draw()
+        .map_err(|e| err(&e))?;
+    root.present().map_err(|e| err(&e))?;
+    Ok(())
+}

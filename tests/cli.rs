@@ -32,6 +32,8 @@ fn usage_errors_exit_2_with_one_line() {
         &["bench", "fig9"],
         &["bench", "fig4a", "--frames", "0"],
         &["bench", "fig4a", "--frames", "abc"],
+        &["bench", "scale", "--threads", "999"],
+        &["render", "--out", "x.png", "--threads", "-1"],
         &["render", "--out", "x.png", "--width", "3"],
         &["render", "--out", "x.png", "--set", "stiffness=2"],
         &["render", "--out", "x.png", "--set", "alpha=2"],
@@ -81,6 +83,7 @@ fn bench_json_is_exactly_one_object_with_the_rows_fields() {
         "force",
         "nx",
         "ny",
+        "threads",
         "frames_per_sec",
         "iterations_mean",
         "iterations_max",
@@ -94,6 +97,40 @@ fn bench_json_is_exactly_one_object_with_the_rows_fields() {
     assert!(rows
         .iter()
         .all(|r| r["frames_per_sec"].as_f64().unwrap() > 0.0));
+}
+
+#[test]
+fn bench_scale_reports_each_size_with_per_stage_times() {
+    let o = drape(&[
+        "bench",
+        "scale",
+        "--frames",
+        "1",
+        "--threads",
+        "2",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value =
+        serde_json::from_str(String::from_utf8(o.stdout).unwrap().trim()).unwrap();
+    let rows = v["rows"].as_array().unwrap();
+    let sizes: Vec<u64> = rows.iter().map(|r| r["nx"].as_u64().unwrap()).collect();
+    assert_eq!(sizes, [50, 128, 256, 512]);
+    for r in rows {
+        assert_eq!(r["method"], "paper");
+        assert_eq!(r["threads"], 2);
+        assert!(r["frames_per_sec"].as_f64().unwrap() > 0.0);
+        for stage in [
+            "forces",
+            "integration",
+            "constraints",
+            "smoothing",
+            "contacts",
+        ] {
+            let ns = r["ns_per_spring"][stage].as_f64().unwrap();
+            assert!(ns > 0.0 && ns.is_finite(), "{stage}: {ns}");
+        }
+    }
 }
 
 #[test]

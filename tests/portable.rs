@@ -26,7 +26,11 @@ fn run(threads: u32, portable: bool) -> (Vec<Vec3>, f32, u64) {
             }),
         });
     }
-    (sim.positions().to_vec(), sim.metrics().max_strain, sim.recoveries())
+    (
+        sim.positions().to_vec(),
+        sim.metrics().max_strain,
+        sim.recoveries(),
+    )
 }
 
 #[test]
@@ -34,7 +38,10 @@ fn portable_kernels_are_deterministic_and_agree_with_the_simd_ones() {
     let (simd, simd_strain, _) = run(1, false);
     let (one, strain, recoveries) = run(1, true);
     for threads in [2, 3] {
-        assert!(run(threads, true).0 == one, "portable: {threads} threads differ from one");
+        assert!(
+            run(threads, true).0 == one,
+            "portable: {threads} threads differ from one"
+        );
     }
     assert_eq!(recoveries, 0);
     assert!(one.iter().all(|p| p.is_finite()));

@@ -1,11 +1,8 @@
 //! Forces on every mass point before distribution: spring forces with damping, gravity,
 //! air drag and an aerodynamic wind force per triangle.
 
-use super::cloth::{ClothGrid, SpringKind};
-use super::lanes::{
-    banded_points, shifted_span, simd_kernel, Exec, Family, Points, Shift, Xyz, XyzMut,
-    ANTI_DIAGONAL, BEND_HORIZONTAL, BEND_VERTICAL, DIAGONAL, HORIZONTAL, VERTICAL,
-};
+use super::cloth::ClothGrid;
+use super::lanes::{simd_kernel, Band, Exec, Points, Xyz, XyzMut, ANTI_DIAGONAL, SPRING_ORDER};
 use super::params::Params;
 use glam::Vec3;
 
@@ -45,32 +42,12 @@ pub fn wind_at(params: &Params, t: f32) -> Vec3 {
 /// Tangential (skin-friction) share of the aerodynamic force, relative to the normal one.
 pub const SKIN_FRICTION: f32 = 0.1;
 
-/// Per-spring and per-triangle forces of two families at a time, keyed by first end or cell.
+/// Per-band buffers of the force pass: the forces of the springs or triangles that reach
+/// each band, two families at a time.
 #[derive(Debug, Clone, Default)]
 pub struct ForceScratch {
-    first: Points,
-    second: Points,
+    bands: Vec<BandScratch>,
 }
-
-/// The order in which each point receives its springs' forces: the same order as the
-/// reference's spring list (rows, columns, shear by cell, bend rows, bend columns), so the
-/// sums agree bit for bit. `true` marks the second end (the force is subtracted).
-const SPRING_PASSES: [&[(Family, bool)]; 4] = [
-    &[(HORIZONTAL, true), (HORIZONTAL, false)],
-    &[(VERTICAL, true), (VERTICAL, false)],
-    &[
-        (DIAGONAL, true),
-        (ANTI_DIAGONAL, true),
-        (ANTI_DIAGONAL, false),
-        (DIAGONAL, false),
-    ],
-    &[
-        (BEND_HORIZONTAL, true),
-        (BEND_HORIZONTAL, false),
-        (BEND_VERTICAL, true),
-        (BEND_VERTICAL, false),
-    ],
-];
 
 simd_kernel! {
     /// Hooke plus damping along each spring of a row: `out = dir (k (len − rest) + c v·dir)`.
@@ -206,104 +183,50 @@ simd_kernel! {
     }
 }
 
-fn stiffness_of(kind: SpringKind, stiffness: [f32; 3]) -> f32 {
-    stiffness[kind as usize]
+/// Rows per band of the force pass: small enough that the band's buffers stay in cache, and
+/// at least one band per thread.
+pub(crate) fn force_band_rows(exec: &Exec, nx: usize, ny: usize) -> usize {
+    (4096 / nx).max(8).min(ny.div_ceil(exec.threads())).max(1)
 }
 
-/// Fill `out` with the force of every spring of `family`, keyed by its first end, over the
-/// keys' contiguous span; the phantom springs across the rows' ends are set to zero.
-#[allow(clippy::too_many_arguments)]
-fn family_forces(
-    exec: &Exec,
-    grid: &ClothGrid,
-    family: Family,
-    k: f32,
-    damping: f32,
-    x: &Points,
-    v: &Points,
-    out: &mut Points,
-) {
-    let (nx, ny) = (grid.nx, grid.ny);
-    let keys = Shift::first_end(family, nx, ny).key_span(nx);
-    let off = family.offset(nx);
-    let rest = family.rest(grid.cell);
-    let cols = family.columns(nx);
-    banded_points(exec, nx, ny, out, |mut part, range| {
-        let lo = range.start.max(keys.start);
-        let hi = range.end.min(keys.end);
-        if lo >= hi {
-            return;
-        }
-        let local = lo - range.start..hi - range.start;
-        spring_force_row(
-            x.slice(lo..hi),
-            x.slice(lo + off..hi + off),
-            v.slice(lo..hi),
-            v.slice(lo + off..hi + off),
-            part.sub(local),
-            k,
-            rest,
-            damping,
-        );
-        zero_phantoms(&mut part, range.start, lo..hi, nx, &cols);
-    });
+/// Local buffers of one band.
+#[derive(Debug, Clone, Default)]
+struct BandScratch {
+    first: Points,
+    second: Points,
 }
 
-/// Zero the entries of `part` (which starts at index `first`) inside `span` whose column is
+/// Zero the entries of `buf` (local indices of `band`) inside global `span` whose column is
 /// not in `cols`: the phantom springs or cells that wrap from one row's end to the next.
 fn zero_phantoms(
-    part: &mut XyzMut<'_>,
-    first: usize,
-    span: std::ops::Range<usize>,
-    nx: usize,
+    buf: &mut Points,
+    band: &Band,
+    span: &std::ops::Range<usize>,
     cols: &std::ops::Range<usize>,
 ) {
-    if cols.start == 0 && cols.end == nx {
+    let nx = band.nx;
+    if span.is_empty() || (cols.start == 0 && cols.end == nx) {
         return;
     }
     for row in span.start / nx..span.end.div_ceil(nx) {
         for c in (0..cols.start).chain(cols.end..nx) {
             let p = row * nx + c;
             if span.contains(&p) {
-                let i = p - first;
-                part.x[i] = 0.0;
-                part.y[i] = 0.0;
-                part.z[i] = 0.0;
+                let i = p - band.base * nx;
+                buf.x[i] = 0.0;
+                buf.y[i] = 0.0;
+                buf.z[i] = 0.0;
             }
         }
     }
 }
 
-/// Add a per-key force field into `f` at the targets of `shift`.
-fn scatter(
-    exec: &Exec,
-    grid: &ClothGrid,
-    f: &mut Points,
-    src: &Points,
-    shift: &Shift,
-    op: Scatter<'_>,
-) {
-    shifted_span(exec, grid.nx, grid.ny, f, shift, |dst, keys| match op {
-        Scatter::Add => add_row(dst, src.slice(keys)),
-        Scatter::Sub => sub_row(dst, src.slice(keys)),
-        Scatter::AddFree(w) => {
-            let lo = (keys.start as isize + shift.di + (shift.dj * grid.nx) as isize) as usize;
-            add_row_free(dst, src.slice(keys.clone()), &w[lo..lo + keys.len()])
-        }
-    });
-}
-
-/// How [`scatter`] combines.
-#[derive(Clone, Copy)]
-enum Scatter<'a> {
-    Add,
-    Sub,
-    /// Add only where the target's weight is positive.
-    AddFree(&'a [f32]),
-}
-
-/// Spring forces (Hooke's law plus damping along the spring) added into `forces`, family by
-/// family. Agrees bit for bit with [`super::reference::add_spring_forces`].
+/// Spring forces (Hooke's law plus damping along the spring) added into `forces`.
+///
+/// The grid is cut into bands of rows; each band computes the forces of the springs that
+/// reach it (recomputing the few above it) and adds them to its points in the reference's
+/// order, so bands are independent (one parallel region) and the sums agree bit for bit with
+/// [`super::reference::add_spring_forces`].
 #[allow(clippy::too_many_arguments)]
 pub fn add_spring_forces(
     exec: &Exec,
@@ -316,53 +239,61 @@ pub fn add_spring_forces(
     scratch: &mut ForceScratch,
 ) {
     let (nx, ny) = (grid.nx, grid.ny);
-    let n = grid.len();
-    scratch.first.resize(n);
-    scratch.second.resize(n);
-    for group in SPRING_PASSES {
-        // At most two families per group, so two buffers hold their forces.
-        let mut families: Vec<Family> = Vec::with_capacity(2);
-        for &(fam, _) in group {
-            if !families.contains(&fam) {
-                families.push(fam);
+    let rows = force_band_rows(exec, nx, ny);
+    scratch
+        .bands
+        .resize_with(ny.div_ceil(rows), BandScratch::default);
+    exec.any_band_with(
+        forces.all_mut(),
+        rows * nx,
+        &mut scratch.bands,
+        |b, mut part, s| {
+            let band = Band::new(b, rows, part.x.len(), nx);
+            s.first.resize((band.r1 - band.base) * nx);
+            s.second.resize((band.r1 - band.base) * nx);
+            for (family, second_end) in SPRING_ORDER {
+                let buf = if family == ANTI_DIAGONAL {
+                    &mut s.second
+                } else {
+                    &mut s.first
+                };
+                let (cols, fam_rows, off) =
+                    (family.columns(nx), family.rows(ny), family.offset(nx));
+                if second_end {
+                    // The first time the band meets this family: every spring reaching the band.
+                    let lo = band.r0.saturating_sub(family.dj).max(fam_rows.start);
+                    let span = band.span(&(lo..band.r1.min(fam_rows.end).max(lo)), &cols);
+                    if !span.is_empty() {
+                        let k = stiffness[family.kind as usize];
+                        spring_force_row(
+                            positions.slice(span.clone()),
+                            positions.slice(span.start + off..span.end + off),
+                            velocities.slice(span.clone()),
+                            velocities.slice(span.start + off..span.end + off),
+                            buf.slice_mut(band.local(&span)),
+                            k,
+                            family.rest(grid.cell),
+                            damping,
+                        );
+                        zero_phantoms(buf, &band, &span, &cols);
+                    }
+                }
+                let (dj, target_off) = if second_end { (family.dj, off) } else { (0, 0) };
+                let keys = band.span(&band.keys(&fam_rows, dj), &cols);
+                if keys.is_empty() {
+                    continue;
+                }
+                let dst = part.sub(band.target(&keys, target_off));
+                let src = buf.slice(band.local(&keys));
+                if second_end {
+                    sub_row(dst, src);
+                } else {
+                    add_row(dst, src);
+                }
             }
-        }
-        for (slot, &fam) in families.iter().enumerate() {
-            let out = if slot == 0 {
-                &mut scratch.first
-            } else {
-                &mut scratch.second
-            };
-            let k = stiffness_of(fam.kind, stiffness);
-            family_forces(exec, grid, fam, k, damping, positions, velocities, out);
-        }
-        for &(fam, second) in group {
-            let src = if fam == families[0] {
-                &scratch.first
-            } else {
-                &scratch.second
-            };
-            if second {
-                scatter(
-                    exec,
-                    grid,
-                    forces,
-                    src,
-                    &Shift::second_end(fam, nx, ny),
-                    Scatter::Sub,
-                );
-            } else {
-                scatter(
-                    exec,
-                    grid,
-                    forces,
-                    src,
-                    &Shift::first_end(fam, nx, ny),
-                    Scatter::Add,
-                );
-            }
-        }
-    }
+            false
+        },
+    );
 }
 
 /// Gravity, air drag and wind on the free points (`weights[i] > 0`), added into `forces`.
@@ -371,8 +302,8 @@ pub fn add_spring_forces(
 /// quadratic drag (`aero` = ½ρC) on the normal part plus a little skin friction on the
 /// tangential part (`c_t` = [`SKIN_FRICTION`], so wind along the flag streams it out), shared
 /// by its three corners. The per-point coefficient is capped at `m/h`, so one step cannot
-/// reverse the relative air speed, which would go unstable for very light cloth. Agrees bit
-/// for bit with [`super::reference::add_external_forces`].
+/// reverse the relative air speed, which would go unstable for very light cloth. Banded like
+/// [`add_spring_forces`]; agrees bit for bit with [`super::reference::add_external_forces`].
 #[allow(clippy::too_many_arguments)]
 pub fn add_external_forces(
     exec: &Exec,
@@ -390,72 +321,78 @@ pub fn add_external_forces(
     let (nx, ny) = (grid.nx, grid.ny);
     let weight = -params.gravity * point_mass;
     let drag = params.air_drag * point_mass;
-    banded_points(exec, nx, ny, forces, |part, range| {
-        gravity_drag_row(
-            part,
-            velocities.slice(range.clone()),
-            &weights[range],
-            weight,
-            drag,
-        )
-    });
-    if params.aero == 0.0 {
-        return;
-    }
     let cap = point_mass / h;
-    let n = grid.len();
-    scratch.first.resize(n);
-    scratch.second.resize(n);
+    let rows = force_band_rows(exec, nx, ny);
+    scratch
+        .bands
+        .resize_with(ny.div_ceil(rows), BandScratch::default);
     // Cell (i, j) has corners a = (i, j), b = (i + 1, j), c = (i, j + 1), d = (i + 1, j + 1)
     // and the triangles (a, c, b) and (b, c, d).
-    let cells = nx - 1;
-    for (second, out) in [(false, &mut scratch.first), (true, &mut scratch.second)] {
-        let span = 0..(ny - 2) * nx + cells;
-        banded_points(exec, nx, ny, out, |mut part, range| {
-            let lo = range.start.max(span.start);
-            let hi = range.end.min(span.end);
-            if lo >= hi {
-                return;
+    let (cells, cell_rows) = (0..nx - 1, 0..ny - 1);
+    exec.any_band_with(
+        forces.all_mut(),
+        rows * nx,
+        &mut scratch.bands,
+        |b, mut part, s| {
+            let band = Band::new(b, rows, part.x.len(), nx);
+            let all = band.r0 * nx..band.r1 * nx;
+            gravity_drag_row(
+                part.sub(0..all.len()),
+                velocities.slice(all.clone()),
+                &weights[all],
+                weight,
+                drag,
+            );
+            if params.aero == 0.0 {
+                return false;
             }
-            let a = lo..hi;
-            let b = lo + 1..hi + 1;
-            let c = lo + nx..hi + nx;
-            let d = lo + nx + 1..hi + nx + 1;
-            let corners = if second { [b, c, d] } else { [a, c, b] };
-            let t = TriangleRow {
-                p: corners.clone().map(|r| positions.slice(r)),
-                v: corners.map(|r| velocities.slice(r)),
-            };
-            let local = lo - range.start..hi - range.start;
-            triangle_force_row(t, part.sub(local), wind, params.aero, cap);
-            zero_phantoms(&mut part, range.start, lo..hi, nx, &(0..cells));
-        });
-    }
-    // Each point receives its triangles in the reference's order (cells row by row, the
-    // first triangle before the second): the cell up-left's second triangle (as d), the cell
-    // above (as c), the cell to the left (as b), then its own cell's first triangle (as a).
-    let order: [(bool, isize, usize); 6] = [
-        (true, 1, 1),
-        (false, 0, 1),
-        (true, 0, 1),
-        (false, 1, 0),
-        (true, 1, 0),
-        (false, 0, 0),
-    ];
-    for (second, di, dj) in order {
-        let src = if second {
-            &scratch.second
-        } else {
-            &scratch.first
-        };
-        let shift = Shift {
-            cols: 0..cells,
-            rows: 0..ny - 1,
-            di,
-            dj,
-        };
-        scatter(exec, grid, forces, src, &shift, Scatter::AddFree(weights));
-    }
+            s.first.resize((band.r1 - band.base) * nx);
+            s.second.resize((band.r1 - band.base) * nx);
+            let lo = band.r0.saturating_sub(1);
+            let span = band.span(&(lo..band.r1.min(cell_rows.end).max(lo)), &cells);
+            if !span.is_empty() {
+                for (second, buf) in [(false, &mut s.first), (true, &mut s.second)] {
+                    let a = span.clone();
+                    let b = a.start + 1..a.end + 1;
+                    let c = a.start + nx..a.end + nx;
+                    let d = a.start + nx + 1..a.end + nx + 1;
+                    let corners = if second { [b, c, d] } else { [a, c, b] };
+                    let t = TriangleRow {
+                        p: corners.clone().map(|r| positions.slice(r)),
+                        v: corners.map(|r| velocities.slice(r)),
+                    };
+                    triangle_force_row(t, buf.slice_mut(band.local(&span)), wind, params.aero, cap);
+                    zero_phantoms(buf, &band, &span, &cells);
+                }
+            }
+            // Each point receives its triangles in the reference's order (cells row by row, the
+            // first triangle before the second): the cell up-left's second triangle (as d), the
+            // cell above (as c), the cell to the left (as b), then its own cell's first (as a).
+            let order: [(bool, usize, usize); 6] = [
+                (true, 1, 1),
+                (false, 0, 1),
+                (true, 0, 1),
+                (false, 1, 0),
+                (true, 1, 0),
+                (false, 0, 0),
+            ];
+            for (second, di, dj) in order {
+                let keys = band.span(&band.keys(&cell_rows, dj), &cells);
+                if keys.is_empty() {
+                    continue;
+                }
+                let off = dj * nx + di;
+                let buf = if second { &s.second } else { &s.first };
+                let targets = keys.start + off..keys.end + off;
+                add_row_free(
+                    part.sub(band.target(&keys, off)),
+                    buf.slice(band.local(&keys)),
+                    &weights[targets],
+                );
+            }
+            false
+        },
+    );
 }
 
 simd_kernel! {

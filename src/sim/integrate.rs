@@ -3,10 +3,8 @@
 
 use super::cloth::ClothGrid;
 use super::forces::add_scaled;
-use super::lanes::{
-    banded_points, shifted_span, simd_kernel, Exec, Family, Points, Shift, Xyz, XyzMut,
-    ANTI_DIAGONAL, BEND_HORIZONTAL, BEND_VERTICAL, DIAGONAL, HORIZONTAL, VERTICAL,
-};
+use super::forces::force_band_rows;
+use super::lanes::{banded_points, simd_kernel, Band, Exec, Points, Xyz, XyzMut, SPRING_ORDER};
 use glam::Vec3;
 
 /// A point whose velocity at the end of this step is fixed in advance (a kinematic pole or
@@ -33,23 +31,6 @@ pub struct KangScratch {
     masks: Vec<Vec<f32>>,
     masks_for: (usize, usize),
 }
-
-/// The neighbour passes in the reference's spring order (see `forces::SPRING_PASSES`); `true`
-/// marks the second end, which receives its first end's estimate.
-const NEIGHBOUR_PASSES: [(Family, bool); 12] = [
-    (HORIZONTAL, true),
-    (HORIZONTAL, false),
-    (VERTICAL, true),
-    (VERTICAL, false),
-    (DIAGONAL, true),
-    (ANTI_DIAGONAL, true),
-    (ANTI_DIAGONAL, false),
-    (DIAGONAL, false),
-    (BEND_HORIZONTAL, true),
-    (BEND_HORIZONTAL, false),
-    (BEND_VERTICAL, true),
-    (BEND_VERTICAL, false),
-];
 
 simd_kernel! {
     /// `dst += src · w` where `mask > 0`.
@@ -172,10 +153,8 @@ pub fn kang_step(
         scratch.dv_star.set(i, p.velocity - velocities.get(i));
     }
     scratch.neighbour_sum.resize(n);
-    scratch.neighbour_sum.fill_zero();
-    let dv_star = &scratch.dv_star;
-    if scratch.masks_for != (nx, ny) || scratch.masks.len() != NEIGHBOUR_PASSES.len() {
-        scratch.masks = NEIGHBOUR_PASSES
+    if scratch.masks_for != (nx, ny) || scratch.masks.len() != SPRING_ORDER.len() {
+        scratch.masks = SPRING_ORDER
             .iter()
             .map(|&(family, _)| {
                 let cols = family.columns(nx);
@@ -186,58 +165,65 @@ pub fn kang_step(
             .collect();
         scratch.masks_for = (nx, ny);
     }
-    for (pass, &(family, second)) in NEIGHBOUR_PASSES.iter().enumerate() {
-        let w = h * damping + h2 * stiffness[family.kind as usize];
-        let off = family.offset(nx);
-        let mask = &scratch.masks[pass];
-        let whole_rows = family.di == 0;
-        if second {
-            // The second end receives the first end's estimate (keys are first ends).
-            let shift = Shift::second_end(family, nx, ny);
-            shifted_span(
-                exec,
-                nx,
-                ny,
-                &mut scratch.neighbour_sum,
-                &shift,
-                |dst, keys| {
-                    if whole_rows {
-                        add_scaled(dst, dv_star.slice(keys), w)
-                    } else {
-                        add_scaled_masked(dst, dv_star.slice(keys.clone()), &mask[keys], w)
-                    }
-                },
+    let (dv_star, masks) = (&scratch.dv_star, &scratch.masks);
+    // One region: each band sums its points' neighbour estimates, then updates v and x.
+    let rows = force_band_rows(exec, nx, ny);
+    let mut state: Vec<(XyzMut<'_>, XyzMut<'_>)> = velocities
+        .all_mut()
+        .chunks(rows * nx)
+        .into_iter()
+        .zip(positions.all_mut().chunks(rows * nx))
+        .collect();
+    exec.any_band_with(
+        scratch.neighbour_sum.all_mut(),
+        rows * nx,
+        &mut state,
+        |b, mut sum, (v, x)| {
+            let band = Band::new(b, rows, sum.x.len(), nx);
+            sum.x.fill(0.0);
+            sum.y.fill(0.0);
+            sum.z.fill(0.0);
+            for (pass, &(family, second)) in SPRING_ORDER.iter().enumerate() {
+                let w = h * damping + h2 * stiffness[family.kind as usize];
+                let off = family.offset(nx);
+                let (cols, fam_rows) = (family.columns(nx), family.rows(ny));
+                // The second end receives the first end's estimate, and the first the second's.
+                let (dj, target_off, source_off) = if second {
+                    (family.dj, off, 0)
+                } else {
+                    (0, 0, off)
+                };
+                let keys = band.span(&band.keys(&fam_rows, dj), &cols);
+                if keys.is_empty() {
+                    continue;
+                }
+                let dst = sum.sub(band.target(&keys, target_off));
+                let src = dv_star.slice(keys.start + source_off..keys.end + source_off);
+                if family.di == 0 {
+                    add_scaled(dst, src, w);
+                } else {
+                    add_scaled_masked(dst, src, &masks[pass][keys], w);
+                }
+            }
+            let all = band.r0 * nx..band.r1 * nx;
+            velocity_row(
+                v.sub(0..all.len()),
+                forces.slice(all.clone()),
+                sum.as_ref(),
+                &denom[all.clone()],
+                h,
             );
-        } else {
-            let shift = Shift::first_end(family, nx, ny);
-            shifted_span(
-                exec,
-                nx,
-                ny,
-                &mut scratch.neighbour_sum,
-                &shift,
-                |dst, keys| {
-                    let src = dv_star.slice(keys.start + off..keys.end + off);
-                    if whole_rows {
-                        add_scaled(dst, src, w)
-                    } else {
-                        add_scaled_masked(dst, src, &mask[keys], w)
-                    }
-                },
-            );
-        }
-    }
-    let sum = &scratch.neighbour_sum;
-    banded_points(exec, nx, ny, velocities, |part, r| {
-        velocity_row(
-            part,
-            forces.slice(r.clone()),
-            sum.slice(r.clone()),
-            &denom[r],
-            h,
-        )
-    });
-    finish_step(exec, grid, h, prescribed, positions, velocities);
+            for p in prescribed
+                .iter()
+                .filter(|p| all.contains(&(p.point as usize)))
+            {
+                let i = p.point as usize - all.start;
+                (v.x[i], v.y[i], v.z[i]) = (p.velocity.x, p.velocity.y, p.velocity.z);
+            }
+            add_scaled(x.sub(0..all.len()), v.as_ref(), h);
+            false
+        },
+    );
 }
 
 /// One symplectic Euler step: `v += F h / m`, then `x += h·v`.

@@ -376,6 +376,24 @@ pub const FAMILIES: [Family; 6] = [
     BEND_VERTICAL,
 ];
 
+/// The order in which each point receives its springs' contributions, the same as the
+/// reference's spring list (rows, columns, shear by cell, bend rows, bend columns), so sums
+/// agree bit for bit. `true` marks the second end of the family's springs.
+pub const SPRING_ORDER: [(Family, bool); 12] = [
+    (HORIZONTAL, true),
+    (HORIZONTAL, false),
+    (VERTICAL, true),
+    (VERTICAL, false),
+    (DIAGONAL, true),
+    (ANTI_DIAGONAL, true),
+    (ANTI_DIAGONAL, false),
+    (DIAGONAL, false),
+    (BEND_HORIZONTAL, true),
+    (BEND_HORIZONTAL, false),
+    (BEND_VERTICAL, true),
+    (BEND_VERTICAL, false),
+];
+
 /// Springs of all kinds on an `nx × ny` grid.
 pub fn spring_count(nx: usize, ny: usize) -> usize {
     FAMILIES.iter().map(|f| f.count(nx, ny)).sum()
@@ -384,6 +402,58 @@ pub fn spring_count(nx: usize, ny: usize) -> usize {
 /// Structural and shear springs (those the constraint pass visits) on an `nx × ny` grid.
 pub fn constrained_count(nx: usize, ny: usize) -> usize {
     FAMILIES[..4].iter().map(|f| f.count(nx, ny)).sum()
+}
+
+/// Target rows `[r0, r1)` of one band of a pass over spring families, and `base`, the first
+/// row of its local buffers (two rows above `r0`, for the springs and cells reaching in).
+#[derive(Debug, Clone, Copy)]
+pub struct Band {
+    /// First target row.
+    pub r0: usize,
+    /// One past the last target row.
+    pub r1: usize,
+    /// First row of the band's local buffers.
+    pub base: usize,
+    /// Grid width.
+    pub nx: usize,
+}
+
+impl Band {
+    /// Band `b` of bands `rows` high, whose part of the array has `len` points.
+    pub fn new(b: usize, rows: usize, len: usize, nx: usize) -> Band {
+        let r0 = b * rows;
+        Band {
+            r0,
+            r1: r0 + len / nx,
+            base: r0.saturating_sub(2),
+            nx,
+        }
+    }
+
+    /// Keys (first ends or cells) in `rows` whose targets, `dj` rows below, lie in the band.
+    pub fn keys(&self, rows: &Range<usize>, dj: usize) -> Range<usize> {
+        let lo = self.r0.saturating_sub(dj).max(rows.start);
+        let hi = self.r1.saturating_sub(dj).min(rows.end);
+        lo..hi.max(lo)
+    }
+
+    /// The contiguous index span of key rows `rows` and columns `cols` (row ends between).
+    pub fn span(&self, rows: &Range<usize>, cols: &Range<usize>) -> Range<usize> {
+        if rows.is_empty() || cols.is_empty() {
+            return 0..0;
+        }
+        rows.start * self.nx + cols.start..(rows.end - 1) * self.nx + cols.end
+    }
+
+    /// A global index range in the local buffers.
+    pub fn local(&self, r: &Range<usize>) -> Range<usize> {
+        r.start - self.base * self.nx..r.end - self.base * self.nx
+    }
+
+    /// A global index range in the band's part of the force array.
+    pub fn target(&self, r: &Range<usize>, off: usize) -> Range<usize> {
+        r.start + off - self.r0 * self.nx..r.end + off - self.r0 * self.nx
+    }
 }
 
 /// How a stage spreads its rows over threads. Bands are fixed by the mesh and the thread

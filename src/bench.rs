@@ -160,11 +160,6 @@ struct Timed {
     row: Row,
 }
 
-fn median(mut values: Vec<f64>) -> f64 {
-    values.sort_by(f64::total_cmp);
-    values[values.len() / 2]
-}
-
 fn run_once(
     method: Method,
     force: f32,
@@ -225,13 +220,23 @@ pub fn run_row(
     tethers: bool,
     threads: u32,
 ) -> Row {
-    let runs: Vec<Timed> = (0..REPEATS)
+    median_run(method, force, n, frames, tethers, threads).row
+}
+
+/// [`REPEATS`] timed runs of one row; the one with the median solver time.
+fn median_run(
+    method: Method,
+    force: f32,
+    n: usize,
+    frames: usize,
+    tethers: bool,
+    threads: u32,
+) -> Timed {
+    let mut runs: Vec<Timed> = (0..REPEATS)
         .map(|_| run_once(method, force, n, frames, tethers, threads))
         .collect();
-    let fps = median(runs.iter().map(|r| r.row.frames_per_sec).collect());
-    let mut row = runs[0].row.clone();
-    row.frames_per_sec = fps;
-    row
+    runs.sort_by(|a, b| a.seconds.total_cmp(&b.seconds));
+    runs.swap_remove(REPEATS / 2)
 }
 
 /// Warm the caches, the allocator and the clock before the first timed row.
@@ -327,11 +332,7 @@ pub fn run_scale(threads: u32, frames: usize, mut progress: impl FnMut(&ScaleRow
         } else {
             frames
         };
-        let mut runs: Vec<Timed> = (0..REPEATS)
-            .map(|_| run_once(Method::Paper, 20.0, n, frames, false, threads))
-            .collect();
-        runs.sort_by(|a, b| a.seconds.total_cmp(&b.seconds));
-        let mid = &runs[runs.len() / 2];
+        let mid = &median_run(Method::Paper, 20.0, n, frames, false, threads);
         let springs = crate::sim::lanes::spring_count(n, n) as f64 * frames as f64;
         let constrained = crate::sim::lanes::constrained_count(n, n) as f64;
         let per = |s: f64| s * 1e9 / springs;

@@ -283,32 +283,44 @@ fn project_between_rows(
     if ny <= parity + 1 {
         return false;
     }
-    let cols = family.columns(nx);
-    let off = family.offset(nx);
-    let b_local = (cols.start as isize + family.di) as usize;
     let band = exec.band_rows(ny) * nx;
     let (_, rest) = x.all_mut().split_at(parity * nx);
     exec.any_band(rest, band, |b, mut chunk| {
         let rows = chunk.x.len() / nx;
         let mut found = false;
         for l in (0..rows.saturating_sub(1)).step_by(2) {
-            let a_start = parity * nx + b * band + l * nx + cols.start;
-            let a = a_start..a_start + cols.len();
-            let b_range = a.start + off..a.end + off;
-            let (mut first, mut second) = chunk.sub(l * nx..(l + 2) * nx).split_at(nx);
-            let row = a_start / nx;
-            let (pa, pb) = (
-                first.sub(cols.clone()),
-                second.sub(b_local..b_local + cols.len()),
-            );
-            found |= if free_rows[row] && free_rows[row + 1] {
-                project_rows_free(pa, pb, lim)
-            } else {
-                project_rows(pa, pb, &w[a.clone()], &w[b_range], lim)
-            };
+            let j = parity + b * band / nx + l;
+            let rows = chunk.sub(l * nx..(l + 2) * nx);
+            found |= project_spring_row(rows, j, family, lim, w, free_rows, nx);
         }
         found
     })
+}
+
+/// The springs of `family` from grid row `j` to row `j + 1`, given those two rows of points.
+fn project_spring_row(
+    rows: XyzMut<'_>,
+    j: usize,
+    family: Family,
+    lim: Limit,
+    w: &[f32],
+    free_rows: &[bool],
+    nx: usize,
+) -> bool {
+    let cols = family.columns(nx);
+    let b_local = (cols.start as isize + family.di) as usize;
+    let a = j * nx + cols.start..j * nx + cols.end;
+    let b = a.start + family.offset(nx)..a.end + family.offset(nx);
+    let (mut upper, mut lower) = rows.split_at(nx);
+    let (pa, pb) = (
+        upper.sub(cols.clone()),
+        lower.sub(b_local..b_local + cols.len()),
+    );
+    if free_rows[j] && free_rows[j + 1] {
+        project_rows_free(pa, pb, lim)
+    } else {
+        project_rows(pa, pb, &w[a], &w[b], lim)
+    }
 }
 
 /// Whether any constrained spring with a free end is over its trigger length.
@@ -391,20 +403,8 @@ fn project_banded(
                     break;
                 }
                 for (&family, &lim) in families.iter().zip(&lims) {
-                    let cols = family.columns(nx);
-                    let b_local = (cols.start as isize + family.di) as usize;
-                    let a = j * nx + cols.start..j * nx + cols.end;
-                    let b_range = a.start + family.offset(nx)..a.end + family.offset(nx);
-                    let (mut upper, mut lower) = window.sub(l * nx..(l + 2) * nx).split_at(nx);
-                    let (pa, pb) = (
-                        upper.sub(cols.clone()),
-                        lower.sub(b_local..b_local + cols.len()),
-                    );
-                    found |= if free_rows[j] && free_rows[j + 1] {
-                        project_rows_free(pa, pb, lim)
-                    } else {
-                        project_rows(pa, pb, &w[a.clone()], &w[b_range], lim)
-                    };
+                    let rows = window.sub(l * nx..(l + 2) * nx);
+                    found |= project_spring_row(rows, j, family, lim, w, free_rows, nx);
                 }
             }
             found

@@ -153,28 +153,28 @@ impl Points {
     /// Points `r` for reading.
     #[inline]
     pub fn slice(&self, r: Range<usize>) -> Xyz<'_> {
-        Xyz {
-            x: &self.x[r.clone()],
-            y: &self.y[r.clone()],
-            z: &self.z[r],
-        }
+        let all = Xyz {
+            x: &self.x,
+            y: &self.y,
+            z: &self.z,
+        };
+        all.sub(r)
     }
 
     /// Points `r` for writing.
     #[inline]
     pub fn slice_mut(&mut self, r: Range<usize>) -> XyzMut<'_> {
-        XyzMut {
-            x: &mut self.x[r.clone()],
-            y: &mut self.y[r.clone()],
-            z: &mut self.z[r],
-        }
+        self.all_mut().into_sub(r)
     }
 
     /// All points for writing.
     #[inline]
     pub fn all_mut(&mut self) -> XyzMut<'_> {
-        let n = self.len();
-        self.slice_mut(0..n)
+        XyzMut {
+            x: &mut self.x,
+            y: &mut self.y,
+            z: &mut self.z,
+        }
     }
 }
 
@@ -192,6 +192,17 @@ impl<'a> XyzMut<'a> {
     /// A narrower window, for writing.
     #[inline]
     pub fn sub(&mut self, r: Range<usize>) -> XyzMut<'_> {
+        let reborrowed = XyzMut {
+            x: &mut *self.x,
+            y: &mut *self.y,
+            z: &mut *self.z,
+        };
+        reborrowed.into_sub(r)
+    }
+
+    /// The window `r` of these points, consuming the borrow.
+    #[inline]
+    pub fn into_sub(self, r: Range<usize>) -> XyzMut<'a> {
         XyzMut {
             x: &mut self.x[r.clone()],
             y: &mut self.y[r.clone()],
@@ -593,119 +604,6 @@ impl Exec {
             }
         }
     }
-}
-
-/// Which cells a shifted pass reads and where it writes: the key `(i, j)` with `i` in
-/// `cols` and `j` in `rows` adds into the point `(i + di, j + dj)`.
-#[derive(Debug, Clone)]
-pub struct Shift {
-    /// Key columns.
-    pub cols: Range<usize>,
-    /// Key rows.
-    pub rows: Range<usize>,
-    /// Column step from key to target.
-    pub di: isize,
-    /// Row step from key to target.
-    pub dj: usize,
-}
-
-impl Shift {
-    /// The first end of each spring of `family`: target = key.
-    pub fn first_end(family: Family, nx: usize, ny: usize) -> Shift {
-        Shift {
-            cols: family.columns(nx),
-            rows: family.rows(ny),
-            di: 0,
-            dj: 0,
-        }
-    }
-
-    /// The second end of each spring of `family`.
-    pub fn second_end(family: Family, nx: usize, ny: usize) -> Shift {
-        Shift {
-            cols: family.columns(nx),
-            rows: family.rows(ny),
-            di: family.di,
-            dj: family.dj,
-        }
-    }
-}
-
-/// Run `kernel(dst_row_part, src_range)` for every target row of `shift`, banded over the
-/// executor's threads by target rows. `dst` is the full point set of an `nx`-wide grid;
-/// `src_range` indexes the keys the row's targets come from.
-pub fn shifted_pass(
-    exec: &Exec,
-    nx: usize,
-    ny: usize,
-    dst: &mut Points,
-    shift: &Shift,
-    kernel: impl Fn(XyzMut<'_>, Range<usize>) + Sync + Send,
-) {
-    if shift.cols.is_empty() || shift.rows.is_empty() {
-        return;
-    }
-    let band = exec.band_rows(ny);
-    exec.each_band(dst.all_mut(), band * nx, |b, mut chunk| {
-        let first_row = b * band;
-        let rows_here = chunk.x.len() / nx;
-        for local in 0..rows_here {
-            let t = first_row + local;
-            if t < shift.dj || !shift.rows.contains(&(t - shift.dj)) {
-                continue;
-            }
-            let s = t - shift.dj;
-            let lo = (shift.cols.start as isize + shift.di) as usize;
-            let hi = (shift.cols.end as isize + shift.di) as usize;
-            let part = chunk.sub(local * nx + lo..local * nx + hi);
-            kernel(part, s * nx + shift.cols.start..s * nx + shift.cols.end);
-        }
-    });
-}
-
-impl Shift {
-    /// The keys as one contiguous index range, row ends included: `[first, last)`. Keys
-    /// outside `cols` in it are phantoms that callers must make contribute nothing.
-    pub fn key_span(&self, nx: usize) -> Range<usize> {
-        if self.cols.is_empty() || self.rows.is_empty() {
-            return 0..0;
-        }
-        self.rows.start * nx + self.cols.start..(self.rows.end - 1) * nx + self.cols.end
-    }
-
-    /// Index step from a key to its target.
-    pub fn offset(&self, nx: usize) -> isize {
-        (self.dj * nx) as isize + self.di
-    }
-}
-
-/// Like [`shifted_pass`], but one `kernel(dst_part, key_range)` call per band over the keys'
-/// whole contiguous span, phantoms at the rows' ends included: for sources that are zero
-/// there, or kernels that mask them.
-pub fn shifted_span(
-    exec: &Exec,
-    nx: usize,
-    ny: usize,
-    dst: &mut Points,
-    shift: &Shift,
-    kernel: impl Fn(XyzMut<'_>, Range<usize>) + Sync + Send,
-) {
-    let keys = shift.key_span(nx);
-    if keys.is_empty() {
-        return;
-    }
-    let off = shift.offset(nx);
-    let targets = (keys.start as isize + off) as usize..(keys.end as isize + off) as usize;
-    let chunk = exec.band_rows(ny) * nx;
-    exec.each_band(dst.all_mut(), chunk, |b, mut part| {
-        let band = b * chunk..b * chunk + part.x.len();
-        let lo = band.start.max(targets.start);
-        let hi = band.end.min(targets.end);
-        if lo < hi {
-            let k = (lo as isize - off) as usize..(hi as isize - off) as usize;
-            kernel(part.sub(lo - band.start..hi - band.start), k);
-        }
-    });
 }
 
 /// Run `kernel(points_part, index_range)` over consecutive bands of whole rows.

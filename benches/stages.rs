@@ -209,14 +209,14 @@ fn stages(c: &mut Criterion) {
         g.bench_function(BenchmarkId::new("contacts/fast", n), |b| {
             b.iter_batched_ref(
                 || x.clone(),
-                |xx| black_box(resolve_contacts(xx, &v, &s.weights, 0.0, &s.pole)),
+                |xx| black_box(resolve_contacts(xx, &x, &s.weights, 0.0, &s.pole)),
                 BatchSize::SmallInput,
             )
         });
         g.bench_function(BenchmarkId::new("contacts/reference", n), |b| {
             b.iter_batched_ref(
                 || s.x.clone(),
-                |xx| black_box(reference::resolve_contacts(xx, &s.v, &s.held, 0.0, &s.pole)),
+                |xx| black_box(reference::resolve_contacts(xx, &s.x, &s.held, 0.0, &s.pole)),
                 BatchSize::SmallInput,
             )
         });

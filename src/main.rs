@@ -114,7 +114,7 @@ struct BenchArgs {
     /// Turn tethers on for every method (the viewer's setting; off is the paper's methods).
     #[arg(long)]
     tethers: bool,
-    /// Solver threads, 0..=256 (0 = automatic: one below 128 x 128 points, else one per core).
+    /// Solver threads, 0..=256 (0 = automatic: one below 256 x 256 points, else one per core).
     #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u32).range(0..=256))]
     threads: u32,
 }

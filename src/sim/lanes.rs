@@ -477,7 +477,7 @@ pub struct Exec {
 
 /// Meshes with fewer points than this stay on one thread when `threads` is automatic: below
 /// it a thread hand-off costs more than the work it shares.
-pub const AUTO_THREADS_MIN_POINTS: usize = 128 * 128;
+pub const AUTO_THREADS_MIN_POINTS: usize = 256 * 256;
 
 impl Exec {
     /// One thread: every band runs in order on the caller's thread.

@@ -167,7 +167,7 @@ pub struct Params {
     pub pole_radius: f32,
     /// Height of the ground plane in metres (the pole's foot stands on it).
     pub ground_height: f32,
-    /// Solver threads; 0 picks automatically (one below 128 x 128 points, else one per
+    /// Solver threads; 0 picks automatically (one below 256 x 256 points, else one per
     /// core). Results are bit-identical for any value; only speed changes.
     pub threads: u32,
 }

@@ -280,6 +280,11 @@ impl Simulation {
 
     /// The cloth's quality measures now.
     pub fn metrics(&self) -> Metrics {
+        // On the solver's pool, so the threads that step the cloth keep its data warm.
+        self.exec.install(|| self.compute_metrics())
+    }
+
+    fn compute_metrics(&self) -> Metrics {
         let (max_strain, superelastic_fraction) =
             metrics::strain_stats(&self.grid, &self.positions, self.params.tau_c);
         let (kinetic_energy, spring_energy, gravity_energy) = metrics::energies(

@@ -160,14 +160,32 @@ struct Timed {
     row: Row,
 }
 
-fn run_once(
-    method: Method,
-    force: f32,
-    n: usize,
-    frames: usize,
-    tethers: bool,
-    threads: u32,
-) -> Timed {
+/// One benchmark row: `frames` measured frames of `method` under `force` on an `n × n` cloth.
+#[derive(Debug, Clone, Copy)]
+pub struct RowSpec {
+    /// Method preset.
+    pub method: Method,
+    /// Force in benchmark units.
+    pub force: f32,
+    /// Grid points per side.
+    pub n: usize,
+    /// Frames measured.
+    pub frames: usize,
+    /// Tethers on for the method.
+    pub tethers: bool,
+    /// Solver threads (0 = automatic).
+    pub threads: u32,
+}
+
+fn run_once(spec: RowSpec) -> Timed {
+    let RowSpec {
+        method,
+        force,
+        n,
+        frames,
+        tethers,
+        threads,
+    } = spec;
     let mut sim = prepared(method, n, tethers, threads);
     let mut solver_time = 0.0f64;
     let mut stages = StageTimes::default();
@@ -209,39 +227,29 @@ fn run_once(
     }
 }
 
-/// Run one row: `frames` frames of `method` under `force` on an `n × n` cloth, [`REPEATS`]
-/// times, reporting the median frame rate (the quality numbers are the same every time: the
-/// solver is deterministic).
-pub fn run_row(
-    method: Method,
-    force: f32,
-    n: usize,
-    frames: usize,
-    tethers: bool,
-    threads: u32,
-) -> Row {
-    median_run(method, force, n, frames, tethers, threads).row
+/// Run one row [`REPEATS`] times, reporting the median frame rate (the quality numbers are
+/// the same every time: the solver is deterministic).
+pub fn run_row(spec: RowSpec) -> Row {
+    median_run(spec).row
 }
 
 /// [`REPEATS`] timed runs of one row; the one with the median solver time.
-fn median_run(
-    method: Method,
-    force: f32,
-    n: usize,
-    frames: usize,
-    tethers: bool,
-    threads: u32,
-) -> Timed {
-    let mut runs: Vec<Timed> = (0..REPEATS)
-        .map(|_| run_once(method, force, n, frames, tethers, threads))
-        .collect();
+fn median_run(spec: RowSpec) -> Timed {
+    let mut runs: Vec<Timed> = (0..REPEATS).map(|_| run_once(spec)).collect();
     runs.sort_by(|a, b| a.seconds.total_cmp(&b.seconds));
     runs.swap_remove(REPEATS / 2)
 }
 
 /// Warm the caches, the allocator and the clock before the first timed row.
 pub fn warm_up(threads: u32) {
-    let _ = run_once(Method::Paper, 20.0, 50, 60, false, threads);
+    let _ = run_once(RowSpec {
+        method: Method::Paper,
+        force: 20.0,
+        n: 50,
+        frames: 60,
+        tethers: false,
+        threads,
+    });
 }
 
 /// Run a whole figure for the paper's two methods (and the explicit baseline in 4a).
@@ -266,7 +274,14 @@ pub fn run(
             } else {
                 frames
             };
-            let row = run_row(method, force, n, frames, tethers, threads);
+            let row = run_row(RowSpec {
+                method,
+                force,
+                n,
+                frames,
+                tethers,
+                threads,
+            });
             progress(&row);
             rows.push(row);
         }
@@ -332,7 +347,14 @@ pub fn run_scale(threads: u32, frames: usize, mut progress: impl FnMut(&ScaleRow
         } else {
             frames
         };
-        let mid = &median_run(Method::Paper, 20.0, n, frames, false, threads);
+        let mid = &median_run(RowSpec {
+            method: Method::Paper,
+            force: 20.0,
+            n,
+            frames,
+            tethers: false,
+            threads,
+        });
         let springs = crate::sim::lanes::spring_count(n, n) as f64 * frames as f64;
         let constrained = crate::sim::lanes::constrained_count(n, n) as f64;
         let per = |s: f64| s * 1e9 / springs;

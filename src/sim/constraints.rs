@@ -164,8 +164,8 @@ fn limit(family: Family, cell: f32, tau_c: f32) -> Limit {
     }
 }
 
-/// Buffers the constraint pass reuses: each row colour's per-spring scale, and one
-/// correction buffer per thread band.
+/// Buffers the portable row-spring kernels reuse (the AVX2 ones need none): each row
+/// colour's per-spring scale, and one correction buffer per thread band.
 #[derive(Debug, Clone, Default)]
 pub struct ConstraintScratch {
     scale: [Vec<f32>; 2],

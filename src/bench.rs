@@ -15,6 +15,40 @@ pub const HALF_PERIOD_FRAMES: usize = 15;
 /// Timed repeats of every row; the row reports their median.
 pub const REPEATS: usize = 3;
 
+/// Frames the flag hangs before the force in the settled scene (its 30 sub-steps a frame
+/// need longer to come to rest than the paper's one step).
+pub const SETTLED_WARMUP_FRAMES: usize = 150;
+
+/// Spring stiffness of the settled scene, N/m: the smallest of those measured (1, 40, 100,
+/// 400) at which the paper's method hangs at rest with no spring over τc and no pass
+/// iteration. drape's own k = 1 leans on the pass to carry the weight, which would keep the
+/// pass busy at rest.
+pub const SETTLED_K: f32 = 400.0;
+
+/// The scene a Figure 4 row runs in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum BenchScene {
+    /// The paper's frame: one step per frame with its spring constant; at rest the flag
+    /// already hangs past τc, so `provot` hits its cap even before the force.
+    #[default]
+    PaperFrame,
+    /// The `drape` preset's sub-steps, and springs stiff enough ([`SETTLED_K`]) to carry the
+    /// flag's weight, with each method's stages as the paper defines them: at rest the cloth
+    /// satisfies τc, and the force alone makes the pass work.
+    Settled,
+}
+
+impl BenchScene {
+    /// The name in tables and JSON.
+    pub fn name(self) -> &'static str {
+        match self {
+            BenchScene::PaperFrame => "paper_frame",
+            BenchScene::Settled => "settled",
+        }
+    }
+}
+
 /// Which figure to reproduce.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -43,6 +77,8 @@ impl Figure {
 pub struct Scenario {
     /// Which figure.
     pub figure: Figure,
+    /// The scene (`paper_frame` unless `--scene settled`).
+    pub scene: BenchScene,
     /// Cloth width and height, m.
     pub cloth_size_m: [f32; 2],
     /// Total cloth mass, kg.
@@ -64,6 +100,8 @@ pub struct Scenario {
 pub struct Row {
     /// Method preset.
     pub method: String,
+    /// The scene.
+    pub scene: BenchScene,
     /// Force in benchmark units.
     pub force: f32,
     /// Grid points along the width.
@@ -110,6 +148,7 @@ pub fn scenario(figure: Figure, frames: usize, tethers: bool) -> Scenario {
     let p = base_params(tethers);
     Scenario {
         figure,
+        scene: BenchScene::PaperFrame,
         cloth_size_m: [p.width, p.height()],
         mass_kg: p.mass,
         time_step_s: p.time_step,
@@ -139,13 +178,45 @@ pub fn force_input(force: f32, frame: usize) -> FrameInput {
 /// A simulation of `method` at mesh `n × n` on `threads` threads (0 = automatic), warmed up
 /// and ready for the force.
 pub fn prepared(method: Method, n: usize, tethers: bool, threads: u32) -> Simulation {
+    prepared_in(BenchScene::PaperFrame, method, n, tethers, threads)
+}
+
+/// The parameters of `method` in `scene` at mesh `n × n`.
+pub fn scene_params(
+    scene: BenchScene,
+    method: Method,
+    n: usize,
+    tethers: bool,
+    threads: u32,
+) -> Params {
     let mut p = base_params(tethers);
     p.nx = n;
     p.ny = n;
     p.threads = threads;
     p.apply_method(method);
+    if scene == BenchScene::Settled {
+        p.substeps = crate::sim::params::DRAPE_SUBSTEPS;
+        p.k = SETTLED_K;
+        p.mesh_scaling = true;
+    }
+    p
+}
+
+/// [`prepared`] in either scene.
+pub fn prepared_in(
+    scene: BenchScene,
+    method: Method,
+    n: usize,
+    tethers: bool,
+    threads: u32,
+) -> Simulation {
+    let p = scene_params(scene, method, n, tethers, threads);
     let mut sim = Simulation::new(p).expect("benchmark parameters are valid");
-    for _ in 0..WARMUP_FRAMES {
+    let warmup = match scene {
+        BenchScene::PaperFrame => WARMUP_FRAMES,
+        BenchScene::Settled => SETTLED_WARMUP_FRAMES,
+    };
+    for _ in 0..warmup {
         sim.step(&FrameInput::default());
     }
     sim
@@ -175,6 +246,8 @@ pub struct RowSpec {
     pub tethers: bool,
     /// Solver threads (0 = automatic).
     pub threads: u32,
+    /// The scene.
+    pub scene: BenchScene,
 }
 
 fn run_once(spec: RowSpec) -> Timed {
@@ -185,8 +258,9 @@ fn run_once(spec: RowSpec) -> Timed {
         frames,
         tethers,
         threads,
+        scene,
     } = spec;
-    let mut sim = prepared(method, n, tethers, threads);
+    let mut sim = prepared_in(scene, method, n, tethers, threads);
     let mut solver_time = 0.0f64;
     let mut stages = StageTimes::default();
     let mut sweeps = 0u64;
@@ -213,6 +287,7 @@ fn run_once(spec: RowSpec) -> Timed {
         sweeps,
         row: Row {
             method: method.name().to_string(),
+            scene,
             force,
             nx: n,
             ny: n,
@@ -249,12 +324,14 @@ pub fn warm_up(threads: u32) {
         frames: 60,
         tethers: false,
         threads,
+        scene: BenchScene::PaperFrame,
     });
 }
 
 /// Run a whole figure for the paper's two methods (and the explicit baseline in 4a).
 pub fn run(
     figure: Figure,
+    scene: BenchScene,
     frames: usize,
     tethers: bool,
     threads: u32,
@@ -281,13 +358,17 @@ pub fn run(
                 frames,
                 tethers,
                 threads,
+                scene,
             });
             progress(&row);
             rows.push(row);
         }
     }
     Report {
-        scenario: scenario(figure, frames, tethers),
+        scenario: Scenario {
+            scene,
+            ..scenario(figure, frames, tethers)
+        },
         rows,
     }
 }
@@ -354,6 +435,7 @@ pub fn run_scale(threads: u32, frames: usize, mut progress: impl FnMut(&ScaleRow
             frames,
             tethers: false,
             threads,
+            scene: BenchScene::PaperFrame,
         });
         let springs = crate::sim::lanes::spring_count(n, n) as f64 * frames as f64;
         let constrained = crate::sim::lanes::constrained_count(n, n) as f64;
@@ -418,8 +500,9 @@ pub fn scale_table(report: &ScaleReport) -> String {
 /// The report as an aligned text table.
 pub fn table(report: &Report) -> String {
     let mut out = format!(
-        "{:<9} {:>6} {:>9} {:>7} {:>11} {:>9} {:>8} {:>10} {:>8} {:>7}\n",
+        "{:<9} {:<11} {:>6} {:>9} {:>7} {:>11} {:>9} {:>8} {:>10} {:>8} {:>7}\n",
         "method",
+        "scene",
         "force",
         "mesh",
         "threads",
@@ -432,8 +515,9 @@ pub fn table(report: &Report) -> String {
     );
     for r in &report.rows {
         out += &format!(
-            "{:<9} {:>6} {:>9} {:>7} {:>11.1} {:>9.1} {:>8} {:>10.3} {:>7.1}% {:>7.3}\n",
+            "{:<9} {:<11} {:>6} {:>9} {:>7} {:>11.1} {:>9.1} {:>8} {:>10.3} {:>7.1}% {:>7.3}\n",
             r.method,
+            r.scene.name(),
             r.force,
             format!("{}x{}", r.nx, r.ny),
             r.threads,

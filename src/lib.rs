@@ -6,6 +6,7 @@
 pub mod app;
 pub mod bench;
 pub mod plot;
+pub mod quality;
 pub mod render;
 pub mod scenario;
 pub mod sim;

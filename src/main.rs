@@ -36,6 +36,27 @@ enum Command {
     Bench(BenchArgs),
     /// Step the simulation headlessly and write the last frame (or every frame) as PNG.
     Render(RenderArgs),
+    /// Step the simulation without a GPU and write one CSV row of metrics per frame.
+    Run(RunArgs),
+}
+
+#[derive(clap::Args, Debug)]
+struct RunArgs {
+    /// A scenario file (RON) scripting pole moves, forces, grabs and parameter changes.
+    #[arg(long, value_name = "FILE.ron")]
+    scenario: Option<PathBuf>,
+    /// Frames to simulate, 1..=100000 (default: the scenario's, else 90).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    frames: Option<u32>,
+    /// Set a parameter by its field name, e.g. --set method=xpbd --set nx=30 (repeatable).
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    set: Vec<String>,
+    /// Solver threads, 0..=256 (0 = automatic); the same as --set threads=N.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(0..=256))]
+    threads: Option<u32>,
+    /// Where to write the per-frame metrics CSV; `-` writes to standard output.
+    #[arg(long, value_name = "FILE.csv")]
+    metrics: PathBuf,
 }
 
 #[derive(ValueEnum, Clone, Copy, Debug, PartialEq)]
@@ -83,6 +104,17 @@ struct RenderArgs {
     /// Solver threads, 0..=256 (0 = automatic); the same as --set threads=N.
     #[arg(long, value_parser = clap::value_parser!(u32).range(0..=256))]
     threads: Option<u32>,
+    /// Also write one CSV row of metrics per frame here (`-` for standard output).
+    #[arg(long, value_name = "FILE.csv")]
+    metrics: Option<PathBuf>,
+}
+
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq)]
+enum SceneArg {
+    /// One step per frame with the paper's spring constant (the cloth hangs past τc).
+    PaperFrame,
+    /// drape's sub-steps and stiffness: at rest the cloth satisfies τc.
+    Settled,
 }
 
 #[derive(ValueEnum, Clone, Copy, Debug)]
@@ -95,6 +127,9 @@ enum FigureArg {
     Render,
     /// `paper` at 50^2, 128^2, 256^2 and 512^2: frames/s and ns per spring per stage.
     Scale,
+    /// Quality against time: paper, provot, xpbd and drape over a sweep of sub-steps and
+    /// passes, in the hang, wave and fall scenes.
+    Quality,
 }
 
 #[derive(clap::Args, Debug)]
@@ -114,29 +149,47 @@ struct BenchArgs {
     /// Turn tethers on for every method (the viewer's setting; off is the paper's methods).
     #[arg(long)]
     tethers: bool,
-    /// Solver threads, 0..=256 (0 = automatic: one below 256 x 256 points, else one per core).
+    /// Solver threads, 0..=256 (0 = automatic: one below 256 x 256 points, else one per core;
+    /// quality: one).
     #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u32).range(0..=256))]
     threads: u32,
+    /// The scene of fig4a and fig4b: the paper's frame, or the flag settled within τc under
+    /// the drape preset's sub-steps and stiffness.
+    #[arg(long, value_enum, default_value_t = SceneArg::PaperFrame)]
+    scene: SceneArg,
+    /// Grid points per side for `quality`, 4..=512.
+    #[arg(long, default_value_t = 50, value_parser = clap::value_parser!(u32).range(4..=512))]
+    mesh: u32,
 }
 
 fn run_bench(args: &BenchArgs) -> Result<()> {
+    if args.scene != SceneArg::PaperFrame
+        && !matches!(args.figure, FigureArg::Fig4a | FigureArg::Fig4b)
+    {
+        return Err(UsageError("--scene goes with fig4a or fig4b".into()).into());
+    }
     let figure = match args.figure {
         FigureArg::Fig4a => Figure::Fig4a,
         FigureArg::Fig4b => Figure::Fig4b,
         FigureArg::Render => return run_render_bench(args),
         FigureArg::Scale => return run_scale_bench(args),
+        FigureArg::Quality => return run_quality_bench(args),
     };
     let frames = args.frames as usize;
+    let scene = match args.scene {
+        SceneArg::PaperFrame => bench::BenchScene::PaperFrame,
+        SceneArg::Settled => bench::BenchScene::Settled,
+    };
     if !args.json {
         let s = bench::scenario(figure, frames, args.tethers);
         println!(
-            "scenario: {:?}, cloth {:.2} m x {:.2} m, mass {} kg, h = {:.4} s, {} warm-up + {} frames \
+            "scenario: {:?}, scene {}, cloth {:.2} m x {:.2} m, mass {} kg, h = {:.4} s, {} warm-up + {} frames \
              (a quarter of that at 128^2 and up)\nforce: {}\n",
-            figure, s.cloth_size_m[0], s.cloth_size_m[1], s.mass_kg, s.time_step_s,
-            s.warmup_frames, s.frames, s.force
+            figure, scene.name(), s.cloth_size_m[0], s.cloth_size_m[1], s.mass_kg, s.time_step_s,
+            if scene == bench::BenchScene::Settled { bench::SETTLED_WARMUP_FRAMES } else { s.warmup_frames }, s.frames, s.force
         );
     }
-    let report = bench::run(figure, frames, args.tethers, args.threads, |row| {
+    let report = bench::run(figure, scene, frames, args.tethers, args.threads, |row| {
         if !args.json {
             eprint!(
                 "\r{} force {} mesh {}x{} done   ",
@@ -211,6 +264,53 @@ fn run_scale_bench(args: &BenchArgs) -> Result<()> {
     Ok(())
 }
 
+fn run_quality_bench(args: &BenchArgs) -> Result<()> {
+    if args.tethers {
+        return Err(UsageError(
+            "--tethers goes with fig4a or fig4b; each quality method sets its own".into(),
+        )
+        .into());
+    }
+    let base = Params {
+        nx: args.mesh as usize,
+        ny: args.mesh as usize,
+        threads: if args.threads == 0 { 1 } else { args.threads },
+        ..Params::default()
+    };
+    let report = drape::quality::run_quality(&base, |row| {
+        if !args.json {
+            eprint!(
+                "\r{} {}x{} {} done     ",
+                row.method,
+                row.substeps,
+                row.iterations,
+                row.scene.name()
+            );
+            let _ = std::io::stderr().flush();
+        }
+    })
+    .map_err(|e| UsageError(e.to_string()))?;
+    if args.json {
+        println!("{}", serde_json::to_string(&report)?);
+    } else {
+        eprintln!();
+        println!(
+            "scenes: hang (wind 6 m/s, gusts 0.3, frames 90-150 measured), wave (the wave \
+             scenario, 120 frames), fall (still air from the flat start, fall ratio after 5 \
+             frames); {0}x{0} cloth, {1} thread(s); ms/frame is the median frame\n",
+            report.n, report.threads
+        );
+        print!("{}", drape::quality::quality_table(&report));
+    }
+    if let Some(path) = &args.plot {
+        drape::plot::quality_plot(&report, path).with_context(|| "writing the quality plot")?;
+        if !args.json {
+            println!("plot written to {}", path.display());
+        }
+    }
+    Ok(())
+}
+
 fn run_render_bench(args: &BenchArgs) -> Result<()> {
     if args.plot.is_some() {
         return Err(
@@ -263,6 +363,79 @@ fn render_params(scenario: &Scenario, sets: &[String]) -> Result<Params> {
     Ok(params)
 }
 
+/// The scenario, parameters and frame count shared by `run` and `render`.
+fn prepare_run(
+    scenario: Option<&Path>,
+    sets: &[String],
+    threads: Option<u32>,
+    frames: Option<u32>,
+) -> Result<(Scenario, Params, u32)> {
+    let scenario = match scenario {
+        Some(path) => Scenario::load(path)?,
+        None => Scenario::default(),
+    };
+    let mut params = render_params(&scenario, sets)?;
+    if let Some(threads) = threads {
+        params
+            .set("threads", &threads.to_string())
+            .map_err(|e| UsageError(format!("--threads: {e}")))?;
+    }
+    let frames = frames.unwrap_or(scenario.frames);
+    Ok((scenario, params, frames))
+}
+
+/// Where `--metrics` rows go: a file, or standard output for `-`.
+struct MetricsSink(Box<dyn Write>);
+
+impl MetricsSink {
+    fn open(path: &Path) -> Result<MetricsSink> {
+        let out: Box<dyn Write> = if path == Path::new("-") {
+            Box::new(std::io::stdout().lock())
+        } else {
+            check_writable_dir(path, "the metrics")?;
+            let file = std::fs::File::create(path)
+                .map_err(|e| anyhow::anyhow!("cannot write metrics {}: {e}", path.display()))?;
+            Box::new(std::io::BufWriter::new(file))
+        };
+        let mut sink = MetricsSink(out);
+        writeln!(sink.0, "{}", drape::quality::CSV_HEADER)?;
+        Ok(sink)
+    }
+
+    fn row(&mut self, row: &drape::quality::FrameRow) -> Result<()> {
+        writeln!(self.0, "{}", row.csv())?;
+        Ok(())
+    }
+}
+
+fn run_headless(args: &RunArgs) -> Result<()> {
+    let (scenario, params, frames) = prepare_run(
+        args.scenario.as_deref(),
+        &args.set,
+        args.threads,
+        args.frames,
+    )?;
+    let mut sink = MetricsSink::open(&args.metrics)?;
+    let mut sim = Simulation::new(params).map_err(|e| UsageError(e.to_string()))?;
+    let mut player = Player::new(scenario);
+    for _ in 0..frames {
+        let t = std::time::Instant::now();
+        let report = player
+            .step(&mut sim)
+            .map_err(|e| UsageError(e.to_string()))?;
+        let ms = t.elapsed().as_secs_f64() * 1e3;
+        sink.row(&drape::quality::FrameRow::after_step(&sim, &report, ms))?;
+    }
+    sink.0.flush()?;
+    if sim.recoveries() > 0 {
+        log::warn!(
+            "the simulation went non-finite {} times and was restored",
+            sim.recoveries()
+        );
+    }
+    Ok(())
+}
+
 fn check_writable_dir(path: &Path, what: &str) -> Result<()> {
     let dir = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
@@ -292,16 +465,13 @@ fn run_render(args: &RenderArgs) -> Result<()> {
             UsageError("drape render needs --out FILE.png or --frames-dir DIR".into()).into(),
         );
     }
-    let scenario = match &args.scenario {
-        Some(path) => Scenario::load(path)?,
-        None => Scenario::default(),
-    };
-    let mut params = render_params(&scenario, &args.set)?;
-    if let Some(threads) = args.threads {
-        params
-            .set("threads", &threads.to_string())
-            .map_err(|e| UsageError(format!("--threads: {e}")))?;
-    }
+    let (scenario, params, frames) = prepare_run(
+        args.scenario.as_deref(),
+        &args.set,
+        args.threads,
+        args.frames,
+    )?;
+    let mut sink = args.metrics.as_deref().map(MetricsSink::open).transpose()?;
     if let Some(out) = &args.out {
         check_writable_dir(out, "the image")?;
     }
@@ -313,7 +483,6 @@ fn run_render(args: &RenderArgs) -> Result<()> {
         Some(path) => headless::load_texture(path)?,
         None => headless::default_flag(),
     };
-    let frames = args.frames.unwrap_or(scenario.frames);
     let options = FrameOptions {
         camera: scenario.camera.unwrap_or_default(),
         view: if args.view == ViewArg::Strain {
@@ -337,9 +506,14 @@ fn run_render(args: &RenderArgs) -> Result<()> {
     });
     let mut last = drape::sim::StepReport::default();
     for f in 1..=frames {
+        let t = std::time::Instant::now();
         last = player
             .step(&mut sim)
             .map_err(|e| UsageError(e.to_string()))?;
+        if let Some(sink) = &mut sink {
+            let ms = t.elapsed().as_secs_f64() * 1e3;
+            sink.row(&drape::quality::FrameRow::after_step(&sim, &last, ms))?;
+        }
         if let Some(dir) = &args.frames_dir {
             let image = renderer.render(&sim, &options)?;
             save_png(&image, &dir.join(format!("frame_{f:04}.png")))?;
@@ -350,6 +524,9 @@ fn run_render(args: &RenderArgs) -> Result<()> {
     }
     if let Some(bar) = bar {
         bar.finish_and_clear();
+    }
+    if let Some(sink) = &mut sink {
+        sink.0.flush()?;
     }
     if let Some(out) = &args.out {
         let image = if args.ui {
@@ -389,6 +566,7 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Some(Command::Bench(args)) => run_bench(args),
         Some(Command::Render(args)) => run_render(args),
+        Some(Command::Run(args)) => run_headless(args),
         None => run_viewer(cli.scenario.as_deref()),
     };
     match result {

@@ -165,3 +165,97 @@ pub fn scale_plot(reports: &[crate::bench::ScaleReport], path: &Path) -> Result<
         lines,
     )
 }
+
+/// Write `drape bench quality` as super-elastic fraction against solver ms per frame, one
+/// line per method, for the hang and wave scenes side by side (log–log): the Pareto fronts.
+pub fn quality_plot(report: &crate::quality::QualityReport, path: &Path) -> Result<(), PlotError> {
+    use crate::quality::Scene;
+    let err = |e: &dyn std::fmt::Display| PlotError::Draw {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    };
+    register_bundled_font().map_err(|_| err(&"bundled font is invalid"))?;
+    let root = BitMapBackend::new(path, (1200, 520)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let panels = root.split_evenly((1, 2));
+    let mut methods: Vec<&str> = Vec::new();
+    for r in &report.rows {
+        if !methods.contains(&r.method.as_str()) {
+            methods.push(&r.method);
+        }
+    }
+    let (x_min, x_max) = report.rows.iter().fold((f64::MAX, f64::MIN), |a, r| {
+        (a.0.min(r.ms_per_frame), a.1.max(r.ms_per_frame))
+    });
+    for (panel, scene) in panels.iter().zip([Scene::Hang, Scene::Wave]) {
+        let mut chart = ChartBuilder::on(panel)
+            .caption(
+                format!(
+                    "{}: springs over τc vs solver time ({}x{}, {} thread)",
+                    scene.name(),
+                    report.n,
+                    report.n,
+                    report.threads.max(1)
+                ),
+                ("sans-serif", 18),
+            )
+            .margin(14)
+            .x_label_area_size(44)
+            .y_label_area_size(64)
+            .build_cartesian_2d(
+                (x_min * 0.8..x_max * 1.25).log_scale(),
+                (0.01f64..100.0).log_scale(),
+            )
+            .map_err(|e| err(&e))?;
+        chart
+            .configure_mesh()
+            .x_desc("solver ms per frame (log)")
+            .y_desc("springs over τc, % (log)")
+            .label_style(("sans-serif", 14))
+            .draw()
+            .map_err(|e| err(&e))?;
+        for &m in &methods {
+            let mut points: Vec<(f64, f64)> = report
+                .rows
+                .iter()
+                .filter(|r| r.method == m && r.scene == scene)
+                .map(|r| {
+                    (
+                        r.ms_per_frame,
+                        (f64::from(r.superelastic_fraction) * 100.0).max(0.01),
+                    )
+                })
+                .collect();
+            points.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let c = quality_colour(m);
+            chart
+                .draw_series(LineSeries::new(points.clone(), c.stroke_width(3)))
+                .map_err(|e| err(&e))?
+                .label(m.to_string())
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(3))
+                });
+            chart
+                .draw_series(points.into_iter().map(|p| Circle::new(p, 4, c.filled())))
+                .map_err(|e| err(&e))?;
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.9))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 15))
+            .draw()
+            .map_err(|e| err(&e))?;
+    }
+    root.present().map_err(|e| err(&e))?;
+    Ok(())
+}
+
+fn quality_colour(method: &str) -> RGBColor {
+    match method {
+        "drape" => RGBColor(46, 139, 87),
+        "xpbd" => RGBColor(230, 145, 20),
+        m => colour(m),
+    }
+}

@@ -197,3 +197,122 @@ fn render_writes_png_frames_and_reports_bad_files() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn run_writes_one_metrics_row_per_frame_and_rejects_bad_input() {
+    let o = drape(&[
+        "run",
+        "--frames",
+        "4",
+        "--metrics",
+        "-",
+        "--set",
+        "nx=12",
+        "--set",
+        "ny=10",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8(o.stdout).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 5, "a header and four rows: {text}");
+    let header: Vec<&str> = lines[0].split(',').collect();
+    assert_eq!(
+        header,
+        [
+            "frame",
+            "time_s",
+            "solver_ms",
+            "max_strain",
+            "superelastic_fraction",
+            "zigzag",
+            "kinetic_energy",
+            "constraint_iterations",
+            "converged",
+            "recoveries",
+            "pole_x",
+            "pole_y",
+            "pole_z",
+            "lowest_y",
+            "fly_edge_mean_y"
+        ]
+    );
+    for (i, line) in lines[1..].iter().enumerate() {
+        let cells: Vec<&str> = line.split(',').collect();
+        assert_eq!(cells.len(), header.len(), "{line}");
+        assert_eq!(cells[0], (i + 1).to_string());
+        let time: f64 = cells[1].parse().unwrap();
+        assert!((time - (i + 1) as f64 / 30.0).abs() < 1e-4, "{line}");
+        assert!(cells[8] == "true" || cells[8] == "false");
+        for c in [2, 3, 4, 5, 6, 13, 14] {
+            assert!(cells[c].parse::<f64>().unwrap().is_finite(), "{line}");
+        }
+    }
+    // The flag falls from its flat start: the fly edge sinks frame after frame.
+    let fly: Vec<f64> = lines[1..]
+        .iter()
+        .map(|l| l.split(',').nth(14).unwrap().parse().unwrap())
+        .collect();
+    assert!(fly.windows(2).all(|w| w[1] < w[0]), "{fly:?}");
+
+    let dir = temp("run");
+    let csv = dir.join("m.csv");
+    let wave = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/scenarios/wave.ron");
+    let o = drape(&[
+        "run",
+        "--scenario",
+        wave,
+        "--frames",
+        "3",
+        "--metrics",
+        csv.to_str().unwrap(),
+        "--set",
+        "method=xpbd",
+        "--threads",
+        "1",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let written = std::fs::read_to_string(&csv).unwrap();
+    assert_eq!(written.lines().count(), 4);
+    let pole_z: f64 = written
+        .lines()
+        .nth(3)
+        .unwrap()
+        .split(',')
+        .nth(12)
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(pole_z.abs() > 0.01, "the wave moves the pole: {pole_z}");
+    let o = drape(&[
+        "render",
+        "--frames",
+        "2",
+        "--frames-dir",
+        dir.join("f").to_str().unwrap(),
+        "--width",
+        "32",
+        "--height",
+        "24",
+        "--metrics",
+        "-",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(String::from_utf8(o.stdout).unwrap().lines().count(), 3);
+
+    for args in [
+        &["run", "--metrics", "-", "--set", "method=rubber"][..],
+        &["run", "--metrics", "-", "--set", "pass_margin=2"],
+        &["run", "--metrics", "-", "--frames", "0"],
+        &["run", "--frames", "3"],
+        &["bench", "scale", "--scene", "settled"],
+    ] {
+        let o = drape(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        let err = stderr(&o);
+        assert!(err.starts_with("error:"), "{args:?}: {err}");
+        if args.contains(&"--set") {
+            assert_eq!(err.lines().count(), 1, "{err}");
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -181,6 +181,7 @@ fn two_point_grid(rest: f32) -> ClothGrid {
         attached: vec![],
         spring_counts: vec![[1, 0, 0], [1, 0, 0]],
         tethers: vec![],
+        tether_passes: vec![],
     }
 }
 
@@ -636,5 +637,201 @@ fn report_distribution_iterations_by_mode() {
                 "force mode, gravity {gravity}, aero {aero}: with distribution {w}, without {wo}"
             );
         }
+    }
+}
+
+#[test]
+fn every_preset_validates_and_the_new_knobs_reject_bad_values() {
+    for m in Method::ALL {
+        let p = Params::preset(m);
+        assert_eq!(p.validate(), Ok(()), "{m}");
+        assert_eq!(p.method(), Some(m), "{m} is recognised as itself");
+        let mut q = Params::preset(Method::Paper);
+        q.set("method", m.name()).unwrap();
+        assert_eq!(q.method(), Some(m), "--set method={m}");
+    }
+    // The paper's presets stay the paper's: one step per frame, literal constants.
+    for m in [Method::Paper, Method::Provot, Method::Explicit] {
+        let p = Params::preset(m);
+        assert_eq!((p.substeps, p.effective_substeps()), (1, 1), "{m}");
+        assert_eq!((p.k, p.pass_margin, p.wind_every), (0.05, 0.0, 1), "{m}");
+        assert!(!(p.explicit_external || p.pass_last || p.mesh_scaling || p.outward));
+        assert_eq!(p.bend_stiffness(), 0.05 * p.bend_fraction);
+    }
+    let mut p = Params::default();
+    assert_eq!(p.method(), Some(Method::Drape), "the default is drape");
+    for (name, value, range) in [
+        ("pass_margin", "0.95", "0 ..= 0.9"),
+        ("compliance", "-1", "0 ..= 10"),
+        ("bend_compliance", "NaN", "0 ..= 1000000000"),
+        ("bend_modulus", "2", "0 ..= 1"),
+        ("wind_every", "0", "1 ..= 64"),
+    ] {
+        let err = p.set(name, value).unwrap_err().to_string();
+        assert!(err.contains(name) && err.contains(range), "{name}: {err}");
+        assert_eq!(err.lines().count(), 1);
+    }
+    assert_eq!(p, Params::default(), "a rejected value changes nothing");
+    assert!(p.set("mesh_scaling", "maybe").is_err());
+    assert!(p.set("integrator", "xpbd").is_ok());
+}
+
+#[test]
+fn mesh_scaling_keeps_the_material_and_grows_the_sub_steps() {
+    let mut p = Params::default();
+    let coarse = (p.material(), p.effective_substeps());
+    p.nx = 128;
+    p.ny = 128;
+    let fine = (p.material(), p.effective_substeps());
+    assert_eq!(coarse.0.stretch_modulus, fine.0.stretch_modulus);
+    assert!((coarse.0.bending_modulus - fine.0.bending_modulus).abs() < 1e-12);
+    assert_eq!(coarse.0.area_density, fine.0.area_density);
+    assert_eq!(coarse.1, p.substeps);
+    assert_eq!(fine.1, (p.substeps as f32 * 127.0 / 49.0).ceil() as u32);
+    // Without it (the paper's presets) the bend springs keep their literal constant.
+    p.apply_method(Method::Paper);
+    p.nx = 50;
+    let k50 = p.bend_stiffness();
+    p.nx = 128;
+    assert_eq!(p.bend_stiffness(), k50);
+}
+
+#[test]
+fn xpbd_two_points_match_a_hand_computation() {
+    use drape::sim::xpbd::{xpbd_project, XpbdScratch};
+    let rest = 1.0f32;
+    let grid = two_point_grid(rest);
+    let (alpha, m, h) = (0.01f32, 0.5f32, 0.1f32);
+    // Point 0 held, point 1 free at 1.5: C = 0.5, α̃ = α / h², Δλ = −C / (1/m + α̃), and the
+    // free point moves by Δλ / m along the spring.
+    let mut x = points(&[Vec3::ZERO, Vec3::new(1.5, 0.0, 0.0)]);
+    xpbd_project(
+        &grid,
+        &mut x,
+        &[0.0, 1.0],
+        [alpha, alpha, alpha],
+        m,
+        h,
+        1,
+        &mut XpbdScratch::default(),
+    );
+    let tilde = f64::from(alpha) / f64::from(h * h);
+    let dl = -0.5 / (1.0 / f64::from(m) + tilde);
+    let expected = 1.5 + dl / f64::from(m);
+    assert!(
+        (f64::from(x.get(1).x) - expected).abs() < 1e-6,
+        "{} vs {expected}",
+        x.get(1).x
+    );
+    assert_eq!(x.get(0), Vec3::ZERO, "the held point stays");
+    // Both free and rigid: each moves half way, so the spring is at rest length.
+    let mut x = points(&[Vec3::ZERO, Vec3::new(0.0, 1.5, 0.0)]);
+    xpbd_project(
+        &grid,
+        &mut x,
+        &[1.0, 1.0],
+        [0.0; 3],
+        m,
+        h,
+        1,
+        &mut XpbdScratch::default(),
+    );
+    assert!((x.get(0).y - 0.25).abs() < 1e-6 && (x.get(1).y - 1.25).abs() < 1e-6);
+}
+
+#[test]
+fn xpbd_with_zero_compliance_holds_every_length() {
+    use drape::sim::xpbd::{xpbd_project, XpbdScratch};
+    let p = Params {
+        nx: 12,
+        ny: 9,
+        ..Params::preset(Method::Xpbd)
+    };
+    let grid = ClothGrid::new(&p);
+    // The sheet stretched by 30 % in its plane, its top corner at the pole held.
+    let stretched: Vec<Vec3> = grid.rest_positions.iter().map(|r| *r * 1.3).collect();
+    let mut x = points(&stretched);
+    let mut w = vec![1.0; grid.len()];
+    w[grid.attached[0] as usize] = 0.0;
+    // Rigid structural springs; shear and bending nearly free (rigid shear and bend springs
+    // on top over-determine the grid, and Gauss–Seidel then converges far more slowly).
+    xpbd_project(
+        &grid,
+        &mut x,
+        &w,
+        [0.0, 1.0e6, 1.0e6],
+        1e-3,
+        1.0 / 300.0,
+        2000,
+        &mut XpbdScratch::default(),
+    );
+    let x = x.to_vec3();
+    let s = &grid.springs;
+    let worst = (0..s.structural_end)
+        .map(|i| ((x[s.b[i] as usize] - x[s.a[i] as usize]).length() / s.rest[i] - 1.0).abs())
+        .fold(0.0f32, f32::max);
+    assert!(worst < 1e-4, "worst relative length error {worst}");
+}
+
+#[test]
+fn drape_settles_within_tau_c_in_still_air() {
+    let p = Params {
+        wind_speed: 0.0,
+        ..Params::default()
+    };
+    let tau_c = p.tau_c;
+    let mut sim = Simulation::new(p).unwrap();
+    for _ in 0..150 {
+        sim.step(&FrameInput::default());
+    }
+    let m = sim.metrics();
+    assert!(
+        m.max_strain <= tau_c + 0.01,
+        "max strain {} after 150 frames at rest",
+        m.max_strain
+    );
+    assert_eq!(sim.recoveries(), 0);
+}
+
+#[test]
+fn drape_falls_like_cloth_where_the_paper_falls_in_slow_motion() {
+    use drape::quality::{run_scene, Scene};
+    let drape = run_scene(&Params::default(), Scene::Fall).unwrap();
+    let paper = run_scene(&Params::preset(Method::Paper), Scene::Fall).unwrap();
+    assert!(
+        drape.fall_ratio >= 0.8,
+        "drape falls at {}",
+        drape.fall_ratio
+    );
+    assert!(
+        paper.fall_ratio < drape.fall_ratio,
+        "paper {} vs drape {}",
+        paper.fall_ratio,
+        drape.fall_ratio
+    );
+    let xpbd = run_scene(&Params::preset(Method::Xpbd), Scene::Fall).unwrap();
+    assert!(xpbd.fall_ratio >= 0.8, "xpbd falls at {}", xpbd.fall_ratio);
+}
+
+#[test]
+fn drape_and_xpbd_are_deterministic_on_any_thread_count() {
+    use drape::scenario::{Player, Scenario};
+    for method in [Method::Drape, Method::Xpbd] {
+        let run = |threads: u32| {
+            let mut p = Params::preset(method);
+            p.nx = 20;
+            p.ny = 70;
+            p.threads = threads;
+            let mut sim = Simulation::new(p).unwrap();
+            let mut player =
+                Player::new(Scenario::parse(drape::quality::WAVE_SCENARIO, "wave.ron").unwrap());
+            for _ in 0..12 {
+                player.step(&mut sim).unwrap();
+            }
+            sim.positions().to_vec()
+        };
+        let one = run(1);
+        assert_eq!(one, run(1), "{method}: the same run twice");
+        assert_eq!(one, run(2), "{method}: one thread and two");
     }
 }

@@ -133,3 +133,29 @@ fn panel_snapshot() {
     let mut h = harness();
     h.snapshot("panel");
 }
+
+#[test]
+fn the_status_line_stays_in_view_at_a_760_pixel_window() {
+    let mut viewer = Viewer::new(Params::default()).unwrap();
+    viewer.stats.fps = 60.0;
+    viewer.stats.metrics.superelastic_fraction = 0.034;
+    let mut h = Harness::builder()
+        .with_size(egui::vec2(1280.0, 760.0))
+        .build_ui_state(
+            |ui, state: &mut State| {
+                drape::ui::side_panel(ui, &mut state.0, &mut state.1);
+            },
+            (viewer, PanelState::default()),
+        );
+    drape::ui::install_fonts(&h.ctx);
+    h.run();
+    for text in ["60 fps", "solver", "3.4 % over τc", "drape"] {
+        let r = h
+            .get_all_by_label_contains(text)
+            .map(|n| n.rect())
+            .min_by(|a, b| a.top().total_cmp(&b.top()))
+            .unwrap();
+        assert!(r.bottom() <= 760.0 && r.top() >= 0.0, "{text} at {r:?}");
+        assert!(r.top() < 80.0, "{text} sits at the top: {r:?}");
+    }
+}

@@ -75,7 +75,14 @@ fn dragging_the_pole_moves_it_and_release_leaves_it_there() {
 
 #[test]
 fn force_mode_drag_pushes_the_pole_with_a_force() {
-    let mut v = viewer();
+    // On the paper's preset: under drape's stiff cloth the flag's whole weight (2 N) hangs on
+    // the pole, so a push this small lets it fall, as it should.
+    let mut v = Viewer::new(Params {
+        wind_speed: 0.0,
+        ..Params::preset(drape::sim::Method::Paper)
+    })
+    .unwrap();
+    v.viewport = Vec2::new(800.0, 600.0);
     v.drag_mode = DragMode::Force;
     v.force_gain = 0.5;
     let start = pole_on_screen(&v, 1.2);
@@ -376,4 +383,60 @@ fn a_played_scenarios_parameter_changes_reach_the_panel() {
     run_frames(&mut v, 3);
     assert_eq!(v.sim.params().alpha, 0.4);
     assert_eq!(v.params.alpha, 0.4, "the panel shows what the scenario set");
+}
+
+#[test]
+fn the_display_interpolates_between_solver_states_at_any_rate() {
+    let mut v = viewer();
+    let h = f64::from(v.sim.params().time_step);
+    // Paused, the display is the solver's state as it is.
+    v.paused = true;
+    assert_eq!(v.interpolation(), 1.0);
+    let current = v.sim.positions().to_vec();
+    assert_eq!(v.display_scene().positions, &current[..]);
+    v.paused = false;
+    // At twice the solver's rate: a step every other display frame, and every frame new.
+    let mut shown: Vec<Vec<Vec3>> = Vec::new();
+    let mut steps = Vec::new();
+    for _ in 0..8 {
+        let before = v.sim.positions().to_vec();
+        steps.push(v.advance(h / 2.0 + 1e-9));
+        let t = v.interpolation();
+        let after = v.sim.positions().to_vec();
+        let scene = v.display_scene();
+        if steps.last() == Some(&1) {
+            // Drawn between the state before this step and after it, at the accumulator.
+            for ((d, a), b) in scene.positions.iter().zip(&before).zip(&after) {
+                assert!(d.distance(a.lerp(*b, t)) < 1e-6);
+            }
+        }
+        shown.push(scene.positions.to_vec());
+    }
+    assert_eq!(
+        steps.iter().sum::<usize>(),
+        4,
+        "30 Hz solver under 60 Hz display: {steps:?}"
+    );
+    for w in shown.windows(2).skip(1) {
+        assert_ne!(w[0], w[1], "every displayed frame moves");
+    }
+    // The pole is drawn interpolated too: while the wave swings it, between two steps.
+    v.play(drape::scenario::Scenario::parse(drape::quality::WAVE_SCENARIO, "wave").unwrap())
+        .unwrap();
+    v.advance(h + 1e-9);
+    let before = v.sim.pole_capsule().foot;
+    v.advance(h + 1e-9);
+    let after = v.sim.pole_capsule().foot;
+    v.advance(h / 2.0);
+    let t = v.interpolation();
+    assert!(t > 0.4 && t < 0.6, "{t}");
+    let drawn = v.display_scene().pole.foot;
+    assert!(before.distance(after) > 1e-3, "the wave moved the pole");
+    assert!(
+        drawn.distance(before.lerp(after, t)) < 1e-5,
+        "{drawn} between {before} and {after}"
+    );
+    // A reset shows the new state at once, not a blend with the old one.
+    v.reset();
+    assert_eq!(v.interpolation(), 1.0);
 }

@@ -3,7 +3,7 @@
 //! winit's events; tests feed it synthetic ones.
 
 use crate::render::camera::{pick_cylinder, pick_triangle, OrbitCamera, Ray};
-use crate::render::{FrameOptions, ViewMode};
+use crate::render::{FrameOptions, SceneState, ViewMode};
 use crate::scenario::{Player, Scenario};
 use crate::sim::cloth::POLE_LENGTH;
 use crate::sim::{
@@ -194,6 +194,11 @@ pub struct Viewer {
     grab: Option<Grab>,
     step_once: bool,
     accumulator: f64,
+    /// The solver state before the last step, for drawing between the last two states.
+    previous: Vec<Vec3>,
+    previous_pole: Vec3,
+    /// The interpolated positions last drawn.
+    display: Vec<Vec3>,
 }
 
 impl Viewer {
@@ -222,7 +227,50 @@ impl Viewer {
             grab: None,
             step_once: false,
             accumulator: 0.0,
+            previous: Vec::new(),
+            previous_pole: Vec3::ZERO,
+            display: Vec::new(),
         })
+    }
+
+    /// How far the display is between the last two solver states: the accumulator's share
+    /// of a solver step (1 when paused: the last state as it is).
+    pub fn interpolation(&self) -> f32 {
+        let h = f64::from(self.sim.params().time_step);
+        if self.paused || self.previous.len() != self.sim.positions().len() {
+            1.0
+        } else {
+            (self.accumulator / h).clamp(0.0, 1.0) as f32
+        }
+    }
+
+    /// What to draw now: the cloth and pole interpolated between the last two solver states
+    /// at [`Viewer::interpolation`], so any display rate shows smooth motion on the fixed
+    /// solver step (the usual fixed step with interpolation).
+    pub fn display_scene(&mut self) -> SceneState<'_> {
+        let t = self.interpolation();
+        let current = self.sim.positions();
+        self.display.clear();
+        if t >= 1.0 {
+            self.display.extend_from_slice(current);
+        } else {
+            self.display.extend(
+                self.previous
+                    .iter()
+                    .zip(current)
+                    .map(|(a, b)| a.lerp(*b, t)),
+            );
+        }
+        let mut scene = SceneState::of(&self.sim);
+        let offset = self.sim.pole().offset;
+        let pole_offset = if t >= 1.0 {
+            offset
+        } else {
+            self.previous_pole.lerp(offset, t)
+        };
+        scene.pole.foot += pole_offset - offset;
+        scene.positions = &self.display;
+        scene
     }
 
     /// Play `scenario` from its first frame (its `set` list applied first).
@@ -241,8 +289,12 @@ impl Viewer {
 
     /// Apply the edited parameters to the simulation (no jump; a new mesh size rebuilds).
     pub fn apply_params(&mut self) -> Result<(), ParamError> {
+        let rebuild = self.sim.params().needs_rebuild(&self.params);
         match self.sim.set_params(self.params.clone()) {
             Ok(()) => {
+                if rebuild {
+                    self.previous.clear();
+                }
                 if self
                     .grab
                     .is_some_and(|g| g.point as usize >= self.sim.positions().len())
@@ -262,6 +314,7 @@ impl Viewer {
     /// Put the cloth back at rest and end any drag.
     pub fn reset(&mut self) {
         self.sim.reset();
+        self.previous.clear();
         self.drag = Drag::None;
         self.grab = None;
         self.force_target = None;
@@ -500,6 +553,9 @@ impl Viewer {
 
     /// Step the solver one frame now (whatever the clock), as N does.
     pub fn step_now(&mut self) -> StepReport {
+        self.previous.clear();
+        self.previous.extend_from_slice(self.sim.positions());
+        self.previous_pole = self.sim.pole().offset;
         let report = match &mut self.player {
             Some(p) if p.frame() <= p.scenario().frames && self.drag == Drag::None => {
                 match p.step(&mut self.sim) {

@@ -274,10 +274,11 @@ impl App {
             self.screenshot = true;
         }
 
-        g.renderer.prepare(
+        let options = self.viewer.frame_options();
+        g.renderer.prepare_scene(
             &g.gpu,
-            &self.viewer.sim,
-            &self.viewer.frame_options(),
+            &self.viewer.display_scene(),
+            &options,
             scene_w as u32,
             h,
         );

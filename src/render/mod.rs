@@ -11,7 +11,7 @@ pub mod renderer;
 
 pub use camera::OrbitCamera;
 pub use gpu::{Gpu, RenderError};
-pub use renderer::{FrameOptions, Renderer};
+pub use renderer::{FrameOptions, Renderer, SceneState};
 use serde::{Deserialize, Serialize};
 
 /// Depth and stencil format of every target (stencil keeps the shadow from double-darkening).

@@ -5,7 +5,8 @@ use super::camera::OrbitCamera;
 use super::gpu::Gpu;
 use super::mesh::{self, ClothVertex, SolidMesh, SolidVertex};
 use super::{ViewMode, DEPTH_FORMAT};
-use crate::sim::cloth::POLE_LENGTH;
+use crate::sim::cloth::{ClothGrid, POLE_LENGTH};
+use crate::sim::contact::PoleCapsule;
 use crate::sim::Simulation;
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Vec3, Vec4};
@@ -36,6 +37,34 @@ struct Globals {
 struct Instance {
     model: [[f32; 4]; 4],
     colour: [f32; 4],
+}
+
+/// What one drawn frame shows of the simulation: the cloth's points, its grid, the pole.
+#[derive(Debug, Clone, Copy)]
+pub struct SceneState<'a> {
+    /// The grid's structure (triangles, UVs, S).
+    pub grid: &'a ClothGrid,
+    /// Every point's position, m.
+    pub positions: &'a [Vec3],
+    /// The pole's capsule.
+    pub pole: PoleCapsule,
+    /// τc, for the strain view's colours.
+    pub tau_c: f32,
+    /// The ground's height, m.
+    pub ground_height: f32,
+}
+
+impl<'a> SceneState<'a> {
+    /// The solver's current state.
+    pub fn of(sim: &'a Simulation) -> SceneState<'a> {
+        SceneState {
+            grid: sim.grid(),
+            positions: sim.positions(),
+            pole: sim.pole_capsule(),
+            tau_c: sim.params().tau_c,
+            ground_height: sim.params().ground_height,
+        }
+    }
 }
 
 /// What to draw this frame, besides the cloth itself.
@@ -490,7 +519,20 @@ impl Renderer {
         width: u32,
         height: u32,
     ) {
-        let grid = sim.grid();
+        self.prepare_scene(gpu, &SceneState::of(sim), options, width, height);
+    }
+
+    /// As [`Renderer::prepare`], for a state that need not be the solver's own (the viewer
+    /// draws one interpolated between the last two solver steps).
+    pub fn prepare_scene(
+        &mut self,
+        gpu: &Gpu,
+        scene: &SceneState<'_>,
+        options: &FrameOptions,
+        width: u32,
+        height: u32,
+    ) {
+        let grid = scene.grid;
         let device = &gpu.device;
         let needs_buffers = self
             .cloth
@@ -524,7 +566,7 @@ impl Renderer {
         }
         mesh::cloth_vertices(
             grid,
-            sim.positions(),
+            scene.positions,
             &mut self.vertex_scratch,
             &mut self.normal_scratch,
         );
@@ -534,7 +576,7 @@ impl Renderer {
         }
 
         // Pole, finial and the markers of S.
-        let capsule = sim.pole_capsule();
+        let capsule = scene.pole;
         let r = capsule.radius;
         self.instance_scratch.clear();
         self.instance_scratch.push(Instance {
@@ -553,7 +595,7 @@ impl Renderer {
         if options.show_attachments {
             for &s in &grid.attached {
                 self.instance_scratch.push(Instance {
-                    model: (Mat4::from_translation(sim.positions()[s as usize])
+                    model: (Mat4::from_translation(scene.positions[s as usize])
                         * Mat4::from_scale(Vec3::splat(r * 1.9)))
                     .to_cols_array_2d(),
                     colour: [0.95, 0.45, 0.10, 1.0],
@@ -574,7 +616,7 @@ impl Renderer {
         let aspect = width as f32 / height.max(1) as f32;
         let view_proj = options.camera.view_proj(aspect);
         let l = light_direction();
-        let h = sim.params().ground_height + 0.002;
+        let h = scene.ground_height + 0.002;
         let shadow = Mat4::from_cols(
             Vec4::X,
             Vec4::new(-l.x / l.y, 0.0, -l.z / l.y, 0.0),
@@ -591,8 +633,8 @@ impl Renderer {
             light_dir: l.extend(0.0).to_array(),
             params: [
                 options.view.shader_code(),
-                sim.params().tau_c,
-                sim.params().ground_height,
+                scene.tau_c,
+                scene.ground_height,
                 0.0,
             ],
             viewport: [width as f32, height as f32, 0.0, 0.0],

@@ -95,6 +95,19 @@ pub struct ClothGrid {
     pub spring_counts: Vec<[u8; 3]>,
     /// Long-range attachments: `(point, anchor in S, rest distance)`.
     pub tethers: Vec<(u32, u32, f32)>,
+    /// The same tethers as whole-grid passes, one per anchor of a point, so a vector loop can
+    /// run each pass over the rows.
+    pub tether_passes: Vec<TetherPass>,
+}
+
+/// One tether per point, all to the same anchor within a row: the layout the vectorised
+/// tether kernel reads.
+#[derive(Debug, Clone, Default)]
+pub struct TetherPass {
+    /// The anchor (a point of S) of each row's points.
+    pub anchor: Vec<u32>,
+    /// Each point's rest distance to its anchor, m; negative where the point has no tether.
+    pub rest: Vec<f32>,
 }
 
 impl ClothGrid {
@@ -210,8 +223,36 @@ impl ClothGrid {
                 tethers.push((p as u32, s, d));
             }
         }
+        // Each point's k-th tether (in the order of `tethers`) goes into pass k.
+        let passes = match params.attachment {
+            Attachment::Corners => attached.len(),
+            Attachment::Edge => 1,
+        };
+        let mut tether_passes = vec![
+            TetherPass {
+                anchor: vec![0; ny],
+                rest: vec![-1.0; nx * ny],
+            };
+            passes
+        ];
+        let mut seen = vec![0usize; nx * ny];
+        for &(p, s, d) in &tethers {
+            let (p, k) = (p as usize, seen[p as usize]);
+            tether_passes[k].anchor[p / nx] = s;
+            tether_passes[k].rest[p] = d;
+            seen[p] += 1;
+        }
+        for pass in &mut tether_passes {
+            // Rows whose points are all held keep anchor 0; fill them with a real anchor.
+            for j in 0..ny {
+                if pass.rest[j * nx..(j + 1) * nx].iter().all(|&r| r < 0.0) {
+                    pass.anchor[j] = attached[0];
+                }
+            }
+        }
         ClothGrid {
             tethers,
+            tether_passes,
             nx,
             ny,
             cell,
@@ -230,6 +271,6 @@ pub fn stiffness_by_kind(params: &Params) -> [f32; 3] {
     [
         params.k,
         params.k * params.shear_fraction,
-        params.k * params.bend_fraction,
+        params.bend_stiffness(),
     ]
 }

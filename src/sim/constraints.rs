@@ -170,6 +170,9 @@ fn limit(family: Family, cell: f32, tau_c: f32) -> Limit {
 pub struct ConstraintScratch {
     scale: [Vec<f32>; 2],
     corrections: Vec<Points>,
+    /// The points column by column (for [`RowOrder::Outward`]), and their weights.
+    columns: Points,
+    column_weights: Vec<f32>,
 }
 
 impl ConstraintScratch {
@@ -344,6 +347,57 @@ fn any_super_elastic(grid: &ClothGrid, x: &Points, w: &[f32], tau_c: f32) -> boo
     })
 }
 
+/// The springs along rows, column by column from the hoist: the points are copied column by
+/// column, so each column's springs to the next join two contiguous windows.
+fn project_outward(
+    grid: &ClothGrid,
+    x: &mut Points,
+    w: &[f32],
+    scratch: &mut ConstraintScratch,
+    lim: Limit,
+) -> bool {
+    let (nx, ny) = (grid.nx, grid.ny);
+    let t = &mut scratch.columns;
+    t.resize(nx * ny);
+    scratch.column_weights.resize(nx * ny, 0.0);
+    let tw = &mut scratch.column_weights;
+    transpose(x, t, ny, nx);
+    for j in 0..ny {
+        for i in 0..nx {
+            tw[i * ny + j] = w[j * nx + i];
+        }
+    }
+    let mut found = false;
+    for i in 0..nx - 1 {
+        let (lo, hi) = t.all_mut().split_at((i + 1) * ny);
+        let a = lo.into_sub(i * ny..(i + 1) * ny);
+        let b = hi.into_sub(0..ny);
+        found |= project_rows(
+            a,
+            b,
+            &tw[i * ny..(i + 1) * ny],
+            &tw[(i + 1) * ny..(i + 2) * ny],
+            lim,
+        );
+    }
+    if found {
+        transpose(t, x, nx, ny);
+    }
+    found
+}
+
+/// Copy `from`, `rows` rows of `cols` points, into `to` column by column.
+fn transpose(from: &Points, to: &mut Points, rows: usize, cols: usize) {
+    for j in 0..rows {
+        for i in 0..cols {
+            let (src, dst) = (j * cols + i, i * rows + j);
+            to.x[dst] = from.x[src];
+            to.y[dst] = from.y[src];
+            to.z[dst] = from.z[src];
+        }
+    }
+}
+
 /// How a sweep orders the springs that join one row to the next (columns and diagonals).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum RowOrder {
@@ -354,6 +408,10 @@ pub enum RowOrder {
     /// Even spring rows, then odd ones: maximal parallelism, but a sweep moves a correction
     /// only two rows (measured: far slower to lift a hanging cloth).
     RedBlack,
+    /// As `Banded`, and the springs along rows too go in order, column by column from the
+    /// hoist out, instead of in two colours: a correction then crosses the whole width in
+    /// one sweep, as one crosses the height (drape's preset; one thread).
+    Outward,
 }
 
 /// Spring rows per band of [`RowOrder::Banded`]: the whole mesh up to 64 rows (one band, so
@@ -427,10 +485,14 @@ fn sweep(
     order: RowOrder,
 ) -> bool {
     let lim = limit(HORIZONTAL, grid.cell, tau_c);
-    let mut found = project_horizontal(exec, grid, x, w, scratch, 0, lim);
-    found |= project_horizontal(exec, grid, x, w, scratch, 1, lim);
+    let mut found = if order == RowOrder::Outward {
+        project_outward(grid, x, w, scratch, lim)
+    } else {
+        project_horizontal(exec, grid, x, w, scratch, 0, lim)
+            | project_horizontal(exec, grid, x, w, scratch, 1, lim)
+    };
     match order {
-        RowOrder::Banded => {
+        RowOrder::Banded | RowOrder::Outward => {
             found |= project_banded(exec, grid, &[VERTICAL], x, w, free_rows, tau_c);
             found |= project_banded(
                 exec,
@@ -529,22 +591,48 @@ pub fn strain_limit_ordered(
 /// by `Params::tethers`; it lets the capped pass hold a hanging cloth's weight.
 pub fn tether(grid: &ClothGrid, positions: &mut Points, weights: &[f32], tau_c: f32) -> usize {
     let stretch = 1.0 + tau_c;
+    let nx = grid.nx;
     let mut moved = 0;
-    for &(p, s, rest) in &grid.tethers {
-        let (p, s) = (p as usize, s as usize);
-        if weights[p] == 0.0 {
-            continue;
-        }
-        let (xp, xs) = (positions.get(p), positions.get(s));
-        let d = xp - xs;
-        let limit = stretch * rest;
-        let len2 = d.length_squared();
-        if len2 > limit * limit {
-            positions.set(p, xs + d * (limit / len2.sqrt()));
-            moved += 1;
+    // Points are independent (anchors are held), so running each point's tethers pass by pass
+    // gives every point the reference's sequence of operations.
+    for pass in &grid.tether_passes {
+        for j in 0..grid.ny {
+            let anchor = positions.get(pass.anchor[j] as usize);
+            let r = j * nx..(j + 1) * nx;
+            moved += tether_row(
+                positions.slice_mut(r.clone()),
+                [anchor.x, anchor.y, anchor.z],
+                &pass.rest[r.clone()],
+                &weights[r],
+                stretch,
+            ) as usize;
         }
     }
     moved
+}
+
+simd_kernel! {
+    /// Pull each free point of a row with a tether back within `stretch · rest` of `anchor`.
+    /// Returns how many moved.
+    fn tether_row(x: XyzMut<'_>, anchor: [f32; 3], rest: &[f32], w: &[f32], stretch: f32) -> u32 {
+        let n = x.x.len();
+        let (rest, w) = (&rest[..n], &w[..n]);
+        let (px, py, pz) = (&mut x.x[..n], &mut x.y[..n], &mut x.z[..n]);
+        let [ax, ay, az] = anchor;
+        let mut moved = 0u32;
+        for i in 0..n {
+            let (dx, dy, dz) = (px[i] - ax, py[i] - ay, pz[i] - az);
+            let limit = stretch * rest[i];
+            let len2 = dx * dx + dy * dy + dz * dz;
+            let s = limit / len2.sqrt();
+            let go = w[i] != 0.0 && rest[i] >= 0.0 && len2 > limit * limit;
+            px[i] = if go { ax + dx * s } else { px[i] };
+            py[i] = if go { ay + dy * s } else { py[i] };
+            pz[i] = if go { az + dz * s } else { pz[i] };
+            moved += go as u32;
+        }
+        moved
+    }
 }
 
 static PORTABLE_ONLY: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);

@@ -70,7 +70,8 @@ simd_kernel! {
         for i in 0..n {
             let (dx, dy, dz) = (bx[i] - ax[i], by[i] - ay[i], bz[i] - az[i]);
             let len = (dx * dx + dy * dy + dz * dz).sqrt();
-            let (ux, uy, uz) = (dx / len, dy / len, dz / len);
+            let inv = 1.0 / len;
+            let (ux, uy, uz) = (dx * inv, dy * inv, dz * inv);
             let rel = (bvx[i] - avx[i]) * ux + (bvy[i] - avy[i]) * uy + (bvz[i] - avz[i]) * uz;
             let s = k * (len - rest) + damping * rel;
             // The reference skips springs with len <= ε (a NaN length is not skipped).
@@ -164,10 +165,12 @@ simd_kernel! {
             let (gx, gy, gz) = (p2x[i] - p0x[i], p2y[i] - p0y[i], p2z[i] - p0z[i]);
             let (nx, ny, nz) = (ey * gz - gy * ez, ez * gx - gz * ex, ex * gy - gx * ey);
             let twice_area = (nx * nx + ny * ny + nz * nz).sqrt();
-            let (nx, ny, nz) = (nx / twice_area, ny / twice_area, nz / twice_area);
-            let rx = wind.x - (v0x[i] + v1x[i] + v2x[i]) / 3.0;
-            let ry = wind.y - (v0y[i] + v1y[i] + v2y[i]) / 3.0;
-            let rz = wind.z - (v0z[i] + v1z[i] + v2z[i]) / 3.0;
+            let inv_area = 1.0 / twice_area;
+            let (nx, ny, nz) = (nx * inv_area, ny * inv_area, nz * inv_area);
+            let third = 1.0 / 3.0;
+            let rx = wind.x - (v0x[i] + v1x[i] + v2x[i]) * third;
+            let ry = wind.y - (v0y[i] + v1y[i] + v2y[i]) * third;
+            let rz = wind.z - (v0z[i] + v1z[i] + v2z[i]) * third;
             let speed = (rx * rx + ry * ry + rz * rz).sqrt();
             let coeff = (aero * twice_area / 6.0 * speed).min(cap);
             let rn = rx * nx + ry * ny + rz * nz;

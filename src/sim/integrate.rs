@@ -82,6 +82,31 @@ simd_kernel! {
 }
 
 simd_kernel! {
+    /// `v += (F h + Σ) / denominator + E · scale`: Kang's step on the springs' forces `F`, and
+    /// the external forces `E` added explicitly.
+    fn velocity_row_split(
+        v: XyzMut<'_>,
+        f: Xyz<'_>,
+        sum: Xyz<'_>,
+        denom: &[f32],
+        h: f32,
+        e: Xyz<'_>,
+        scale: f32,
+    ) {
+        let n = v.x.len();
+        let (fx, fy, fz, d) = (&f.x[..n], &f.y[..n], &f.z[..n], &denom[..n]);
+        let (sx, sy, sz) = (&sum.x[..n], &sum.y[..n], &sum.z[..n]);
+        let (ex, ey, ez) = (&e.x[..n], &e.y[..n], &e.z[..n]);
+        let (vx, vy, vz) = (&mut v.x[..n], &mut v.y[..n], &mut v.z[..n]);
+        for i in 0..n {
+            vx[i] += (fx[i] * h + sx[i]) / d[i] + ex[i] * scale;
+            vy[i] += (fy[i] * h + sy[i]) / d[i] + ey[i] * scale;
+            vz[i] += (fz[i] * h + sz[i]) / d[i] + ez[i] * scale;
+        }
+    }
+}
+
+simd_kernel! {
     /// `v += F · scale` (symplectic Euler's velocity update).
     fn explicit_velocity_row(v: XyzMut<'_>, f: Xyz<'_>, scale: f32) {
         let n = v.x.len();
@@ -111,6 +136,32 @@ pub fn kang_step(
     point_mass: f32,
     h: f32,
     forces: &Points,
+    prescribed: &[Prescribed],
+    positions: &mut Points,
+    velocities: &mut Points,
+    scratch: &mut KangScratch,
+) {
+    kang_step_split(
+        exec, grid, stiffness, damping, point_mass, h, forces, None, prescribed, positions,
+        velocities, scratch,
+    );
+}
+
+/// Kang's step on the spring forces `forces`, with the external forces `external` (gravity,
+/// air, wind, the pole's push), when given, added explicitly as `h E / m`. Kang's step alone
+/// divides every force by `m + h C + h² K`, which slows a stiff cloth's fall under gravity by
+/// that factor; non-stiff forces need no implicit treatment. With `None` this is
+/// [`kang_step`].
+#[allow(clippy::too_many_arguments)]
+pub fn kang_step_split(
+    exec: &Exec,
+    grid: &ClothGrid,
+    stiffness: [f32; 3],
+    damping: f32,
+    point_mass: f32,
+    h: f32,
+    forces: &Points,
+    external: Option<&Points>,
     prescribed: &[Prescribed],
     positions: &mut Points,
     velocities: &mut Points,
@@ -206,13 +257,24 @@ pub fn kang_step(
                 }
             }
             let all = band.r0 * nx..band.r1 * nx;
-            velocity_row(
-                v.sub(0..all.len()),
-                forces.slice(all.clone()),
-                sum.as_ref(),
-                &denom[all.clone()],
-                h,
-            );
+            match external {
+                None => velocity_row(
+                    v.sub(0..all.len()),
+                    forces.slice(all.clone()),
+                    sum.as_ref(),
+                    &denom[all.clone()],
+                    h,
+                ),
+                Some(e) => velocity_row_split(
+                    v.sub(0..all.len()),
+                    forces.slice(all.clone()),
+                    sum.as_ref(),
+                    &denom[all.clone()],
+                    h,
+                    e.slice(all.clone()),
+                    h / point_mass,
+                ),
+            }
             for p in prescribed
                 .iter()
                 .filter(|p| all.contains(&(p.point as usize)))

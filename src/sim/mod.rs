@@ -15,14 +15,15 @@ pub mod metrics;
 pub mod params;
 pub mod reference;
 pub mod smoothing;
+pub mod xpbd;
 
 use cloth::{stiffness_by_kind, ClothGrid, POLE_LENGTH};
-use constraints::{strain_limit, ConstraintReport, ConstraintScratch};
+use constraints::{strain_limit_ordered, ConstraintReport, ConstraintScratch, RowOrder};
 use contact::{resolve_contacts, PoleCapsule};
 use distribute::{distribute_force, Distribution, DrivenForce};
 use forces::ForceScratch;
 use glam::Vec3;
-use integrate::{explicit_step, kang_step, KangScratch, Prescribed};
+use integrate::{explicit_step, kang_step_split, KangScratch, Prescribed};
 use lanes::{banded_points, Exec, Points};
 pub use metrics::Metrics;
 pub use params::{Attachment, Integrator, Method, ParamError, Params};
@@ -136,6 +137,10 @@ struct Workspace {
     x: Points,
     v: Points,
     forces: Points,
+    /// Gravity, air, wind and driven forces when Kang's step takes them explicitly.
+    external: Points,
+    /// The frame's air and wind forces when they are held over the sub-steps.
+    held_external: Points,
     substep_start: Points,
     weights: Vec<f32>,
     smooth: Points,
@@ -144,6 +149,7 @@ struct Workspace {
     constraints: ConstraintScratch,
     driven: Vec<DrivenForce>,
     prescribed: Vec<Prescribed>,
+    xpbd: xpbd::XpbdScratch,
 }
 
 /// A flag on a pole: the cloth's state, its parameters and the stepping loop.
@@ -312,7 +318,7 @@ impl Simulation {
         self.good.1.clone_from(&self.velocities);
         self.good.2 = self.pole;
 
-        let n = self.params.substeps;
+        let n = self.params.effective_substeps();
         let h = self.params.time_step / n as f32;
         let start_offset = self.pole.offset;
         let mut report = StepReport {
@@ -382,7 +388,7 @@ impl Simulation {
                     target: from.lerp(g.target, fraction),
                 }
             });
-            self.substep(h, drive, sub_grab, report);
+            self.substep(h, s, drive, sub_grab, report);
         }
     }
 
@@ -399,7 +405,14 @@ impl Simulation {
         }
     }
 
-    fn substep(&mut self, h: f32, drive: PoleDrive, grab: Option<Grab>, report: &mut StepReport) {
+    fn substep(
+        &mut self,
+        h: f32,
+        index: u32,
+        drive: PoleDrive,
+        grab: Option<Grab>,
+        report: &mut StepReport,
+    ) {
         let m = self.point_mass();
         let n = self.grid.len();
         let ws = &mut self.ws;
@@ -414,68 +427,116 @@ impl Simulation {
         }
 
         let t0 = Instant::now();
-        self.stage_forces(h, m);
+        self.stage_forces(h, m, index);
         let t1 = Instant::now();
         let pole_velocity = self.stage_driven_forces(h, m, drive, grab, report);
         let t2 = Instant::now();
         self.stage_integrate(h, m, drive, pole_velocity, grab);
         let t3 = Instant::now();
-        self.stage_constraints(report);
-        let t4 = Instant::now();
-        if self.params.smoothing {
-            let ws = &mut self.ws;
-            smoothing::smooth_angles(
-                &self.exec,
-                &self.grid,
-                &mut ws.x,
-                &ws.weights,
-                self.params.alpha,
-                &mut ws.smooth,
-            );
+        let smooth_now = self.params.smoothing;
+        let (mut constraints, mut smoothing, mut contacts) = (0.0, 0.0, 0.0);
+        if self.params.pass_last {
+            // Smoothing and contacts first: the pass has the last word on every spring.
+            if smooth_now {
+                smoothing += self.stage_smoothing();
+            }
+            contacts += self.stage_contacts(h, grab, false);
+            constraints += self.stage_constraints(h, drive, report);
+            contacts += self.stage_velocities(h, grab);
+        } else {
+            constraints += self.stage_constraints(h, drive, report);
+            if smooth_now {
+                smoothing += self.stage_smoothing();
+            }
+            contacts += self.stage_contacts(h, grab, true);
         }
-        let t5 = Instant::now();
-        self.stage_contacts(h, grab);
-        let t6 = Instant::now();
         self.time += f64::from(h);
 
         let t = &mut report.times;
         t.forces += (t1 - t0).as_secs_f64();
         t.distribution += (t2 - t1).as_secs_f64();
         t.integration += (t3 - t2).as_secs_f64();
-        t.constraints += (t4 - t3).as_secs_f64();
-        t.smoothing += (t5 - t4).as_secs_f64();
-        t.contacts += (t6 - t5).as_secs_f64();
+        t.constraints += constraints;
+        t.smoothing += smoothing;
+        t.contacts += contacts;
     }
 
-    /// Stage 0: springs, gravity, drag and wind.
-    fn stage_forces(&mut self, h: f32, m: f32) {
+    /// Stage 2b: angle smoothing (eq. 7). Returns the seconds it took.
+    fn stage_smoothing(&mut self) -> f64 {
+        let t = Instant::now();
+        let ws = &mut self.ws;
+        smoothing::smooth_angles(
+            &self.exec,
+            &self.grid,
+            &mut ws.x,
+            &ws.weights,
+            self.params.alpha,
+            &mut ws.smooth,
+        );
+        t.elapsed().as_secs_f64()
+    }
+
+    /// Stage 0: springs, gravity, drag and wind. With `explicit_external` the springs go to
+    /// `forces` and the rest to `external`; with `wind_every` above 1 the air's forces are
+    /// computed every that many sub-steps and held.
+    fn stage_forces(&mut self, h: f32, m: f32, substep: u32) {
         let (params, grid, ws) = (&self.params, &self.grid, &mut self.ws);
         ws.forces.resize(grid.len());
         ws.forces.fill_zero();
-        forces::add_spring_forces(
-            &self.exec,
-            grid,
-            stiffness_by_kind(params),
-            params.damping,
-            &ws.x,
-            &ws.v,
-            &mut ws.forces,
-            &mut ws.force_scratch,
-        );
+        if params.integrator != Integrator::Xpbd {
+            forces::add_spring_forces(
+                &self.exec,
+                grid,
+                stiffness_by_kind(params),
+                params.damping,
+                &ws.x,
+                &ws.v,
+                &mut ws.forces,
+                &mut ws.force_scratch,
+            );
+        }
         let wind = forces::wind_at(params, self.time as f32);
+        if !params.splits_external() {
+            forces::add_external_forces(
+                &self.exec,
+                grid,
+                params,
+                wind,
+                h,
+                m,
+                &ws.weights,
+                &ws.x,
+                &ws.v,
+                &mut ws.forces,
+                &mut ws.force_scratch,
+            );
+            return;
+        }
+        ws.external.resize(grid.len());
+        let every = params.wind_every.max(1);
+        if every > 1 && substep % every != 0 {
+            ws.external.copy_from(&ws.held_external);
+            return;
+        }
+        // Held forces act for the whole frame: the air's cap uses the frame's time.
+        let span = h * every as f32;
+        ws.external.fill_zero();
         forces::add_external_forces(
             &self.exec,
             grid,
             params,
             wind,
-            h,
+            span,
             m,
             &ws.weights,
             &ws.x,
             &ws.v,
-            &mut ws.forces,
+            &mut ws.external,
             &mut ws.force_scratch,
         );
+        if every > 1 {
+            ws.held_external.copy_from(&ws.external);
+        }
     }
 
     /// Stage 1a: the driven forces (pole, grab) and their distribution. Returns the pole's
@@ -533,8 +594,13 @@ impl Simulation {
                 velocity,
             });
         }
+        let target = if self.params.splits_external() {
+            &mut ws.external
+        } else {
+            &mut ws.forces
+        };
         let distribution: Distribution = distribute_force(
-            &mut ws.forces,
+            target,
             m,
             &ws.driven,
             self.params.mu,
@@ -555,8 +621,15 @@ impl Simulation {
         grab: Option<Grab>,
     ) {
         let (params, grid, ws) = (&self.params, &self.grid, &mut self.ws);
+        if params.splits_external() && params.integrator == Integrator::Explicit {
+            let e = &ws.external;
+            banded_points(&self.exec, grid.nx, grid.ny, &mut ws.forces, |part, r| {
+                forces::add_scaled(part, e.slice(r), 1.0)
+            });
+        }
+        let external = params.splits_external().then_some(&ws.external);
         match params.integrator {
-            Integrator::Kang => kang_step(
+            Integrator::Kang => kang_step_split(
                 &self.exec,
                 grid,
                 stiffness_by_kind(params),
@@ -564,6 +637,7 @@ impl Simulation {
                 m,
                 h,
                 &ws.forces,
+                external,
                 &ws.prescribed,
                 &mut ws.x,
                 &mut ws.v,
@@ -575,6 +649,17 @@ impl Simulation {
                 m,
                 h,
                 &ws.forces,
+                &ws.prescribed,
+                &mut ws.x,
+                &mut ws.v,
+            ),
+            // XPBD's prediction: the springs act later, as constraints.
+            Integrator::Xpbd => explicit_step(
+                &self.exec,
+                grid,
+                m,
+                h,
+                &ws.external,
                 &ws.prescribed,
                 &mut ws.x,
                 &mut ws.v,
@@ -604,33 +689,94 @@ impl Simulation {
         }
     }
 
-    /// Stage 2a: tethers and Provot's constraint pass.
-    fn stage_constraints(&mut self, report: &mut StepReport) {
+    /// Stage 2a: XPBD's constraints (with that integrator), then tethers and Provot's
+    /// constraint pass. Returns the seconds it took.
+    fn stage_constraints(&mut self, h: f32, drive: PoleDrive, report: &mut StepReport) -> f64 {
+        let t = Instant::now();
+        if self.params.integrator == Integrator::Xpbd {
+            self.stage_xpbd(h, drive);
+        }
         let (params, grid, ws) = (&self.params, &self.grid, &mut self.ws);
         if !params.constraints {
-            return;
+            return t.elapsed().as_secs_f64();
         }
         if params.tethers {
-            constraints::tether(grid, &mut ws.x, &ws.weights, params.tau_c);
+            constraints::tether(grid, &mut ws.x, &ws.weights, params.pass_tau());
         }
-        let c: ConstraintReport = strain_limit(
+        let order = if params.outward {
+            RowOrder::Outward
+        } else {
+            RowOrder::Banded
+        };
+        let c: ConstraintReport = strain_limit_ordered(
             &self.exec,
             grid,
             &mut ws.x,
             &ws.weights,
-            params.tau_c,
+            params.pass_tau(),
             params.max_iterations,
             &mut ws.constraints,
+            order,
         );
         report.constraint_iterations += c.iterations;
         report.constraint_sweeps += c.sweeps;
         report.converged &= c.converged;
+        t.elapsed().as_secs_f64()
     }
 
-    /// Contacts, then velocities consistent with the corrected positions.
-    fn stage_contacts(&mut self, h: f32, grab: Option<Grab>) {
+    /// XPBD's distance constraints. In force mode the pole's points take part as free points
+    /// (so the cloth pulls back on the pole), then move on together by their mean
+    /// correction: the pole stays rigid.
+    fn stage_xpbd(&mut self, h: f32, drive: PoleDrive) {
+        let (params, grid, ws) = (&self.params, &self.grid, &mut self.ws);
+        let pushed = matches!(drive, PoleDrive::Force(_));
+        if pushed {
+            for &s in &grid.attached {
+                ws.weights[s as usize] = 1.0;
+            }
+        }
+        let d = grid.cell;
+        let shear = if params.shear_fraction > 0.0 {
+            params.compliance / params.shear_fraction
+        } else {
+            f32::INFINITY
+        };
+        xpbd::xpbd_project(
+            grid,
+            &mut ws.x,
+            &ws.weights,
+            [params.compliance, shear, params.bend_compliance * d * d],
+            params.mass / grid.len() as f32,
+            h,
+            params.max_iterations,
+            &mut ws.xpbd,
+        );
+        if pushed {
+            let attached = &grid.attached;
+            let mean = attached
+                .iter()
+                .map(|&s| {
+                    ws.x.get(s as usize) - (grid.rest_positions[s as usize] + self.pole.offset)
+                })
+                .sum::<Vec3>()
+                / attached.len() as f32;
+            self.pole.offset += mean;
+            self.pole.velocity += mean / h;
+            for &s in attached {
+                let s = s as usize;
+                ws.x.set(s, grid.rest_positions[s] + self.pole.offset);
+                ws.v.set(s, self.pole.velocity);
+                ws.weights[s] = 0.0;
+            }
+        }
+    }
+
+    /// Contacts, then (with `velocities`) velocities consistent with the corrected positions.
+    /// Returns the seconds it took.
+    fn stage_contacts(&mut self, h: f32, grab: Option<Grab>, velocities: bool) -> f64 {
+        let t = Instant::now();
         let capsule = self.pole_capsule();
-        let (grid, ws) = (&self.grid, &mut self.ws);
+        let ws = &mut self.ws;
         resolve_contacts(
             &mut ws.x,
             &ws.substep_start,
@@ -638,6 +784,19 @@ impl Simulation {
             self.params.ground_height,
             &capsule,
         );
+        let spent = t.elapsed().as_secs_f64();
+        if velocities {
+            spent + self.stage_velocities(h, grab)
+        } else {
+            spent
+        }
+    }
+
+    /// Velocities consistent with the sub-step's corrected positions. Returns the seconds it
+    /// took.
+    fn stage_velocities(&mut self, h: f32, grab: Option<Grab>) -> f64 {
+        let t = Instant::now();
+        let (grid, ws) = (&self.grid, &mut self.ws);
         let inv_h = 1.0 / h;
         let (x, x0, w) = (&ws.x, &ws.substep_start, &ws.weights);
         banded_points(&self.exec, grid.nx, grid.ny, &mut ws.v, |part, r| {
@@ -653,5 +812,6 @@ impl Simulation {
             let i = g.point as usize;
             ws.v.set(i, (g.target - ws.substep_start.get(i)) * inv_h);
         }
+        t.elapsed().as_secs_f64()
     }
 }

@@ -47,6 +47,9 @@ pub enum Integrator {
     Kang,
     /// Symplectic (semi-implicit) Euler: the explicit baseline.
     Explicit,
+    /// XPBD: external forces explicitly, then every spring as a compliant distance
+    /// constraint (Macklin et al. 2016); springs exert no force.
+    Xpbd,
 }
 
 /// Which points of the hoist edge are tied to the pole (the set S).
@@ -60,28 +63,42 @@ pub enum Attachment {
     Edge,
 }
 
-/// The three ways of running the frame compared in the paper.
+/// The ways of running the frame: the paper's method and its baselines, drape's default built
+/// on the paper's stages, and XPBD for comparison.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Method {
+    /// The viewer's default: the paper's four stages in small steps, tuned by measurement
+    /// (README, "The drape preset").
+    Drape,
     /// Force distribution + Kang + Provot capped at 10 iterations + angle smoothing.
     Paper,
     /// Kang + Provot iterated to convergence (cap 200); no distribution, no smoothing.
     Provot,
     /// Symplectic Euler + Provot to convergence; shows what the implicit step buys.
     Explicit,
+    /// XPBD with small steps (one iteration per sub-step): today's real-time cloth.
+    Xpbd,
 }
 
 impl Method {
-    /// All methods, in the order the paper compares them.
-    pub const ALL: [Method; 3] = [Method::Paper, Method::Provot, Method::Explicit];
+    /// All methods: drape's default first, then the paper's three, then XPBD.
+    pub const ALL: [Method; 5] = [
+        Method::Drape,
+        Method::Paper,
+        Method::Provot,
+        Method::Explicit,
+        Method::Xpbd,
+    ];
 
     /// The method's name as used on the command line and in files.
     pub fn name(self) -> &'static str {
         match self {
+            Method::Drape => "drape",
             Method::Paper => "paper",
             Method::Provot => "provot",
             Method::Explicit => "explicit",
+            Method::Xpbd => "xpbd",
         }
     }
 }
@@ -98,8 +115,36 @@ impl std::str::FromStr for Method {
         Method::ALL
             .into_iter()
             .find(|m| m.name() == s)
-            .ok_or_else(|| format!("unknown method '{s}'; allowed: paper, provot, explicit"))
+            .ok_or_else(|| {
+                format!("unknown method '{s}'; allowed: drape, paper, provot, explicit, xpbd")
+            })
     }
+}
+
+/// Sub-steps per frame of the `drape` preset at 50 points across (README, "The drape preset").
+pub const DRAPE_SUBSTEPS: u32 = 30;
+/// Constraint iterations per sub-step of the `drape` preset.
+pub const DRAPE_ITERATIONS: u32 = 1;
+/// Structural stiffness (stretch modulus) of the `drape` preset, N/m.
+pub const DRAPE_K: f32 = 1.0;
+/// Sub-steps between the `drape` preset's wind updates.
+pub const DRAPE_WIND_EVERY: u32 = 3;
+/// Share of τc the `drape` preset's pass keeps in reserve.
+pub const DRAPE_PASS_MARGIN: f32 = 0.2;
+/// Whether the `drape` preset's pass takes row springs from the hoist out.
+pub const DRAPE_OUTWARD: bool = false;
+/// Sub-steps per frame of the `xpbd` preset at 50 points across.
+pub const XPBD_SUBSTEPS: u32 = 20;
+
+/// A cloth's material, derived from the spring constants and the mesh.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Material {
+    /// Stretch modulus, N per metre of width (force per width per unit strain).
+    pub stretch_modulus: f32,
+    /// Bending modulus, N·m.
+    pub bending_modulus: f32,
+    /// Mass per area, kg/m².
+    pub area_density: f32,
 }
 
 /// Every tunable of the simulation. Units are SI (metres, kilograms, seconds).
@@ -116,12 +161,26 @@ pub struct Params {
     pub width: f32,
     /// Total mass of the cloth in kilograms, shared equally by the points.
     pub mass: f32,
-    /// Structural spring stiffness k in N/m.
+    /// Structural spring stiffness k in N/m. On square cells this is also the cloth's stretch
+    /// modulus in N per metre of width, whatever the mesh.
     pub k: f32,
     /// Shear spring stiffness as a fraction of k.
     pub shear_fraction: f32,
-    /// Bend spring stiffness as a fraction of k.
+    /// Bend spring stiffness as a fraction of k (unless `mesh_scaling` derives it from
+    /// `bend_modulus`).
     pub bend_fraction: f32,
+    /// Bending modulus in N·m: with `mesh_scaling`, each bend spring gets `bend_modulus / d²`
+    /// for cells `d` wide, so refining the mesh keeps the cloth's stiffness to folding.
+    pub bend_modulus: f32,
+    /// Sub-steps and bend springs follow the mesh: `substeps` is the count for 50 points
+    /// across and grows with the points across, and bend springs take `bend_modulus`. Off,
+    /// every number is literal (the paper's presets).
+    pub mesh_scaling: bool,
+    /// XPBD's stretch compliance in m/N for structural springs (shear springs: this over
+    /// `shear_fraction`); 0 is inextensible.
+    pub compliance: f32,
+    /// XPBD's bending compliance, 1/(N·m): each bend spring gets `bend_compliance · d²`.
+    pub bend_compliance: f32,
     /// Spring damping coefficient in N·s/m (along each spring, treated implicitly).
     pub damping: f32,
     /// Gravitational acceleration in m/s², pointing down.
@@ -152,6 +211,9 @@ pub struct Params {
     pub constraints: bool,
     /// Critical deformation rate τc: springs may stretch at most this fraction past rest length.
     pub tau_c: f32,
+    /// Share of τc the constraint pass and tethers keep in reserve: they limit springs to
+    /// `τc · (1 − pass_margin)`, so what a capped pass leaves over still sits under τc.
+    pub pass_margin: f32,
     /// Cap on the constraint pass's iterations per step.
     pub max_iterations: u32,
     /// Tethers (long-range attachments) before the constraint pass: an addition to the paper
@@ -167,14 +229,29 @@ pub struct Params {
     pub pole_radius: f32,
     /// Height of the ground plane in metres (the pole's foot stands on it).
     pub ground_height: f32,
+    /// Kang's step treats only the springs; gravity, air, wind and the pole's push are added
+    /// explicitly. The paper's step divides them by `1 + h²Σk/m` too, which is what makes a
+    /// stiff flag fall in slow motion.
+    pub explicit_external: bool,
+    /// Sub-steps between updates of the air and wind forces, which are held in between (they
+    /// change slowly, and the triangles' wind is a fifth of a sub-step's work); 1 = every
+    /// sub-step.
+    pub wind_every: u32,
+    /// The constraint pass takes the springs along rows column by column from the hoist out
+    /// (Gauss–Seidel across the width) instead of in two colours.
+    pub outward: bool,
+    /// The constraint pass runs last in each sub-step, after smoothing and the contacts, so the
+    /// strain limit holds in the frame that is drawn (the paper's order ends with smoothing).
+    pub pass_last: bool,
     /// Solver threads; 0 picks automatically (one below 256 x 256 points, else one per
     /// core). Results are bit-identical for any value; only speed changes.
     pub threads: u32,
 }
 
 impl Default for Params {
+    /// The viewer's default: the `drape` preset on drape's default flag.
     fn default() -> Self {
-        Params::preset(Method::Paper)
+        Params::preset(Method::Drape)
     }
 }
 
@@ -191,6 +268,12 @@ pub mod range {
     pub const K: RangeInclusive<f32> = 0.0..=1.0e6;
     /// Shear and bend fractions.
     pub const FRACTION: RangeInclusive<f32> = 0.0..=1.0;
+    /// Bending modulus, N·m.
+    pub const BEND_MODULUS: RangeInclusive<f32> = 0.0..=1.0;
+    /// XPBD stretch compliance, m/N.
+    pub const COMPLIANCE: RangeInclusive<f32> = 0.0..=10.0;
+    /// XPBD bending compliance, 1/(N·m).
+    pub const BEND_COMPLIANCE: RangeInclusive<f32> = 0.0..=1.0e9;
     /// Spring damping, N·s/m.
     pub const DAMPING: RangeInclusive<f32> = 0.0..=1.0e3;
     /// Gravity, m/s².
@@ -213,6 +296,8 @@ pub mod range {
     pub const MU: RangeInclusive<f32> = 0.0..=1.0e4;
     /// Critical deformation rate τc.
     pub const TAU_C: RangeInclusive<f32> = 0.001..=1.0;
+    /// Share of τc the pass keeps in reserve.
+    pub const PASS_MARGIN: RangeInclusive<f32> = 0.0..=0.9;
     /// Constraint iteration cap.
     pub const MAX_ITERATIONS: RangeInclusive<u32> = 1..=1000;
     /// Smoothing weight α.
@@ -221,6 +306,8 @@ pub mod range {
     pub const POLE_RADIUS: RangeInclusive<f32> = 0.001..=0.5;
     /// Ground height, m.
     pub const GROUND_HEIGHT: RangeInclusive<f32> = -100.0..=100.0;
+    /// Most sub-steps a frame takes once `mesh_scaling` has grown them.
+    pub const EFFECTIVE_SUBSTEPS_MAX: u32 = 1024;
     /// Solver threads (0 = automatic).
     pub const THREADS: RangeInclusive<u32> = 0..=256;
 }
@@ -262,6 +349,10 @@ pub const PARAM_NAMES: &[&str] = &[
     "k",
     "shear_fraction",
     "bend_fraction",
+    "bend_modulus",
+    "mesh_scaling",
+    "compliance",
+    "bend_compliance",
     "damping",
     "gravity",
     "air_drag",
@@ -277,6 +368,7 @@ pub const PARAM_NAMES: &[&str] = &[
     "mu",
     "constraints",
     "tau_c",
+    "pass_margin",
     "max_iterations",
     "tethers",
     "smoothing",
@@ -284,6 +376,10 @@ pub const PARAM_NAMES: &[&str] = &[
     "attachment",
     "pole_radius",
     "ground_height",
+    "explicit_external",
+    "wind_every",
+    "pass_last",
+    "outward",
     "threads",
     "method",
 ];
@@ -311,6 +407,10 @@ impl Params {
             k: 0.05,
             shear_fraction: 0.5,
             bend_fraction: 0.2,
+            bend_modulus: 4.0e-6,
+            mesh_scaling: false,
+            compliance: 0.0,
+            bend_compliance: 2.5e5,
             damping: 2.0e-5,
             gravity: 9.81,
             air_drag: 0.2,
@@ -326,6 +426,7 @@ impl Params {
             mu: 20.0,
             constraints: true,
             tau_c: 0.1,
+            pass_margin: 0.0,
             max_iterations: 10,
             tethers: true,
             smoothing: true,
@@ -333,14 +434,33 @@ impl Params {
             attachment: Attachment::Corners,
             pole_radius: 0.008,
             ground_height: 0.0,
+            explicit_external: false,
+            wind_every: 1,
+            pass_last: false,
+            outward: false,
             threads: 0,
         };
         p.apply_method(method);
         p
     }
 
-    /// Switch the stages to those of `method`, keeping the scene (mesh, mass, k, wind, ...).
+    /// Switch the stages to those of `method`, keeping the scene (mesh, mass, wind, pole, ...).
+    ///
+    /// The paper's presets set every solver knob to the paper's (one step per frame, literal
+    /// spring constants); `drape` and `xpbd` set their own documented defaults.
     pub fn apply_method(&mut self, method: Method) {
+        // The solver knobs every preset sets, at the paper's values.
+        self.substeps = 1;
+        self.k = 0.05;
+        self.damping = 2.0e-5;
+        self.mesh_scaling = false;
+        self.explicit_external = false;
+        self.wind_every = 1;
+        self.pass_last = false;
+        self.outward = false;
+        self.pass_margin = 0.0;
+        self.alpha = 0.9;
+        self.mu = 20.0;
         match method {
             Method::Paper => {
                 self.integrator = Integrator::Kang;
@@ -360,6 +480,75 @@ impl Params {
                 self.max_iterations = 200;
                 self.smoothing = false;
             }
+            Method::Drape => {
+                self.integrator = Integrator::Kang;
+                self.distribution = true;
+                self.constraints = true;
+                self.smoothing = true;
+                self.tethers = true;
+                self.explicit_external = true;
+                self.pass_last = true;
+                self.mesh_scaling = true;
+                self.substeps = DRAPE_SUBSTEPS;
+                self.max_iterations = DRAPE_ITERATIONS;
+                self.k = DRAPE_K;
+                self.pass_margin = DRAPE_PASS_MARGIN;
+                self.outward = DRAPE_OUTWARD;
+                self.wind_every = DRAPE_WIND_EVERY;
+            }
+            Method::Xpbd => {
+                self.integrator = Integrator::Xpbd;
+                self.distribution = false;
+                self.constraints = false;
+                self.smoothing = false;
+                self.tethers = false;
+                self.mesh_scaling = true;
+                self.substeps = XPBD_SUBSTEPS;
+                self.max_iterations = 1;
+            }
+        }
+    }
+
+    /// Whether gravity, air, wind and the pole's push are kept apart from the spring forces
+    /// and applied explicitly (`explicit_external`, and always in XPBD).
+    pub fn splits_external(&self) -> bool {
+        self.explicit_external || self.integrator == Integrator::Xpbd
+    }
+
+    /// The strain the constraint pass and tethers hold springs to: `τc · (1 − pass_margin)`.
+    pub fn pass_tau(&self) -> f32 {
+        self.tau_c * (1.0 - self.pass_margin)
+    }
+
+    /// Sub-steps this frame really takes: `substeps`, times the points across over 50 with
+    /// `mesh_scaling` (so each sub-step's stretch and Kang's damping stay the same as cells
+    /// shrink).
+    pub fn effective_substeps(&self) -> u32 {
+        if !self.mesh_scaling {
+            return self.substeps;
+        }
+        let across = self.nx.max(self.ny).saturating_sub(1) as f32 / 49.0;
+        ((self.substeps as f32 * across).ceil() as u32).clamp(1, range::EFFECTIVE_SUBSTEPS_MAX)
+    }
+
+    /// Bend spring stiffness in N/m: `bend_fraction · k`, or `bend_modulus / d²` with
+    /// `mesh_scaling`.
+    pub fn bend_stiffness(&self) -> f32 {
+        if self.mesh_scaling {
+            self.bend_modulus / (self.cell_size() * self.cell_size())
+        } else {
+            self.k * self.bend_fraction
+        }
+    }
+
+    /// The material these springs amount to: stretch modulus N/m, bending modulus N·m and
+    /// area density kg/m² (shown next to the paper's literal constants).
+    pub fn material(&self) -> Material {
+        let d = self.cell_size();
+        Material {
+            stretch_modulus: self.k,
+            bending_modulus: self.bend_stiffness() * d * d,
+            area_density: self.mass / (self.width * self.height()),
         }
     }
 
@@ -381,6 +570,13 @@ impl Params {
         check_f32("k", self.k, range::K)?;
         check_f32("shear_fraction", self.shear_fraction, range::FRACTION)?;
         check_f32("bend_fraction", self.bend_fraction, range::FRACTION)?;
+        check_f32("bend_modulus", self.bend_modulus, range::BEND_MODULUS)?;
+        check_f32("compliance", self.compliance, range::COMPLIANCE)?;
+        check_f32(
+            "bend_compliance",
+            self.bend_compliance,
+            range::BEND_COMPLIANCE,
+        )?;
         check_f32("damping", self.damping, range::DAMPING)?;
         check_f32("gravity", self.gravity, range::GRAVITY)?;
         check_f32("air_drag", self.air_drag, range::AIR_DRAG)?;
@@ -390,8 +586,10 @@ impl Params {
         check_f32("aero", self.aero, range::AERO)?;
         check_f32("time_step", self.time_step, range::TIME_STEP)?;
         check_int("substeps", self.substeps, range::SUBSTEPS)?;
+        check_int("wind_every", self.wind_every, range::SUBSTEPS)?;
         check_f32("mu", self.mu, range::MU)?;
         check_f32("tau_c", self.tau_c, range::TAU_C)?;
+        check_f32("pass_margin", self.pass_margin, range::PASS_MARGIN)?;
         check_int("max_iterations", self.max_iterations, range::MAX_ITERATIONS)?;
         check_f32("alpha", self.alpha, range::ALPHA)?;
         check_f32("pole_radius", self.pole_radius, range::POLE_RADIUS)?;
@@ -416,6 +614,10 @@ impl Params {
             "k" => p.k = parse("k", value, NUM)?,
             "shear_fraction" => p.shear_fraction = parse("shear_fraction", value, NUM)?,
             "bend_fraction" => p.bend_fraction = parse("bend_fraction", value, NUM)?,
+            "bend_modulus" => p.bend_modulus = parse("bend_modulus", value, NUM)?,
+            "mesh_scaling" => p.mesh_scaling = parse("mesh_scaling", value, BOOL)?,
+            "compliance" => p.compliance = parse("compliance", value, NUM)?,
+            "bend_compliance" => p.bend_compliance = parse("bend_compliance", value, NUM)?,
             "damping" => p.damping = parse("damping", value, NUM)?,
             "gravity" => p.gravity = parse("gravity", value, NUM)?,
             "air_drag" => p.air_drag = parse("air_drag", value, NUM)?,
@@ -430,11 +632,12 @@ impl Params {
                 p.integrator = match value.trim() {
                     "kang" => Integrator::Kang,
                     "explicit" => Integrator::Explicit,
+                    "xpbd" => Integrator::Xpbd,
                     _ => {
                         return Err(ParamError::BadValue {
                             field: "integrator",
                             value: value.into(),
-                            expected: "kang or explicit".into(),
+                            expected: "kang, explicit or xpbd".into(),
                         })
                     }
                 }
@@ -443,6 +646,7 @@ impl Params {
             "mu" => p.mu = parse("mu", value, NUM)?,
             "constraints" => p.constraints = parse("constraints", value, BOOL)?,
             "tau_c" => p.tau_c = parse("tau_c", value, NUM)?,
+            "pass_margin" => p.pass_margin = parse("pass_margin", value, NUM)?,
             "max_iterations" => p.max_iterations = parse("max_iterations", value, INT)?,
             "tethers" => p.tethers = parse("tethers", value, BOOL)?,
             "smoothing" => p.smoothing = parse("smoothing", value, BOOL)?,
@@ -462,12 +666,16 @@ impl Params {
             }
             "pole_radius" => p.pole_radius = parse("pole_radius", value, NUM)?,
             "ground_height" => p.ground_height = parse("ground_height", value, NUM)?,
+            "explicit_external" => p.explicit_external = parse("explicit_external", value, BOOL)?,
+            "wind_every" => p.wind_every = parse("wind_every", value, INT)?,
+            "pass_last" => p.pass_last = parse("pass_last", value, BOOL)?,
+            "outward" => p.outward = parse("outward", value, BOOL)?,
             "threads" => p.threads = parse("threads", value, INT)?,
             "method" => {
                 let m: Method = value.trim().parse().map_err(|_| ParamError::BadValue {
                     field: "method",
                     value: value.into(),
-                    expected: "paper, provot or explicit".into(),
+                    expected: "drape, paper, provot, explicit or xpbd".into(),
                 })?;
                 p.apply_method(m);
             }

@@ -33,7 +33,7 @@ pub fn add_spring_forces(
             if len <= f32::EPSILON {
                 continue;
             }
-            let dir = d / len;
+            let dir = d * (1.0 / len);
             let rel_speed = (velocities[b] - velocities[a]).dot(dir);
             let f = dir * (k * (len - s.rest[i]) + damping * rel_speed);
             forces[a] += f;
@@ -79,8 +79,8 @@ pub fn add_external_forces(
         if twice_area <= f32::EPSILON {
             continue;
         }
-        let n = n_raw / twice_area;
-        let v_rel = wind - (velocities[a] + velocities[b] + velocities[c]) / 3.0;
+        let n = n_raw * (1.0 / twice_area);
+        let v_rel = wind - (velocities[a] + velocities[b] + velocities[c]) * (1.0 / 3.0);
         let coeff = (params.aero * twice_area / 6.0 * v_rel.length()).min(cap);
         let normal = n * v_rel.dot(n);
         let f = (normal + (v_rel - normal) * SKIN_FRICTION) * coeff;

@@ -41,6 +41,8 @@ pub fn side_panel(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) -> O
         .resizable(true)
         .default_size(330.0)
         .show(ui, |ui| {
+            status_line(ui, viewer);
+            ui.separator();
             egui::ScrollArea::vertical().show(ui, |ui| panel_contents(ui, viewer, state));
         });
     Some(response.response.rect)
@@ -143,6 +145,18 @@ pub fn panel_contents(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) 
             .checkbox(&mut p.tethers, "tethers")
             .on_hover_text("Long-range attachments: the flag cannot sag further than τc from the pole (an addition)")
             .changed();
+        changed |= ui
+            .checkbox(&mut p.explicit_external, "explicit forces")
+            .on_hover_text("Kang's step treats only the springs; gravity, air and the pole's push act in full (without this a stiff flag falls in slow motion)")
+            .changed();
+        changed |= ui
+            .checkbox(&mut p.pass_last, "pass last")
+            .on_hover_text("The constraint pass runs after smoothing and contacts, so the strain limit holds in the drawn frame")
+            .changed();
+        changed |= ui
+            .checkbox(&mut p.mesh_scaling, "mesh scaling")
+            .on_hover_text("Sub-steps and bend springs follow the mesh, so a finer mesh is the same cloth, not a softer one")
+            .changed();
         let mut explicit = p.integrator == Integrator::Explicit;
         if ui
             .checkbox(&mut explicit, "explicit")
@@ -166,6 +180,43 @@ pub fn panel_contents(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) 
     );
     changed |= param_slider(ui, &mut p.mu, 0.0..=500.0, "μ (m/s²)", "Minimum acceleration: force on the pole beyond m·μ is shared by the whole cloth, so a lower μ makes the flag follow the pole more rigidly", false);
     changed |= param_slider(ui, &mut p.k, 0.001..=100.0, "k (N/m)", "Spring stiffness: higher resists stretch, but Kang's step grows sluggish when h²k outweighs a point's mass", true);
+    let material = p.material();
+    ui.label(format!(
+        "material: stretch {:.3} N/m, bending {:.2e} N·m, {:.3} kg/m²",
+        material.stretch_modulus, material.bending_modulus, material.area_density
+    ))
+    .on_hover_text(
+        "What the springs amount to as a cloth: the same at any mesh size with mesh scaling on",
+    );
+    if p.mesh_scaling {
+        changed |= param_slider(ui, &mut p.bend_modulus, 1.0e-8..=1.0e-2, "bending (N·m)", "Bending modulus: each bend spring gets it over the cell size squared, so folds keep their stiffness at any mesh", true);
+    }
+    if p.integrator == Integrator::Xpbd {
+        changed |= param_slider(
+            ui,
+            &mut p.compliance,
+            0.0..=0.1,
+            "compliance (m/N)",
+            "XPBD stretch compliance: 0 is inextensible",
+            false,
+        );
+        changed |= param_slider(
+            ui,
+            &mut p.bend_compliance,
+            1.0..=1.0e8,
+            "bend compliance (1/N·m)",
+            "XPBD bending compliance: higher folds more easily",
+            true,
+        );
+    }
+    changed |= param_slider(
+        ui,
+        &mut p.pass_margin,
+        range::PASS_MARGIN,
+        "pass margin",
+        "Share of τc the constraint pass keeps in reserve: it holds springs to τc·(1 − margin), so what a capped pass leaves over stays under τc",
+        false,
+    );
     changed |= param_slider(
         ui,
         &mut p.tau_c,
@@ -229,10 +280,22 @@ pub fn panel_contents(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) 
     let mut substeps = p.substeps;
     if ui
         .add(Slider::new(&mut substeps, range::SUBSTEPS).text("substeps"))
-        .on_hover_text("Steps per frame: more is stiffer and more accurate, and costs time")
+        .on_hover_text("Steps per frame (at 50 points across with mesh scaling): more is stiffer and more accurate, and costs time")
         .changed()
     {
         p.substeps = substeps;
+        changed = true;
+    }
+    if p.mesh_scaling && p.effective_substeps() != p.substeps {
+        ui.label(format!("{} sub-steps at this mesh", p.effective_substeps()));
+    }
+    let mut wind_every = p.wind_every;
+    if ui
+        .add(Slider::new(&mut wind_every, 1..=8).text("wind every"))
+        .on_hover_text("Sub-steps between updates of the air's forces, held in between: fewer updates cost less")
+        .changed()
+    {
+        p.wind_every = wind_every;
         changed = true;
     }
 
@@ -376,15 +439,55 @@ pub fn panel_contents(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) 
 
 fn method_tip(m: Method) -> &'static str {
     match m {
+        Method::Drape => {
+            "The paper's four stages in small steps, tuned to hold τc and fall like cloth (default)"
+        }
+        Method::Xpbd => "XPBD, many sub-steps of one iteration: today's real-time cloth",
         Method::Paper => "Distribution + Kang + Provot capped at 10 + smoothing",
         Method::Provot => "Kang + Provot to convergence (cap 200): the paper's baseline",
         Method::Explicit => "Symplectic Euler + Provot: the explicit baseline",
     }
 }
 
+/// Share of springs over τc above which the status line shows it in warning colours.
+pub const OVER_TAU_WARNING: f32 = 0.01;
+
+/// The numbers a user watches, in one line that stays at the top of the panel whatever the
+/// window's height: display fps, solver ms per step, the share of springs over τc
+/// (coloured above [`OVER_TAU_WARNING`]) and the method.
+pub fn status_line(ui: &mut Ui, viewer: &Viewer) {
+    let s = &viewer.stats;
+    let over = s.metrics.superelastic_fraction;
+    let method = viewer.params.method().map_or("custom", Method::name);
+    ui.horizontal_wrapped(|ui| {
+        ui.label(format!("{:.0} fps", s.fps))
+            .on_hover_text("Display frames per second");
+        ui.label(format!("solver {:.2} ms", s.report.times.total() * 1e3))
+            .on_hover_text("Solver time of the last step (one frame of simulated time)");
+        let text = format!("{:.1} % over τc", over * 100.0);
+        let over_label = if over > OVER_TAU_WARNING {
+            ui.colored_label(egui::Color32::from_rgb(235, 90, 60), text)
+        } else {
+            ui.colored_label(egui::Color32::from_rgb(90, 190, 110), text)
+        };
+        over_label.on_hover_text(
+            "Structural springs stretched past τc: the share a user sees as rubber (red above 1 %)",
+        );
+        ui.strong(method)
+            .on_hover_text("The method (preset) running");
+    });
+}
+
 fn stats(ui: &mut Ui, viewer: &Viewer) {
     let s = &viewer.stats;
     let t = s.report.times;
+    let m = &s.metrics;
+    ui.label(format!(
+        "springs over τc {:.1} %, max strain {:.3} (τc {:.2})",
+        m.superelastic_fraction * 100.0,
+        m.max_strain,
+        viewer.sim.params().tau_c
+    ));
     ui.label(format!(
         "{:.0} fps, frame {:.1} ms, {} step(s){}",
         s.fps,
@@ -406,13 +509,11 @@ fn stats(ui: &mut Ui, viewer: &Viewer) {
         t.smoothing * 1e3,
         t.contacts * 1e3
     ));
-    let m = &s.metrics;
     ui.label(format!(
-        "iterations {}{}, max strain {:.3}, super-elastic {:.1} %, zigzag {:.3} rad",
+        "iterations {}{} over {} sub-steps, zigzag {:.3} rad",
         s.report.constraint_iterations,
         if s.report.converged { "" } else { " (capped)" },
-        m.max_strain,
-        m.superelastic_fraction * 100.0,
+        viewer.sim.params().effective_substeps(),
         m.zigzag
     ));
     ui.label(format!(

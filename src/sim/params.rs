@@ -132,7 +132,7 @@ pub const DRAPE_WIND_EVERY: u32 = 3;
 /// Share of τc the `drape` preset's pass keeps in reserve.
 pub const DRAPE_PASS_MARGIN: f32 = 0.2;
 /// Whether the `drape` preset's pass takes row springs from the hoist out.
-pub const DRAPE_OUTWARD: bool = false;
+pub const DRAPE_OUTWARD: bool = true;
 /// Sub-steps per frame of the `xpbd` preset at 50 points across.
 pub const XPBD_SUBSTEPS: u32 = 20;
 

@@ -170,9 +170,8 @@ fn limit(family: Family, cell: f32, tau_c: f32) -> Limit {
 pub struct ConstraintScratch {
     scale: [Vec<f32>; 2],
     corrections: Vec<Points>,
-    /// The points column by column (for [`RowOrder::Outward`]), and their weights.
-    columns: Points,
-    column_weights: Vec<f32>,
+    /// Each band's points column by column (for [`RowOrder::Outward`]).
+    columns: Vec<ColumnScratch>,
 }
 
 impl ConstraintScratch {
@@ -347,47 +346,69 @@ fn any_super_elastic(grid: &ClothGrid, x: &Points, w: &[f32], tau_c: f32) -> boo
     })
 }
 
-/// The springs along rows, column by column from the hoist: the points are copied column by
-/// column, so each column's springs to the next join two contiguous windows.
+/// The springs along rows, column by column from the hoist: each band of rows is copied
+/// column by column, so each column's springs to the next join two contiguous windows. Rows
+/// are independent here, so bands run beside each other with the same result on any thread
+/// count.
 fn project_outward(
+    exec: &Exec,
     grid: &ClothGrid,
     x: &mut Points,
     w: &[f32],
     scratch: &mut ConstraintScratch,
     lim: Limit,
 ) -> bool {
-    let (nx, ny) = (grid.nx, grid.ny);
-    let t = &mut scratch.columns;
-    t.resize(nx * ny);
-    scratch.column_weights.resize(nx * ny, 0.0);
-    let tw = &mut scratch.column_weights;
-    transpose(x, t, ny, nx);
-    for j in 0..ny {
-        for i in 0..nx {
-            tw[i * ny + j] = w[j * nx + i];
-        }
-    }
-    let mut found = false;
-    for i in 0..nx - 1 {
-        let (lo, hi) = t.all_mut().split_at((i + 1) * ny);
-        let a = lo.into_sub(i * ny..(i + 1) * ny);
-        let b = hi.into_sub(0..ny);
-        found |= project_rows(
-            a,
-            b,
-            &tw[i * ny..(i + 1) * ny],
-            &tw[(i + 1) * ny..(i + 2) * ny],
-            lim,
-        );
-    }
-    if found {
-        transpose(t, x, nx, ny);
-    }
-    found
+    let nx = grid.nx;
+    let rows = exec.band_rows(grid.ny);
+    scratch
+        .columns
+        .resize_with(grid.ny.div_ceil(rows), ColumnScratch::default);
+    exec.any_band_with(
+        x.all_mut(),
+        rows * nx,
+        &mut scratch.columns,
+        |b, mut band, s| {
+            let ny = band.x.len() / nx;
+            let first = b * rows * nx;
+            let (t, tw) = (&mut s.points, &mut s.weights);
+            t.resize(nx * ny);
+            tw.resize(nx * ny, 0.0);
+            transpose(band.as_ref(), t.all_mut(), ny, nx);
+            for j in 0..ny {
+                for i in 0..nx {
+                    tw[i * ny + j] = w[first + j * nx + i];
+                }
+            }
+            let mut found = false;
+            for i in 0..nx - 1 {
+                let (lo, hi) = t.all_mut().split_at((i + 1) * ny);
+                let a = lo.into_sub(i * ny..(i + 1) * ny);
+                let b = hi.into_sub(0..ny);
+                found |= project_rows(
+                    a,
+                    b,
+                    &tw[i * ny..(i + 1) * ny],
+                    &tw[(i + 1) * ny..(i + 2) * ny],
+                    lim,
+                );
+            }
+            if found {
+                transpose(t.slice(0..nx * ny), band.sub(0..nx * ny), nx, ny);
+            }
+            found
+        },
+    )
+}
+
+/// One band's points column by column, and their weights (for [`RowOrder::Outward`]).
+#[derive(Debug, Clone, Default)]
+struct ColumnScratch {
+    points: Points,
+    weights: Vec<f32>,
 }
 
 /// Copy `from`, `rows` rows of `cols` points, into `to` column by column.
-fn transpose(from: &Points, to: &mut Points, rows: usize, cols: usize) {
+fn transpose(from: Xyz<'_>, to: XyzMut<'_>, rows: usize, cols: usize) {
     for j in 0..rows {
         for i in 0..cols {
             let (src, dst) = (j * cols + i, i * rows + j);
@@ -410,7 +431,7 @@ pub enum RowOrder {
     RedBlack,
     /// As `Banded`, and the springs along rows too go in order, column by column from the
     /// hoist out, instead of in two colours: a correction then crosses the whole width in
-    /// one sweep, as one crosses the height (drape's preset; one thread).
+    /// one sweep, as one crosses the height (drape's preset).
     Outward,
 }
 
@@ -486,7 +507,7 @@ fn sweep(
 ) -> bool {
     let lim = limit(HORIZONTAL, grid.cell, tau_c);
     let mut found = if order == RowOrder::Outward {
-        project_outward(grid, x, w, scratch, lim)
+        project_outward(exec, grid, x, w, scratch, lim)
     } else {
         project_horizontal(exec, grid, x, w, scratch, 0, lim)
             | project_horizontal(exec, grid, x, w, scratch, 1, lim)

@@ -120,6 +120,10 @@ pub fn plot(report: &Report, path: &Path) -> Result<(), PlotError> {
             "mesh n (n x n)",
         ),
     };
+    let title = match report.scenario.scene {
+        crate::bench::BenchScene::PaperFrame => title.to_string(),
+        crate::bench::BenchScene::Settled => format!("{title} (settled scene)"),
+    };
     let lines = methods
         .into_iter()
         .map(|m| {
@@ -132,7 +136,13 @@ pub fn plot(report: &Report, path: &Path) -> Result<(), PlotError> {
             (m.to_string(), colour(m), points)
         })
         .collect();
-    frames_chart(path, title, x_label, SeriesLabelPosition::LowerRight, lines)
+    frames_chart(
+        path,
+        &title,
+        x_label,
+        SeriesLabelPosition::LowerRight,
+        lines,
+    )
 }
 
 /// Write `drape bench scale` results as frames/s against mesh size, one line per thread

@@ -154,6 +154,10 @@ pub fn panel_contents(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) 
             .on_hover_text("The constraint pass runs after smoothing and contacts, so the strain limit holds in the drawn frame")
             .changed();
         changed |= ui
+            .checkbox(&mut p.outward, "outward")
+            .on_hover_text("The pass takes the springs along rows from the hoist out, so a correction crosses the width in one sweep")
+            .changed();
+        changed |= ui
             .checkbox(&mut p.mesh_scaling, "mesh scaling")
             .on_hover_text("Sub-steps and bend springs follow the mesh, so a finer mesh is the same cloth, not a softer one")
             .changed();
@@ -512,7 +516,11 @@ fn stats(ui: &mut Ui, viewer: &Viewer) {
     ui.label(format!(
         "iterations {}{} over {} sub-steps, zigzag {:.3} rad",
         s.report.constraint_iterations,
-        if s.report.converged { "" } else { " (capped)" },
+        if s.report.converged || s.report.constraint_iterations == 0 {
+            ""
+        } else {
+            " (capped)"
+        },
         viewer.sim.params().effective_substeps(),
         m.zigzag
     ));

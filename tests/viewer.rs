@@ -75,16 +75,23 @@ fn dragging_the_pole_moves_it_and_release_leaves_it_there() {
 
 #[test]
 fn force_mode_drag_pushes_the_pole_with_a_force() {
-    // On the paper's preset: under drape's stiff cloth the flag's whole weight (2 N) hangs on
-    // the pole, so a push this small lets it fall, as it should.
+    // The default gain holds the flag: under drape the cloth's whole weight (2 N) hangs on the
+    // pole; under the paper's preset distribution shares the push with the cloth.
+    for method in [drape::sim::Method::Drape, drape::sim::Method::Paper] {
+        force_mode_with(method);
+    }
+}
+
+fn force_mode_with(method: drape::sim::Method) {
     let mut v = Viewer::new(Params {
         wind_speed: 0.0,
-        ..Params::preset(drape::sim::Method::Paper)
+        ..Params::preset(method)
     })
     .unwrap();
     v.viewport = Vec2::new(800.0, 600.0);
     v.drag_mode = DragMode::Force;
-    v.force_gain = 0.5;
+    assert_eq!(v.force_gain, drape::app::viewer::DEFAULT_FORCE_GAIN);
+
     let start = pole_on_screen(&v, 1.2);
     press(&mut v, start, false);
     v.handle(InputEvent::Move {

@@ -39,7 +39,7 @@ impl Default for Settings {
             view: ViewMode::Shaded,
             wireframe: false,
             drag_mode: DragMode::Follow,
-            force_gain: 0.05,
+            force_gain: crate::app::viewer::DEFAULT_FORCE_GAIN,
         }
     }
 }

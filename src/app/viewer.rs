@@ -21,6 +21,9 @@ pub const MAX_CATCH_UP_STEPS: usize = 4;
 /// Solver time per displayed frame beyond which the viewer drops time (slow motion) rather
 /// than freeze.
 pub const SOLVER_BUDGET: Duration = Duration::from_millis(30);
+/// Force-mode newtons per metre of drag: a 0.1 m pull carries the default flag's 2 N weight,
+/// which a stiff cloth hangs on the pole in full.
+pub const DEFAULT_FORCE_GAIN: f32 = 20.0;
 /// How close (pixels) the cursor must come to the pole on screen to grab it.
 pub const POLE_PICK_PIXELS: f32 = 12.0;
 
@@ -213,7 +216,7 @@ impl Viewer {
             wireframe: false,
             paused: false,
             drag_mode: DragMode::Follow,
-            force_gain: 0.05,
+            force_gain: crate::app::viewer::DEFAULT_FORCE_GAIN,
             show_help: false,
             viewport: Vec2::new(1280.0, 720.0),
             message: None,

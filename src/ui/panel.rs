@@ -388,7 +388,7 @@ pub fn panel_contents(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) 
         ui.radio_value(&mut viewer.drag_mode, DragMode::Force, "force");
     });
     ui.add(
-        Slider::new(&mut viewer.force_gain, 0.001..=10.0)
+        Slider::new(&mut viewer.force_gain, 0.001..=200.0)
             .text("force gain (N/m)")
             .logarithmic(true),
     )

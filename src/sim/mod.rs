@@ -518,7 +518,7 @@ impl Simulation {
             ws.external.copy_from(&ws.held_external);
             return;
         }
-        // Held forces act for the whole frame: the air's cap uses the frame's time.
+        // Held forces act for `every` sub-steps, so the air's cap uses that span.
         let span = h * every as f32;
         ws.external.fill_zero();
         forces::add_external_forces(

@@ -688,6 +688,20 @@ fn mesh_scaling_keeps_the_material_and_grows_the_sub_steps() {
     assert_eq!(coarse.0.area_density, fine.0.area_density);
     assert_eq!(coarse.1, p.substeps);
     assert_eq!(fine.1, (p.substeps as f32 * 127.0 / 49.0).ceil() as u32);
+    assert_eq!(
+        p.effective_iterations(),
+        2 * p.max_iterations,
+        "passes grow too at 128"
+    );
+    p.nx = 20;
+    p.ny = 20;
+    assert_eq!(
+        p.effective_iterations(),
+        p.max_iterations,
+        "never fewer passes"
+    );
+    p.nx = 128;
+    p.ny = 128;
     // Without it (the paper's presets) the bend springs keep their literal constant.
     p.apply_method(Method::Paper);
     p.nx = 50;

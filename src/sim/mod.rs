@@ -714,7 +714,7 @@ impl Simulation {
             &mut ws.x,
             &ws.weights,
             params.pass_tau(),
-            params.max_iterations,
+            params.effective_iterations(),
             &mut ws.constraints,
             order,
         );
@@ -748,7 +748,7 @@ impl Simulation {
             [params.compliance, shear, params.bend_compliance * d * d],
             params.mass / grid.len() as f32,
             h,
-            params.max_iterations,
+            params.effective_iterations(),
             &mut ws.xpbd,
         );
         if pushed {

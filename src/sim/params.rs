@@ -172,9 +172,9 @@ pub struct Params {
     /// Bending modulus in N·m: with `mesh_scaling`, each bend spring gets `bend_modulus / d²`
     /// for cells `d` wide, so refining the mesh keeps the cloth's stiffness to folding.
     pub bend_modulus: f32,
-    /// Sub-steps and bend springs follow the mesh: `substeps` is the count for 50 points
-    /// across and grows with the points across, and bend springs take `bend_modulus`. Off,
-    /// every number is literal (the paper's presets).
+    /// Sub-steps, passes and bend springs follow the mesh: `substeps` and `max_iterations`
+    /// are the counts for 50 points across and grow with the points across, and bend springs
+    /// take `bend_modulus`. Off, every number is literal (the paper's presets).
     pub mesh_scaling: bool,
     /// XPBD's stretch compliance in m/N for structural springs (shear springs: this over
     /// `shear_fraction`); 0 is inextensible.
@@ -529,6 +529,20 @@ impl Params {
         }
         let across = self.nx.max(self.ny).saturating_sub(1) as f32 / 49.0;
         ((self.substeps as f32 * across).ceil() as u32).clamp(1, range::EFFECTIVE_SUBSTEPS_MAX)
+    }
+
+    /// Constraint iterations per sub-step really taken: `max_iterations`, times
+    /// ⌈√(points across / 50)⌉ with `mesh_scaling` (1 up to 50 points, 2 at 128, 3 at 256),
+    /// as a finer mesh has more cells for a sweep to cross against its order.
+    pub fn effective_iterations(&self) -> u32 {
+        if !self.mesh_scaling {
+            return self.max_iterations;
+        }
+        let across = self.nx.max(self.ny).saturating_sub(1) as f32 / 49.0;
+        let factor = across.max(1.0).sqrt().ceil() as u32;
+        self.max_iterations
+            .saturating_mul(factor)
+            .min(*range::MAX_ITERATIONS.end())
     }
 
     /// Bend spring stiffness in N/m: `bend_fraction · k`, or `bend_modulus / d²` with

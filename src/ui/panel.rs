@@ -290,8 +290,14 @@ pub fn panel_contents(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) 
         p.substeps = substeps;
         changed = true;
     }
-    if p.mesh_scaling && p.effective_substeps() != p.substeps {
-        ui.label(format!("{} sub-steps at this mesh", p.effective_substeps()));
+    if p.mesh_scaling
+        && (p.effective_substeps() != p.substeps || p.effective_iterations() != p.max_iterations)
+    {
+        ui.label(format!(
+            "at this mesh: {} sub-steps of {} iteration(s)",
+            p.effective_substeps(),
+            p.effective_iterations()
+        ));
     }
     let mut wind_every = p.wind_every;
     if ui

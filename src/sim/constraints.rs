@@ -564,8 +564,8 @@ pub fn strain_limit(
     )
 }
 
-/// [`strain_limit`] with a chosen order for the springs between rows (for the convergence
-/// measurements in the README).
+/// [`strain_limit`] with a chosen order of the springs (the `drape` preset's outward order,
+/// and the alternatives measured in the README).
 #[allow(clippy::too_many_arguments)]
 pub fn strain_limit_ordered(
     exec: &Exec,

@@ -151,6 +151,8 @@ struct RowPhases {
     columns: Vec<usize>,
     /// First slot of each phase, and one past the last.
     starts: Vec<usize>,
+    /// Springs starting in each phase, for a reach of one column and of two.
+    counts: [[usize; PERIOD]; 2],
     x: Points,
     w: Vec<f32>,
     nx: usize,
@@ -168,6 +170,11 @@ impl RowPhases {
             self.columns.extend((q..nx).step_by(PERIOD));
         }
         self.starts.push(self.columns.len());
+        for (d, counts) in self.counts.iter_mut().enumerate() {
+            for (q, count) in counts.iter_mut().enumerate() {
+                *count = (q..nx).step_by(PERIOD).filter(|&c| c + d + 1 < nx).count();
+            }
+        }
         self.x.resize(nx);
         self.w.resize(nx, 0.0);
         self.nx = nx;
@@ -189,6 +196,7 @@ fn project_within_rows(
     let RowPhases {
         columns,
         starts,
+        counts,
         x: buf,
         w,
         ..
@@ -208,8 +216,7 @@ fn project_within_rows(
                 for q in (0..PERIOD).filter(|q| (q / di) % 2 == colour) {
                     // Springs from phase q reach phase (q + di) mod PERIOD, one index on
                     // where that wraps.
-                    let a_start = starts[q];
-                    let count = (q..nx).step_by(PERIOD).filter(|&c| c + di < nx).count();
+                    let (a_start, count) = (starts[q], counts[di - 1][q]);
                     if count == 0 {
                         continue;
                     }

@@ -275,7 +275,7 @@ fn run_once(spec: RowSpec) -> Timed {
         sweeps += u64::from(report.constraint_sweeps);
         iterations += u64::from(report.constraint_iterations);
         iterations_max = iterations_max.max(report.constraint_iterations);
-        let m = sim.metrics();
+        let m = sim.strain_metrics();
         max_strain = max_strain.max(m.max_strain);
         superelastic += f64::from(m.superelastic_fraction);
         zigzag += f64::from(m.zigzag);

@@ -123,12 +123,16 @@ pub struct FrameRow {
     pub lowest_y: f32,
     /// Mean height of the fly edge (the column farthest from the pole), m.
     pub fly_edge_mean_y: f32,
+    /// Edge–triangle pairs of the cloth through itself.
+    pub self_intersections: u32,
+    /// Cloth edges through the pole.
+    pub pole_crossings: u32,
 }
 
 /// The CSV header of [`FrameRow`].
 pub const CSV_HEADER: &str = "frame,time_s,solver_ms,max_strain,superelastic_fraction,zigzag,\
 kinetic_energy,constraint_iterations,converged,recoveries,pole_x,pole_y,pole_z,lowest_y,\
-fly_edge_mean_y";
+fly_edge_mean_y,self_intersections,pole_crossings";
 
 impl FrameRow {
     /// The row for `sim` just after a step that took `solver_ms` and reported `report`.
@@ -151,13 +155,15 @@ impl FrameRow {
             pole_z: pole.z,
             lowest_y: lowest_y(sim),
             fly_edge_mean_y: fly_edge_mean_y(sim),
+            self_intersections: m.self_intersections,
+            pole_crossings: m.pole_crossings,
         }
     }
 
     /// The row as one CSV line (no newline), columns as in [`CSV_HEADER`].
     pub fn csv(&self) -> String {
         format!(
-            "{},{:.6},{:.4},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{:.6},{:.4},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             self.frame,
             self.time_s,
             self.solver_ms,
@@ -172,7 +178,9 @@ impl FrameRow {
             self.pole_y,
             self.pole_z,
             self.lowest_y,
-            self.fly_edge_mean_y
+            self.fly_edge_mean_y,
+            self.self_intersections,
+            self.pole_crossings
         )
     }
 }
@@ -221,7 +229,7 @@ pub fn run_scene(params: &Params, scene: Scene) -> Result<SceneResult, ParamErro
             fall_ratio = (f64::from(start_y - fly_edge_mean_y(&sim)) / free.max(1e-12)) as f32;
         }
         if f >= first {
-            let m = sim.metrics();
+            let m = sim.strain_metrics();
             superelastic += f64::from(m.superelastic_fraction);
             zigzag += f64::from(m.zigzag);
             max_strain = max_strain.max(m.max_strain);

@@ -57,6 +57,14 @@ pub enum Action {
         /// Period in frames.
         period: f32,
     },
+    /// Whip the pole round a horizontal circle from its home: offset =
+    /// `radius · (cos φ − 1, 0, sin φ)`, φ = 2π (frame − start) / period.
+    Circle {
+        /// Radius, m.
+        radius: f32,
+        /// Frames per turn.
+        period: f32,
+    },
     /// Push the pole's points with this total force, N (force mode).
     Force([f32; 3]),
     /// Pull cloth point (column, row) toward `to` (world coordinates).
@@ -68,6 +76,8 @@ pub enum Action {
     },
     /// Set a parameter at `start`, as `--set name=value` does.
     Set(String, String),
+    /// Let the cloth go of the pole at `start`: it falls (until the next reset).
+    Release,
 }
 
 /// One action over the frames `start..end` (1-based frame numbers as in `frame_0001.png`).
@@ -207,6 +217,12 @@ impl Player {
                 }
                 continue;
             }
+            if e.action == Action::Release {
+                if e.start == f {
+                    sim.release();
+                }
+                continue;
+            }
             if f < e.start || f >= e.end.max(e.start + 1) {
                 continue;
             }
@@ -227,6 +243,11 @@ impl Player {
                         Vec3::from(*axis).normalize_or_zero() * (amplitude * phase.sin()),
                     );
                 }
+                Action::Circle { radius, period } => {
+                    let phase = (f + 1 - e.start) as f32 / period.max(1.0) * std::f32::consts::TAU;
+                    input.pole =
+                        PoleDrive::Follow(Vec3::new(phase.cos() - 1.0, 0.0, phase.sin()) * *radius);
+                }
                 Action::Force(force) => input.pole = PoleDrive::Force(Vec3::from(*force)),
                 Action::Grab { point, to } => {
                     let g = sim.grid();
@@ -239,7 +260,7 @@ impl Player {
                         target: Vec3::from(*to),
                     });
                 }
-                Action::Set(..) => {}
+                Action::Set(..) | Action::Release => {}
             }
         }
         if changed {

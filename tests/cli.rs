@@ -233,7 +233,9 @@ fn run_writes_one_metrics_row_per_frame_and_rejects_bad_input() {
             "pole_y",
             "pole_z",
             "lowest_y",
-            "fly_edge_mean_y"
+            "fly_edge_mean_y",
+            "self_intersections",
+            "pole_crossings"
         ]
     );
     for (i, line) in lines[1..].iter().enumerate() {
@@ -246,6 +248,8 @@ fn run_writes_one_metrics_row_per_frame_and_rejects_bad_input() {
         for c in [2, 3, 4, 5, 6, 13, 14] {
             assert!(cells[c].parse::<f64>().unwrap().is_finite(), "{line}");
         }
+        // A flag falling flat from its start neither folds through itself nor the pole.
+        assert_eq!((cells[15], cells[16]), ("0", "0"), "{line}");
     }
     // The flag falls from its flat start: the fly edge sinks frame after frame.
     let fly: Vec<f64> = lines[1..]

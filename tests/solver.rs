@@ -182,6 +182,7 @@ fn two_point_grid(rest: f32) -> ClothGrid {
         spring_counts: vec![[1, 0, 0], [1, 0, 0]],
         tethers: vec![],
         tether_passes: vec![],
+        edges: vec![],
     }
 }
 

@@ -58,6 +58,8 @@ pub enum Key {
     N,
     /// Reset the cloth.
     R,
+    /// Let the cloth go of the pole (L).
+    L,
     /// Wireframe on or off.
     W,
     /// Next view mode.
@@ -538,6 +540,7 @@ impl Viewer {
                 Key::Space => self.paused = !self.paused,
                 Key::N => self.step_once = true,
                 Key::R => self.reset(),
+                Key::L => self.sim.release(),
                 Key::W => self.wireframe = !self.wireframe,
                 Key::V => {
                     self.view = match self.view {
@@ -612,7 +615,19 @@ impl Viewer {
             }
         }
         if steps > 0 {
-            self.stats.metrics = self.sim.metrics();
+            // The exact intersection counts cost milliseconds: a few times a second.
+            let counts =
+                self.sim.frame() % COUNTS_EVERY == 0 || self.stats.metrics == Metrics::default();
+            let last = self.stats.metrics;
+            self.stats.metrics = if counts {
+                self.sim.metrics()
+            } else {
+                Metrics {
+                    self_intersections: last.self_intersections,
+                    pole_crossings: last.pole_crossings,
+                    ..self.sim.strain_metrics()
+                }
+            };
         }
         self.stats.steps_last_frame = steps;
         push_capped(&mut self.stats.frame_ms, (dt * 1000.0) as f32);
@@ -628,6 +643,9 @@ impl Viewer {
         steps
     }
 }
+
+/// Frames between the viewer's exact intersection counts.
+const COUNTS_EVERY: u64 = 10;
 
 fn push_capped(q: &mut VecDeque<f32>, v: f32) {
     if q.len() == HISTORY {

@@ -373,6 +373,7 @@ fn key_of(key: &WKey) -> Option<Key> {
         WKey::Character(c) => match c.to_lowercase().as_str() {
             "n" => Some(Key::N),
             "r" => Some(Key::R),
+            "l" => Some(Key::L),
             "w" => Some(Key::W),
             "v" => Some(Key::V),
             "f" => Some(Key::F),

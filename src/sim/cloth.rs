@@ -98,6 +98,9 @@ pub struct ClothGrid {
     /// The same tethers as whole-grid passes, one per anchor of a point, so a vector loop can
     /// run each pass over the rows.
     pub tether_passes: Vec<TetherPass>,
+    /// Every triangle edge once (`a < b`): what the pole's edge contact and the crossing
+    /// counts test.
+    pub edges: Vec<[u32; 2]>,
 }
 
 /// One tether per point, all to the same anchor within a row: the layout the vectorised
@@ -250,7 +253,9 @@ impl ClothGrid {
                 }
             }
         }
+        let edges = super::intersect::edges_of(&triangles);
         ClothGrid {
+            edges,
             tethers,
             tether_passes,
             nx,

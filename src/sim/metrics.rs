@@ -21,6 +21,11 @@ pub struct Metrics {
     pub spring_energy: f32,
     /// Gravitational potential energy above the ground, J.
     pub gravity_energy: f32,
+    /// Pairs of a triangle edge and a triangle sharing no point with it that intersect
+    /// (the cloth through itself), counted exactly by brute force.
+    pub self_intersections: u32,
+    /// Cloth edges passing through the pole.
+    pub pole_crossings: u32,
 }
 
 impl Metrics {

@@ -5,11 +5,13 @@
 //! Provot's constraint pass → angle smoothing → contacts → velocities made consistent.
 
 pub mod cloth;
+pub mod collision;
 pub mod constraints;
 pub mod contact;
 pub mod distribute;
 pub mod forces;
 pub mod integrate;
+pub mod intersect;
 pub mod lanes;
 pub mod metrics;
 pub mod params;
@@ -18,8 +20,9 @@ pub mod smoothing;
 pub mod xpbd;
 
 use cloth::{stiffness_by_kind, ClothGrid, POLE_LENGTH};
+use collision::{resolve_self_collisions, CollisionScratch, SelfContact};
 use constraints::{strain_limit_ordered, ConstraintReport, ConstraintScratch, RowOrder};
-use contact::{resolve_contacts, PoleCapsule};
+use contact::{resolve_contacts, resolve_solid_contacts, PoleCapsule, SolidContact};
 use distribute::{distribute_force, Distribution, DrivenForce};
 use forces::ForceScratch;
 use glam::Vec3;
@@ -88,6 +91,8 @@ pub struct StageTimes {
     pub smoothing: f64,
     /// Contacts and velocity update.
     pub contacts: f64,
+    /// Self-collision.
+    pub self_collision: f64,
 }
 
 impl StageTimes {
@@ -99,6 +104,7 @@ impl StageTimes {
         self.constraints += other.constraints;
         self.smoothing += other.smoothing;
         self.contacts += other.contacts;
+        self.self_collision += other.self_collision;
     }
 
     /// Sum of all stages, s.
@@ -109,6 +115,7 @@ impl StageTimes {
             + self.constraints
             + self.smoothing
             + self.contacts
+            + self.self_collision
     }
 }
 
@@ -128,6 +135,8 @@ pub struct StepReport {
     pub times: StageTimes,
     /// True when the frame went non-finite and the last good state was restored.
     pub recovered: bool,
+    /// Self-contacts resolved, summed over the sub-steps.
+    pub self_contacts: u32,
 }
 
 /// The solver's scratch: the state in the kernels' layout during a frame, and every buffer
@@ -150,6 +159,9 @@ struct Workspace {
     driven: Vec<DrivenForce>,
     prescribed: Vec<Prescribed>,
     xpbd: xpbd::XpbdScratch,
+    collision: CollisionScratch,
+    /// The pole's offset at the sub-step's start.
+    pole_start: Vec3,
 }
 
 /// A flag on a pole: the cloth's state, its parameters and the stepping loop.
@@ -166,6 +178,7 @@ pub struct Simulation {
     exec: Exec,
     ws: Workspace,
     good: (Vec<Vec3>, Vec<Vec3>, Pole),
+    released: bool,
 }
 
 impl Simulation {
@@ -191,6 +204,7 @@ impl Simulation {
                 Vec::with_capacity(n),
                 Pole::default(),
             ),
+            released: false,
         };
         sim.reset();
         Ok(sim)
@@ -203,6 +217,17 @@ impl Simulation {
         self.pole = Pole::default();
         self.time = 0.0;
         self.frame = 0;
+        self.released = false;
+    }
+
+    /// Let go of the cloth: S leaves the pole and falls with the rest (until `reset`).
+    pub fn release(&mut self) {
+        self.released = true;
+    }
+
+    /// Whether the cloth has been let go of the pole.
+    pub fn released(&self) -> bool {
+        self.released
     }
 
     /// Replace the parameters between frames. A new grid shape rebuilds the cloth (at rest,
@@ -284,8 +309,19 @@ impl Simulation {
         self.exec.threads()
     }
 
-    /// The cloth's quality measures now.
+    /// The cloth's quality measures now, the exact intersection counts included (those cost
+    /// a few ms at 50 x 50).
     pub fn metrics(&self) -> Metrics {
+        let mut m = self.strain_metrics();
+        m.self_intersections = intersect::self_intersections(&self.grid, &self.positions);
+        m.pole_crossings =
+            intersect::pole_crossings(&self.grid, &self.positions, &self.pole_capsule());
+        m
+    }
+
+    /// The quality measures without the intersection counts (left at 0): cheap enough for
+    /// every frame.
+    pub fn strain_metrics(&self) -> Metrics {
         // On the solver's pool, so the threads that step the cloth keep its data warm.
         self.exec.install(|| self.compute_metrics())
     }
@@ -309,6 +345,8 @@ impl Simulation {
             kinetic_energy,
             spring_energy,
             gravity_energy,
+            self_intersections: 0,
+            pole_crossings: 0,
         }
     }
 
@@ -419,9 +457,12 @@ impl Simulation {
         ws.substep_start.copy_from(&ws.x);
         ws.weights.clear();
         ws.weights.resize(n, 1.0);
-        for &s in &self.grid.attached {
-            ws.weights[s as usize] = 0.0;
+        if !self.released {
+            for &s in &self.grid.attached {
+                ws.weights[s as usize] = 0.0;
+            }
         }
+        ws.pole_start = self.pole.offset;
         if let Some(g) = grab {
             ws.weights[g.point as usize] = 0.0;
         }
@@ -435,19 +476,29 @@ impl Simulation {
         let t3 = Instant::now();
         let smooth_now = self.params.smoothing;
         let (mut constraints, mut smoothing, mut contacts) = (0.0, 0.0, 0.0);
+        let solid = self.params.solid_pole;
+        let mut collision = 0.0;
         if self.params.pass_last {
-            // Smoothing and contacts first: the pass has the last word on every spring.
+            // Smoothing (and the paper's contacts) first: the pass has the last word on every
+            // spring, but for the layers and the solid pole, which must hold in every frame.
             if smooth_now {
                 smoothing += self.stage_smoothing();
             }
-            contacts += self.stage_contacts(h, grab, false);
+            if !solid {
+                contacts += self.stage_contacts(h, grab, false);
+            }
             constraints += self.stage_constraints(h, drive, report);
+            collision += self.stage_self_collision(report);
+            if solid {
+                contacts += self.stage_contacts(h, grab, false);
+            }
             contacts += self.stage_velocities(h, grab);
         } else {
             constraints += self.stage_constraints(h, drive, report);
             if smooth_now {
                 smoothing += self.stage_smoothing();
             }
+            collision += self.stage_self_collision(report);
             contacts += self.stage_contacts(h, grab, true);
         }
         self.time += f64::from(h);
@@ -459,6 +510,29 @@ impl Simulation {
         t.constraints += constraints;
         t.smoothing += smoothing;
         t.contacts += contacts;
+        t.self_collision += collision;
+    }
+
+    /// Self-collision (with `self_collision`). Returns the seconds it took.
+    fn stage_self_collision(&mut self, report: &mut StepReport) -> f64 {
+        if !self.params.self_collision {
+            return 0.0;
+        }
+        let t = Instant::now();
+        let ws = &mut self.ws;
+        let counts = resolve_self_collisions(
+            (self.grid.nx, self.grid.ny),
+            &mut ws.x,
+            &mut ws.substep_start,
+            &ws.weights,
+            SelfContact {
+                thickness: self.params.thickness,
+                friction: self.params.friction,
+            },
+            &mut ws.collision,
+        );
+        report.self_contacts += counts.contacts;
+        t.elapsed().as_secs_f64()
     }
 
     /// Stage 2b: angle smoothing (eq. 7). Returns the seconds it took.
@@ -572,7 +646,8 @@ impl Simulation {
         ws.driven.clear();
         ws.prescribed.clear();
         let per_point = pole_force / attached.len() as f32;
-        for &s in attached {
+        let held: &[u32] = if self.released { &[] } else { attached };
+        for &s in held {
             ws.driven.push(DrivenForce {
                 point: s,
                 force: per_point,
@@ -665,8 +740,20 @@ impl Simulation {
                 &mut ws.v,
             ),
         }
-        // The pole is rigid: S moves as one, exactly with it.
+        // The pole is rigid: S moves as one, exactly with it (until the cloth is let go).
         let attached = &grid.attached;
+        if self.released {
+            if let PoleDrive::Follow(target) = drive {
+                self.pole.velocity = pole_velocity.unwrap_or(Vec3::ZERO);
+                self.pole.offset = target;
+            } else {
+                self.pole.velocity = Vec3::ZERO;
+            }
+            if let Some(g) = grab {
+                ws.x.set(g.point as usize, g.target);
+            }
+            return;
+        }
         match drive {
             PoleDrive::Follow(target) => {
                 self.pole.velocity = pole_velocity.unwrap_or(Vec3::ZERO);
@@ -700,7 +787,7 @@ impl Simulation {
         if !params.constraints {
             return t.elapsed().as_secs_f64();
         }
-        if params.tethers {
+        if params.tethers && !self.released {
             constraints::tether(grid, &mut ws.x, &ws.weights, params.pass_tau());
         }
         let order = if params.outward {
@@ -729,7 +816,7 @@ impl Simulation {
     /// correction: the pole stays rigid.
     fn stage_xpbd(&mut self, h: f32, drive: PoleDrive) {
         let (params, grid, ws) = (&self.params, &self.grid, &mut self.ws);
-        let pushed = matches!(drive, PoleDrive::Force(_));
+        let pushed = matches!(drive, PoleDrive::Force(_)) && !self.released;
         if pushed {
             for &s in &grid.attached {
                 ws.weights[s as usize] = 1.0;
@@ -777,13 +864,29 @@ impl Simulation {
         let t = Instant::now();
         let capsule = self.pole_capsule();
         let ws = &mut self.ws;
-        resolve_contacts(
-            &mut ws.x,
-            &ws.substep_start,
-            &ws.weights,
-            self.params.ground_height,
-            &capsule,
-        );
+        if self.params.solid_pole {
+            resolve_solid_contacts(
+                &mut ws.x,
+                &ws.substep_start,
+                &ws.weights,
+                &self.grid.edges,
+                self.params.ground_height,
+                &capsule,
+                SolidContact {
+                    ground_friction: self.params.friction,
+                    pole_friction: self.params.pole_friction,
+                    pole_shift: self.pole.offset - ws.pole_start,
+                },
+            );
+        } else {
+            resolve_contacts(
+                &mut ws.x,
+                &ws.substep_start,
+                &ws.weights,
+                self.params.ground_height,
+                &capsule,
+            );
+        }
         let spent = t.elapsed().as_secs_f64();
         if velocities {
             spent + self.stage_velocities(h, grab)

@@ -121,6 +121,9 @@ impl std::str::FromStr for Method {
     }
 }
 
+/// Default cloth thickness, m: about half a cell of the default 50 x 50 flag, 1 m wide.
+pub const DEFAULT_THICKNESS: f32 = 0.01;
+
 /// Sub-steps per frame of the `drape` preset at 50 points across (README, "The drape preset").
 pub const DRAPE_SUBSTEPS: u32 = 30;
 /// Constraint iterations per sub-step of the `drape` preset.
@@ -243,6 +246,20 @@ pub struct Params {
     /// The constraint pass runs last in each sub-step, after smoothing and the contacts, so the
     /// strain limit holds in the frame that is drawn (the paper's order ends with smoothing).
     pub pass_last: bool,
+    /// Self-collision: points keep `thickness` from the triangles of other layers, against
+    /// the cloth passing through itself (an addition to the paper; off in every preset until
+    /// it holds the layers apart in all scenes: README, "Self-collision").
+    pub self_collision: bool,
+    /// The cloth's thickness in metres: the least distance kept between layers.
+    pub thickness: f32,
+    /// Coulomb friction coefficient of the cloth on itself and on the ground.
+    pub friction: f32,
+    /// The pole is a solid for the cloth's edges too, not only its points, with friction
+    /// `pole_friction` on the pole and `friction` on the ground (off in every preset, where
+    /// only points are held out, without friction).
+    pub solid_pole: bool,
+    /// Coulomb friction coefficient of the cloth on the pole; low lets a wrapped flag unwind.
+    pub pole_friction: f32,
     /// Solver threads; 0 picks automatically (one below 256 x 256 points, else one per
     /// core). Results are bit-identical for any value; only speed changes.
     pub threads: u32,
@@ -308,6 +325,10 @@ pub mod range {
     pub const GROUND_HEIGHT: RangeInclusive<f32> = -100.0..=100.0;
     /// Most sub-steps a frame takes once `mesh_scaling` has grown them.
     pub const EFFECTIVE_SUBSTEPS_MAX: u32 = 1024;
+    /// Cloth thickness, m.
+    pub const THICKNESS: RangeInclusive<f32> = 0.0005..=0.1;
+    /// Friction coefficients.
+    pub const FRICTION: RangeInclusive<f32> = 0.0..=2.0;
     /// Solver threads (0 = automatic).
     pub const THREADS: RangeInclusive<u32> = 0..=256;
 }
@@ -380,6 +401,11 @@ pub const PARAM_NAMES: &[&str] = &[
     "wind_every",
     "pass_last",
     "outward",
+    "self_collision",
+    "thickness",
+    "friction",
+    "solid_pole",
+    "pole_friction",
     "threads",
     "method",
 ];
@@ -438,6 +464,11 @@ impl Params {
             wind_every: 1,
             pass_last: false,
             outward: false,
+            self_collision: false,
+            thickness: DEFAULT_THICKNESS,
+            friction: 0.3,
+            solid_pole: false,
+            pole_friction: 0.1,
             threads: 0,
         };
         p.apply_method(method);
@@ -461,6 +492,8 @@ impl Params {
         self.pass_margin = 0.0;
         self.alpha = 0.9;
         self.mu = 20.0;
+        self.self_collision = false;
+        self.solid_pole = false;
         match method {
             Method::Paper => {
                 self.integrator = Integrator::Kang;
@@ -608,6 +641,9 @@ impl Params {
         check_f32("alpha", self.alpha, range::ALPHA)?;
         check_f32("pole_radius", self.pole_radius, range::POLE_RADIUS)?;
         check_f32("ground_height", self.ground_height, range::GROUND_HEIGHT)?;
+        check_f32("thickness", self.thickness, range::THICKNESS)?;
+        check_f32("friction", self.friction, range::FRICTION)?;
+        check_f32("pole_friction", self.pole_friction, range::FRICTION)?;
         check_int("threads", self.threads, range::THREADS)?;
         Ok(())
     }
@@ -684,6 +720,11 @@ impl Params {
             "wind_every" => p.wind_every = parse("wind_every", value, INT)?,
             "pass_last" => p.pass_last = parse("pass_last", value, BOOL)?,
             "outward" => p.outward = parse("outward", value, BOOL)?,
+            "self_collision" => p.self_collision = parse("self_collision", value, BOOL)?,
+            "thickness" => p.thickness = parse("thickness", value, NUM)?,
+            "friction" => p.friction = parse("friction", value, NUM)?,
+            "solid_pole" => p.solid_pole = parse("solid_pole", value, BOOL)?,
+            "pole_friction" => p.pole_friction = parse("pole_friction", value, NUM)?,
             "threads" => p.threads = parse("threads", value, INT)?,
             "method" => {
                 let m: Method = value.trim().parse().map_err(|_| ParamError::BadValue {

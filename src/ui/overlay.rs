@@ -18,6 +18,7 @@ pub const CONTROLS: &[(&str, &str)] = &[
     ("Space", "pause / resume"),
     ("N", "one step"),
     ("R", "reset the cloth"),
+    ("L", "let the cloth go of the pole"),
     ("W", "wireframe"),
     ("V", "next view mode"),
     ("F12", "screenshot"),

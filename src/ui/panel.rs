@@ -98,6 +98,15 @@ pub fn panel_contents(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) 
             viewer.reset();
         }
         if ui
+            .button("Release")
+            .on_hover_text(
+                "Let the cloth go of the pole: it falls to the ground (L; Reset puts it back)",
+            )
+            .clicked()
+        {
+            viewer.sim.release();
+        }
+        if ui
             .button("Screenshot")
             .on_hover_text("Save the window as a PNG (F12)")
             .clicked()
@@ -171,6 +180,43 @@ pub fn panel_contents(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) 
             changed = true;
         }
     });
+
+    ui.horizontal_wrapped(|ui| {
+        changed |= ui
+            .checkbox(&mut p.self_collision, "self-collision")
+            .on_hover_text("Layers keep the thickness apart, so the cloth does not pass through itself (an addition; experimental, see the README)")
+            .changed();
+        changed |= ui
+            .checkbox(&mut p.solid_pole, "solid pole")
+            .on_hover_text("The cloth's edges are held out of the pole too, not only its points; pole and ground get friction")
+            .changed();
+    });
+    if p.self_collision || p.solid_pole {
+        changed |= param_slider(
+            ui,
+            &mut p.thickness,
+            range::THICKNESS,
+            "thickness (m)",
+            "The least distance kept between two layers of cloth",
+            true,
+        );
+        changed |= param_slider(
+            ui,
+            &mut p.friction,
+            range::FRICTION,
+            "friction",
+            "Coulomb friction of the cloth on itself and on the ground: higher makes layers stick",
+            false,
+        );
+        changed |= param_slider(
+            ui,
+            &mut p.pole_friction,
+            range::FRICTION,
+            "pole friction",
+            "Coulomb friction on the pole: low lets a flag wrapped round the pole unwind in the wind",
+            false,
+        );
+    }
 
     ui.separator();
     ui.label("Solver");
@@ -510,15 +556,21 @@ fn stats(ui: &mut Ui, viewer: &Viewer) {
         }
     ));
     ui.label(format!(
-        "solver {:.2} ms: forces {:.2}, distribution {:.2}, integration {:.2}, constraints {:.2}, smoothing {:.2}, contacts {:.2}",
+        "solver {:.2} ms: forces {:.2}, distribution {:.2}, integration {:.2}, constraints {:.2}, smoothing {:.2}, contacts {:.2}, self-collision {:.2}",
         t.total() * 1e3,
         t.forces * 1e3,
         t.distribution * 1e3,
         t.integration * 1e3,
         t.constraints * 1e3,
         t.smoothing * 1e3,
-        t.contacts * 1e3
+        t.contacts * 1e3,
+        t.self_collision * 1e3
     ));
+    ui.label(format!(
+        "self-intersections {}, pole crossings {}",
+        m.self_intersections, m.pole_crossings
+    ))
+    .on_hover_text("Edge–triangle pairs of the cloth through itself, and cloth edges through the pole, counted exactly");
     ui.label(format!(
         "iterations {}{} over {} sub-steps, zigzag {:.3} rad",
         s.report.constraint_iterations,

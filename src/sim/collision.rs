@@ -1,0 +1,441 @@
+//! Self-collision: the cloth keeps its thickness between layers, so a folded or piled flag
+//! never passes through itself.
+//!
+//! Broad phase: the grid is cut into square patches of [`PATCH`] cells. Each sub-step every
+//! patch gets the box its triangles sweep through the sub-step (start and end positions,
+//! grown by the thickness) and the cone of its cells' normals. Boxes are swept and pruned
+//! along the widest axis. A patch next to another (or itself) is tested only if their
+//! normals turn through more than [`CONE_LIMIT`]: a gently curved piece of cloth cannot
+//! touch itself. Narrow phase: every point against every triangle of the other patch that
+//! shares no grid neighbour with it, on the side the point was at the sub-step's start, so
+//! a point that would cross a layer within one sub-step is put back on its own side.
+//! Contacts are resolved once each in a fixed order (Gauss–Seidel), on one thread: the same
+//! positions for any thread count.
+
+use super::lanes::Points;
+use glam::Vec3;
+
+/// Cells along each side of a broad-phase patch.
+pub const PATCH: usize = 4;
+
+/// Largest turn of the normals (radians, half-angle of their cone) over one patch, or two
+/// touching patches, that is still taken as unable to touch itself.
+pub const CONE_LIMIT: f32 = 1.0;
+
+/// How far outside a triangle (in barycentric units) a point's projection may fall and
+/// still be held off by it: closes the seams between neighbouring triangles, which tilt as
+/// contacts move them, and gives the cloth's border a rim.
+const BARY_SLACK: f32 = 0.2;
+
+/// Self-collision's knobs for one sub-step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SelfContact {
+    /// Distance kept between a point and a triangle of another layer, m.
+    pub thickness: f32,
+    /// Coulomb friction coefficient between layers.
+    pub friction: f32,
+}
+
+/// What the self-collision stage found in one sub-step.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct CollisionCounts {
+    /// Patch pairs the broad phase passed on.
+    pub patch_pairs: u32,
+    /// Point–triangle pairs whose boxes overlapped.
+    pub candidates: u32,
+    /// Contacts that moved points.
+    pub contacts: u32,
+}
+
+#[derive(Debug, Clone, Copy, Default)]
+struct Patch {
+    /// Cells `c0.0..c1.0` across and `c0.1..c1.1` down.
+    c0: (usize, usize),
+    c1: (usize, usize),
+    lo: Vec3,
+    hi: Vec3,
+    axis: Vec3,
+    /// Half-angle of the normals' cone, radians (π when unknown).
+    spread: f32,
+}
+
+/// Scratch buffers of the self-collision stage; dropping them costs only a rebuild.
+#[derive(Debug, Clone, Default)]
+pub struct CollisionScratch {
+    patches: Vec<Patch>,
+    order: Vec<u32>,
+    pairs: Vec<[u32; 2]>,
+    cell_lo: Vec<Vec3>,
+    cell_hi: Vec<Vec3>,
+}
+
+fn patches_of(nx: usize, ny: usize) -> Vec<Patch> {
+    let (cx, cy) = (nx - 1, ny - 1);
+    let mut out = Vec::new();
+    for j in (0..cy).step_by(PATCH) {
+        for i in (0..cx).step_by(PATCH) {
+            out.push(Patch {
+                c0: (i, j),
+                c1: ((i + PATCH).min(cx), (j + PATCH).min(cy)),
+                ..Patch::default()
+            });
+        }
+    }
+    out
+}
+
+/// The points a patch owns: its cells' top-left corners, plus the last column and row
+/// where the patch ends the grid, so every point belongs to exactly one patch.
+fn owned(c0: usize, c1: usize, cells: usize) -> std::ops::Range<usize> {
+    c0..if c1 == cells { c1 + 1 } else { c1 }
+}
+
+/// Keep every point at least `contact.thickness` from the triangles of other layers.
+///
+/// `x` are the positions after this sub-step's other stages, `x0` those at its start;
+/// points with `weights[i] == 0` do not move. Where a pair was already too close at the
+/// start, that part of the push moves `x0` too, so resolving old overlap adds no speed:
+/// contact never adds energy.
+pub fn resolve_self_collisions(
+    (nx, ny): (usize, usize),
+    x: &mut Points,
+    x0: &mut Points,
+    weights: &[f32],
+    contact: SelfContact,
+    scratch: &mut CollisionScratch,
+) -> CollisionCounts {
+    let mut counts = CollisionCounts::default();
+    if nx < 2 || ny < 2 {
+        return counts;
+    }
+    // A new mesh (or a first call) needs new patches.
+    if scratch.patches.first().map(|p| p.c0) != Some((0, 0))
+        || scratch.patches.last().map(|p| p.c1) != Some((nx - 1, ny - 1))
+    {
+        scratch.patches = patches_of(nx, ny);
+    }
+    refit(nx, x, x0, contact.thickness, &mut scratch.patches);
+    broad_phase(scratch);
+    counts.patch_pairs = scratch.pairs.len() as u32;
+    let pairs = std::mem::take(&mut scratch.pairs);
+    for &[a, b] in &pairs {
+        let (pa, pb) = (scratch.patches[a as usize], scratch.patches[b as usize]);
+        narrow_phase(
+            nx,
+            ny,
+            x,
+            x0,
+            weights,
+            contact,
+            &pa,
+            &pb,
+            scratch,
+            &mut counts,
+        );
+        if a != b {
+            narrow_phase(
+                nx,
+                ny,
+                x,
+                x0,
+                weights,
+                contact,
+                &pb,
+                &pa,
+                scratch,
+                &mut counts,
+            );
+        }
+    }
+    scratch.pairs = pairs;
+    counts
+}
+
+/// Each patch's swept box and normal cone.
+fn refit(nx: usize, x: &Points, x0: &Points, thickness: f32, patches: &mut [Patch]) {
+    let grow = Vec3::splat(thickness);
+    for p in patches.iter_mut() {
+        let (mut lo, mut hi) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
+        for j in p.c0.1..=p.c1.1 {
+            let r = j * nx + p.c0.0..j * nx + p.c1.0 + 1;
+            for pts in [x, x0] {
+                for (axis, v) in [&pts.x, &pts.y, &pts.z].into_iter().enumerate() {
+                    let row = &v[r.clone()];
+                    let (mn, mx) = row
+                        .iter()
+                        .fold((f32::MAX, f32::MIN), |(a, b), &q| (a.min(q), b.max(q)));
+                    lo[axis] = lo[axis].min(mn);
+                    hi[axis] = hi[axis].max(mx);
+                }
+            }
+        }
+        p.lo = lo - grow;
+        p.hi = hi + grow;
+        // The cells' normals (cross product of the diagonals) and their cone.
+        let mut sum = Vec3::ZERO;
+        let mut normals = [Vec3::ZERO; PATCH * PATCH];
+        let mut k = 0;
+        for j in p.c0.1..p.c1.1 {
+            for i in p.c0.0..p.c1.0 {
+                let q = j * nx + i;
+                let d1 = x.get(q + nx + 1) - x.get(q);
+                let d2 = x.get(q + nx) - x.get(q + 1);
+                let n = d1.cross(d2).normalize_or_zero();
+                normals[k] = n;
+                sum += n;
+                k += 1;
+            }
+        }
+        let axis = sum.normalize_or_zero();
+        let cos = normals[..k]
+            .iter()
+            .map(|n| if *n == Vec3::ZERO { -1.0 } else { n.dot(axis) })
+            .fold(1.0f32, f32::min);
+        p.axis = axis;
+        p.spread = if axis == Vec3::ZERO {
+            std::f32::consts::PI
+        } else {
+            cos.clamp(-1.0, 1.0).acos()
+        };
+    }
+}
+
+/// Whether patches `a` and `b` are the same or touch (share cells' corners or neighbours).
+fn touching(a: &Patch, b: &Patch) -> bool {
+    a.c0.0 <= b.c1.0 + 1 && b.c0.0 <= a.c1.0 + 1 && a.c0.1 <= b.c1.1 + 1 && b.c0.1 <= a.c1.1 + 1
+}
+
+/// Half-angle of a cone holding the cones of `a` and `b`.
+fn union_spread(a: &Patch, b: &Patch) -> f32 {
+    let between = a.axis.dot(b.axis).clamp(-1.0, 1.0).acos();
+    a.spread
+        .max(b.spread)
+        .max((between + a.spread + b.spread) * 0.5)
+}
+
+/// The patch pairs that may touch, in a fixed order.
+fn broad_phase(scratch: &mut CollisionScratch) {
+    let patches = &scratch.patches;
+    let (lo, hi) = patches.iter().fold(
+        (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
+        |(l, h), p| (l.min(p.lo), h.max(p.hi)),
+    );
+    let extent = hi - lo;
+    let axis = if extent.x >= extent.y && extent.x >= extent.z {
+        0
+    } else if extent.y >= extent.z {
+        1
+    } else {
+        2
+    };
+    scratch.order.clear();
+    scratch.order.extend(0..patches.len() as u32);
+    scratch.order.sort_by(|&a, &b| {
+        patches[a as usize].lo[axis]
+            .total_cmp(&patches[b as usize].lo[axis])
+            .then(a.cmp(&b))
+    });
+    scratch.pairs.clear();
+    for (k, &a) in scratch.order.iter().enumerate() {
+        let pa = &patches[a as usize];
+        if pa.spread > CONE_LIMIT {
+            scratch.pairs.push([a, a]);
+        }
+        for &b in &scratch.order[k + 1..] {
+            let pb = &patches[b as usize];
+            if pb.lo[axis] > pa.hi[axis] {
+                break;
+            }
+            if pa.hi.cmplt(pb.lo).any() || pb.hi.cmplt(pa.lo).any() {
+                continue;
+            }
+            if touching(pa, pb) && union_spread(pa, pb) <= CONE_LIMIT {
+                continue;
+            }
+            scratch.pairs.push([a.min(b), a.max(b)]);
+        }
+    }
+    scratch.pairs.sort_unstable();
+}
+
+/// The points of patch `from` against the triangles of patch `to`.
+#[allow(clippy::too_many_arguments)]
+fn narrow_phase(
+    nx: usize,
+    ny: usize,
+    x: &mut Points,
+    x0: &mut Points,
+    weights: &[f32],
+    contact: SelfContact,
+    from: &Patch,
+    to: &Patch,
+    scratch: &mut CollisionScratch,
+    counts: &mut CollisionCounts,
+) {
+    // Swept boxes of the target's cells.
+    let t = contact.thickness;
+    scratch.cell_lo.clear();
+    scratch.cell_hi.clear();
+    for j in to.c0.1..to.c1.1 {
+        for i in to.c0.0..to.c1.0 {
+            let q = j * nx + i;
+            let corners = [q, q + 1, q + nx, q + nx + 1];
+            let (mut lo, mut hi) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
+            for c in corners {
+                for p in [x.get(c), x0.get(c)] {
+                    lo = lo.min(p);
+                    hi = hi.max(p);
+                }
+            }
+            scratch.cell_lo.push(lo - Vec3::splat(t));
+            scratch.cell_hi.push(hi + Vec3::splat(t));
+        }
+    }
+    let width = to.c1.0 - to.c0.0;
+    for j in owned(from.c0.1, from.c1.1, ny - 1) {
+        for i in owned(from.c0.0, from.c1.0, nx - 1) {
+            let p = j * nx + i;
+            let (a, b) = (x.get(p), x0.get(p));
+            let (plo, phi) = (a.min(b), a.max(b));
+            if phi.cmplt(to.lo).any() || plo.cmpgt(to.hi).any() {
+                continue;
+            }
+            for cj in to.c0.1..to.c1.1 {
+                // Cells with a corner within one point of p are its own neighbourhood.
+                let near_row = cj + 2 >= j && cj <= j + 1;
+                for ci in to.c0.0..to.c1.0 {
+                    if near_row && ci + 2 >= i && ci <= i + 1 {
+                        continue;
+                    }
+                    let c = (cj - to.c0.1) * width + (ci - to.c0.0);
+                    if phi.cmplt(scratch.cell_lo[c]).any() || plo.cmpgt(scratch.cell_hi[c]).any() {
+                        continue;
+                    }
+                    let q = cj * nx + ci;
+                    // The cell's two triangles, as the grid builds them.
+                    for tri in [[q, q + nx, q + 1], [q + 1, q + nx, q + nx + 1]] {
+                        counts.candidates += 1;
+                        if point_triangle(x, x0, weights, contact, p, tri) {
+                            counts.contacts += 1;
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Barycentric coordinates of `p`'s projection on the plane of `tri`, and its normal; `None`
+/// for a degenerate triangle.
+fn project(p: Vec3, [a, b, c]: [Vec3; 3]) -> Option<([f32; 3], Vec3)> {
+    let (e0, e1) = (b - a, c - a);
+    let n = e0.cross(e1);
+    let area2 = n.length_squared();
+    if area2 <= 1.0e-20 {
+        return None;
+    }
+    let d = p - a;
+    let v = d.cross(e1).dot(n) / area2;
+    let w = e0.cross(d).dot(n) / area2;
+    Some(([1.0 - v - w, v, w], n / area2.sqrt()))
+}
+
+fn inside(bary: [f32; 3]) -> bool {
+    bary.iter().all(|&u| u >= -BARY_SLACK)
+}
+
+/// Hold point `p` off triangle `tri` by the thickness on the side it started on, with
+/// friction. Returns whether anything moved.
+fn point_triangle(
+    x: &mut Points,
+    x0: &mut Points,
+    weights: &[f32],
+    contact: SelfContact,
+    p: usize,
+    tri: [usize; 3],
+) -> bool {
+    let pos = x.get(p);
+    let corners = tri.map(|k| x.get(k));
+    let Some((bary, n)) = project(pos, corners) else {
+        return false;
+    };
+    if !inside(bary) {
+        return false;
+    }
+    let bary = clamp_bary(bary);
+    let q = corners[0] * bary[0] + corners[1] * bary[1] + corners[2] * bary[2];
+    let d1 = (pos - q).dot(n);
+    let t = contact.thickness;
+    // Where the point was at the start, against the triangle as it was then.
+    let start = x0.get(p);
+    let c0 = tri.map(|k| x0.get(k));
+    let (side, d0) = match project(start, c0) {
+        Some((b0, n0)) if inside(b0) => {
+            let b0 = clamp_bary(b0);
+            let q0 = c0[0] * b0[0] + c0[1] * b0[1] + c0[2] * b0[2];
+            let d0 = (start - q0).dot(n0);
+            if d0.abs() > 1.0e-9 {
+                (d0.signum() * n0.dot(n).signum(), d0.abs())
+            } else {
+                (if d1 < 0.0 { -1.0 } else { 1.0 }, 0.0)
+            }
+        }
+        // It came from beyond the triangle's edges: it cannot have crossed this one.
+        _ => (if d1 < 0.0 { -1.0 } else { 1.0 }, t),
+    };
+    let depth = t - side * d1;
+    if depth <= 0.0 {
+        return false;
+    }
+    let wp = weights[p];
+    let wt = tri.map(|k| weights[k]);
+    let denom =
+        wp + wt[0] * bary[0] * bary[0] + wt[1] * bary[1] * bary[1] + wt[2] * bary[2] * bary[2];
+    if denom <= 0.0 {
+        return false;
+    }
+    let normal = n * side;
+    let lambda = depth / denom;
+    // Overlap already there at the start is taken out of x0 as well: no speed from it.
+    let old = (t - d0).clamp(0.0, depth) / depth;
+    let shift = |k: usize, delta: Vec3, x: &mut Points, x0: &mut Points| {
+        x.set(k, x.get(k) + delta);
+        if old > 0.0 {
+            x0.set(k, x0.get(k) + delta * old);
+        }
+    };
+    shift(p, normal * (wp * lambda), x, x0);
+    for (c, &k) in tri.iter().enumerate() {
+        shift(k, -normal * (wt[c] * bary[c] * lambda), x, x0);
+    }
+    // Friction: the sliding of p over the triangle this sub-step, cut by μ · depth.
+    if contact.friction > 0.0 {
+        let slide = (x.get(p) - x0.get(p))
+            - tri
+                .iter()
+                .zip(bary)
+                .map(|(&k, u)| (x.get(k) - x0.get(k)) * u)
+                .sum::<Vec3>();
+        let tangential = slide - normal * slide.dot(normal);
+        let len = tangential.length();
+        if len > 0.0 {
+            let cut = (contact.friction * depth / len).min(1.0);
+            let mu = cut / denom;
+            x.set(p, x.get(p) - tangential * (wp * mu));
+            for (c, &k) in tri.iter().enumerate() {
+                x.set(k, x.get(k) + tangential * (wt[c] * bary[c] * mu));
+            }
+        }
+    }
+    true
+}
+
+fn clamp_bary(b: [f32; 3]) -> [f32; 3] {
+    let c = b.map(|u| u.max(0.0));
+    let s = c[0] + c[1] + c[2];
+    if s > 0.0 {
+        c.map(|u| u / s)
+    } else {
+        [1.0 / 3.0; 3]
+    }
+}

@@ -1,0 +1,358 @@
+//! Self-collision, the solid pole and the intersection metric, on hand-made cloth.
+
+use drape::sim::cloth::ClothGrid;
+use drape::sim::collision::{resolve_self_collisions, CollisionScratch, SelfContact};
+use drape::sim::intersect::{segment_hits_triangle, self_intersections};
+use drape::sim::lanes::Points;
+use drape::sim::Params;
+use glam::Vec3;
+
+fn grid(nx: usize, ny: usize, width: f32) -> ClothGrid {
+    ClothGrid::new(&Params {
+        nx,
+        ny,
+        width,
+        ..Params::default()
+    })
+}
+
+/// A sheet folded in two along its middle row: the top half at z = +gap/2, the bottom half
+/// under it at z = −gap/2, shifted by `shift` along x.
+fn folded(g: &ClothGrid, gap: f32, shift: f32) -> Vec<Vec3> {
+    let m = g.ny / 2;
+    (0..g.len())
+        .map(|p| {
+            let (i, j) = (p % g.nx, p / g.nx);
+            let x = i as f32 * g.cell;
+            if j < m {
+                Vec3::new(x, j as f32 * g.cell, gap / 2.0)
+            } else {
+                Vec3::new(x + shift, (2 * m - 1 - j) as f32 * g.cell, -gap / 2.0)
+            }
+        })
+        .collect()
+}
+
+/// Throw the two layers of a folded sheet at each other at `speed` (m/s) and step them
+/// `steps` times by `h` with self-collision after each, velocities following the positions;
+/// returns the positions and the kinetic energy per unit mass after every step. The two
+/// rows at the fold are held, as a hinge.
+fn throw_together(
+    g: &ClothGrid,
+    start: Vec<Vec3>,
+    speed: f32,
+    steps: usize,
+) -> Vec<(Vec<Vec3>, f32)> {
+    let contact = SelfContact {
+        thickness: 0.01,
+        friction: 0.3,
+    };
+    let h = 1.0 / 900.0;
+    let m = g.ny / 2;
+    let mut x = Points::default();
+    x.load(&start);
+    let mut scratch = CollisionScratch::default();
+    let held = |p: usize| p / g.nx == m - 1 || p / g.nx == m;
+    let weights: Vec<f32> = (0..g.len())
+        .map(|p| if held(p) { 0.0 } else { 1.0 })
+        .collect();
+    let mut v: Vec<Vec3> = (0..g.len())
+        .map(|p| match (held(p), p / g.nx < m) {
+            (true, _) => Vec3::ZERO,
+            (false, true) => Vec3::new(0.0, 0.0, -speed),
+            (false, false) => Vec3::new(0.0, 0.0, speed),
+        })
+        .collect();
+    let mut out = Vec::new();
+    for _ in 0..steps {
+        let mut x0 = x.clone();
+        for (p, v) in v.iter().enumerate() {
+            x.set(p, x.get(p) + *v * h);
+        }
+        resolve_self_collisions(
+            (g.nx, g.ny),
+            &mut x,
+            &mut x0,
+            &weights,
+            contact,
+            &mut scratch,
+        );
+        for (p, v) in v.iter_mut().enumerate() {
+            *v = (x.get(p) - x0.get(p)) / h;
+        }
+        let energy = v.iter().map(|v| 0.5 * v.length_squared()).sum::<f32>();
+        out.push((x.to_vec3(), energy));
+    }
+    out
+}
+
+/// Edge–triangle intersections between the two layers, leaving out the held hinge's wall
+/// (the cells between the fold's two rows), which only stands in for the fold.
+fn layer_intersections(g: &ClothGrid, x: &[Vec3]) -> usize {
+    let m = g.ny / 2;
+    let wall = |p: u32| (p as usize) / g.nx == m - 1 || (p as usize) / g.nx == m;
+    let tris: Vec<_> = g
+        .triangles
+        .iter()
+        .filter(|t| !t.iter().any(|&p| wall(p)))
+        .collect();
+    g.edges
+        .iter()
+        .filter(|e| !wall(e[0]) && !wall(e[1]))
+        .map(|e| {
+            tris.iter()
+                .filter(|t| !t.contains(&e[0]) && !t.contains(&e[1]))
+                .filter(|t| {
+                    let [a, b, c] = t.map(|i| x[i as usize]);
+                    let (p, q) = (x[e[0] as usize], x[e[1] as usize]);
+                    let (lo, hi) = (a.min(b).min(c), a.max(b).max(c));
+                    !(p.min(q).cmpgt(hi).any() || p.max(q).cmplt(lo).any())
+                })
+                .filter(|t| {
+                    segment_hits_triangle(
+                        x[e[0] as usize],
+                        x[e[1] as usize],
+                        t.map(|i| x[i as usize]),
+                    )
+                })
+                .count()
+        })
+        .sum()
+}
+
+/// Smallest distance between a point of one layer and a point of the other that are not
+/// grid neighbours, over the points four rows or more from the fold.
+fn layer_gap(g: &ClothGrid, x: &[Vec3]) -> f32 {
+    let m = g.ny / 2;
+    let mut best = f32::MAX;
+    for a in 0..g.len() {
+        for b in 0..g.len() {
+            let (ja, jb) = (a / g.nx, b / g.nx);
+            // Away from the held hinge, whose wall only stands in for the fold.
+            if ja + 4 < m && jb >= m + 4 {
+                let (pa, pb) = (x[a], x[b]);
+                // Only pairs one above the other count: the layer's plane distance.
+                let above =
+                    (pa.x - pb.x).abs() < 0.25 * g.cell && (pa.y - pb.y).abs() < 0.25 * g.cell;
+                if above {
+                    best = best.min((pa.z - pb.z).abs());
+                }
+            }
+        }
+    }
+    best
+}
+
+#[test]
+fn parallel_sheets_thrown_together_keep_the_thickness_never_intersect_and_gain_no_energy() {
+    for (n, shift) in [(20, 0.0), (20, 0.5), (50, 0.0), (50, 0.37)] {
+        let g = grid(n, n, 1.0);
+        let start = folded(&g, 0.06, shift * g.cell);
+        assert_eq!(self_intersections(&g, &start), 0);
+        let speed = 2.0;
+        let moving = (g.len() - 2 * g.nx) as f32;
+        let thrown = 0.5 * speed * speed * moving;
+        let frames = throw_together(&g, start, speed, 30);
+        for (k, (x, energy)) in frames.iter().enumerate() {
+            if k % 5 == 4 {
+                assert_eq!(
+                    layer_intersections(&g, x),
+                    0,
+                    "{n}² shift {shift}: step {k}"
+                );
+            }
+            assert!(
+                *energy <= thrown * 1.001,
+                "{n}²: step {k}: {energy} > {thrown}"
+            );
+            if shift == 0.0 {
+                let gap = layer_gap(&g, x);
+                assert!(gap > 0.01 - 0.002, "{n}²: step {k}: layers {gap} m apart");
+            }
+        }
+        // The contact stopped the layers: most of the throw's energy is gone.
+        let last = frames.last().unwrap().1;
+        assert!(last < 0.5 * thrown, "{n}²: {last} of {thrown} left");
+    }
+}
+
+#[test]
+fn intersection_metric_is_zero_on_a_flat_grid_and_one_for_one_edge_through_one_triangle() {
+    let g = grid(6, 6, 1.0);
+    let flat: Vec<Vec3> = g
+        .rest_positions
+        .iter()
+        .map(|p| Vec3::new(p.x, p.y, 0.0))
+        .collect();
+    assert_eq!(self_intersections(&g, &flat), 0);
+    // Lift point (0, 0) and lower point (1, 0) so the row edge between them, well away from
+    // the rest, pierces the triangle of cell (3, 3) (points (3,3), (3,4), (4,3)) and no other.
+    let mut x = flat.clone();
+    let [a, b, c] = g.triangles[2 * (3 * (g.nx - 1) + 3)].map(|i| flat[i as usize]);
+    let centre = (a + b + c) / 3.0;
+    let (p, q) = (g.index(0, 0), g.index(1, 0));
+    x[p] = centre + Vec3::new(-0.01, 0.0, 0.05);
+    x[q] = centre + Vec3::new(0.01, 0.0, -0.05);
+    // The edges from p and q to their other neighbours go elsewhere: only count ours.
+    assert!(segment_hits_triangle(x[p], x[q], [a, b, c]));
+    let hits: usize = g
+        .edges
+        .iter()
+        .flat_map(|e| g.triangles.iter().map(move |t| (e, t)))
+        .filter(|(e, t)| !t.contains(&e[0]) && !t.contains(&e[1]))
+        .filter(|(e, t)| {
+            segment_hits_triangle(x[e[0] as usize], x[e[1] as usize], t.map(|i| x[i as usize]))
+        })
+        .count();
+    assert_eq!(self_intersections(&g, &x) as usize, hits);
+    // A single edge through a single triangle, on two triangles only.
+    let tri = [Vec3::ZERO, Vec3::X, Vec3::Y];
+    assert!(segment_hits_triangle(
+        Vec3::new(0.2, 0.2, 1.0),
+        Vec3::new(0.2, 0.2, -1.0),
+        tri
+    ));
+    assert!(!segment_hits_triangle(
+        Vec3::new(0.8, 0.8, 1.0),
+        Vec3::new(0.8, 0.8, -1.0),
+        tri
+    ));
+    assert!(!segment_hits_triangle(
+        Vec3::new(0.2, 0.2, 1.0),
+        Vec3::new(0.2, 0.2, 0.5),
+        tri
+    ));
+}
+
+#[test]
+fn one_edge_through_one_triangle_counts_exactly_one() {
+    // A 3 x 2 cloth: cells 0 and 1, triangles [0, 3, 1], [1, 3, 4], [1, 4, 2], [2, 4, 5].
+    // The column edge (2, 5) is stood upright through the middle of triangle [1, 3, 4].
+    let g = grid(3, 2, 1.0);
+    let mut x: Vec<Vec3> = g
+        .rest_positions
+        .iter()
+        .map(|p| Vec3::new(p.x, p.y, 0.0))
+        .collect();
+    assert_eq!(g.triangles[1], [1, 3, 4]);
+    let [a, b, c] = g.triangles[1].map(|i| x[i as usize]);
+    let centre = (a + b + c) / 3.0;
+    x[2] = centre + Vec3::new(0.0, 0.0, 0.2);
+    x[5] = centre - Vec3::new(0.0, 0.0, 0.2);
+    assert_eq!(self_intersections(&g, &x), 1);
+    // Lowered only half way, it no longer reaches the plane.
+    x[5] = centre + Vec3::new(0.0, 0.0, 0.1);
+    assert_eq!(self_intersections(&g, &x), 0);
+}
+
+use drape::sim::contact::{resolve_solid_contacts, PoleCapsule, SolidContact};
+
+fn pole() -> PoleCapsule {
+    PoleCapsule {
+        foot: Vec3::ZERO,
+        length: 2.6,
+        radius: 0.008,
+    }
+}
+
+const STILL: SolidContact = SolidContact {
+    ground_friction: 0.0,
+    pole_friction: 0.1,
+    pole_shift: Vec3::ZERO,
+};
+
+#[test]
+fn a_point_hitting_the_pole_at_20_m_s_ends_outside_on_its_own_side() {
+    let h = 1.0 / 900.0;
+    for dir in [Vec3::X, -Vec3::X, Vec3::new(0.6, 0.0, 0.8)] {
+        let start = -dir * 0.012 + Vec3::new(0.0, 1.2, 0.0);
+        let end = start + dir * (20.0 * h);
+        let (mut x, mut x0) = (Points::default(), Points::default());
+        x.load(&[end]);
+        x0.load(&[start]);
+        resolve_solid_contacts(&mut x, &x0, &[1.0], &[], 0.0, &pole(), STILL);
+        let p = x.get(0);
+        let radial = glam::Vec2::new(p.x, p.z);
+        assert!(
+            radial.length() >= 0.008 * 0.999,
+            "{dir}: {p} inside the pole"
+        );
+        assert!(
+            radial.dot(glam::Vec2::new(-dir.x, -dir.z)) > 0.0,
+            "{dir}: went through to {p}"
+        );
+    }
+}
+
+#[test]
+fn an_edge_swept_across_the_pole_is_held_on_its_side() {
+    // An edge 6 cm long, its middle 1.5 cm in front of the pole, moved 3 cm back: both ends
+    // pass beside the pole, the middle would cross it.
+    let h = 1.0 / 900.0;
+    let start = [Vec3::new(-0.03, 1.2, 0.015), Vec3::new(0.03, 1.2, 0.015)];
+    let end = start.map(|p| p - Vec3::Z * 0.03);
+    let (mut x, mut x0) = (Points::default(), Points::default());
+    x.load(&end);
+    x0.load(&start);
+    let _ = h;
+    resolve_solid_contacts(&mut x, &x0, &[1.0, 1.0], &[[0, 1]], 0.0, &pole(), STILL);
+    let (a, b) = (x.get(0), x.get(1));
+    assert!(
+        !drape::sim::intersect::segment_crosses_pole(a, b, &pole()),
+        "{a} {b}"
+    );
+    let mid = (a + b) * 0.5;
+    assert!(mid.z > 0.0, "the edge went through the pole: {a} {b}");
+}
+
+fn sim_positions(threads: u32) -> Vec<Vec3> {
+    let scenario =
+        drape::scenario::Scenario::load(std::path::Path::new("assets/scenarios/fold.ron")).unwrap();
+    let mut p = Params::default();
+    scenario.apply_initial(&mut p).unwrap();
+    p.self_collision = true;
+    p.solid_pole = true;
+    p.threads = threads;
+    let mut sim = drape::sim::Simulation::new(p).unwrap();
+    let mut player = drape::scenario::Player::new(scenario);
+    // Through the grab's first frames (from frame 40), when the layers meet.
+    for _ in 0..42 {
+        player.step(&mut sim).unwrap();
+    }
+    sim.positions().to_vec()
+}
+
+#[test]
+fn self_collision_is_deterministic_across_thread_counts() {
+    let (one, two) = (sim_positions(1), sim_positions(2));
+    assert!(one
+        .iter()
+        .zip(&two)
+        .all(|(a, b)| a.to_array() == b.to_array()));
+}
+
+#[test]
+fn release_lets_the_flag_fall_to_the_ground() {
+    let scenario =
+        drape::scenario::Scenario::load(std::path::Path::new("assets/scenarios/drop.ron")).unwrap();
+    let mut p = Params::default();
+    scenario.apply_initial(&mut p).unwrap();
+    let mut sim = drape::sim::Simulation::new(p).unwrap();
+    let top = sim.grid().attached[0] as usize;
+    let mut player = drape::scenario::Player::new(scenario);
+    for _ in 0..19 {
+        player.step(&mut sim).unwrap();
+    }
+    let held = sim.positions()[top];
+    assert!(!sim.released());
+    for _ in 19..120 {
+        player.step(&mut sim).unwrap();
+    }
+    assert!(sim.released());
+    // The corner that was tied to the pole lies on the ground now, and nothing is below it.
+    assert!(held.y > 2.0);
+    assert!(sim.positions()[top].y < 0.1, "{}", sim.positions()[top]);
+    assert!(sim.positions().iter().all(|p| p.y >= 0.0));
+    sim.reset();
+    assert!(!sim.released());
+}

@@ -193,18 +193,8 @@ fn intersection_metric_is_zero_on_a_flat_grid_and_one_for_one_edge_through_one_t
     let (p, q) = (g.index(0, 0), g.index(1, 0));
     x[p] = centre + Vec3::new(-0.01, 0.0, 0.05);
     x[q] = centre + Vec3::new(0.01, 0.0, -0.05);
-    // The edges from p and q to their other neighbours go elsewhere: only count ours.
     assert!(segment_hits_triangle(x[p], x[q], [a, b, c]));
-    let hits: usize = g
-        .edges
-        .iter()
-        .flat_map(|e| g.triangles.iter().map(move |t| (e, t)))
-        .filter(|(e, t)| !t.contains(&e[0]) && !t.contains(&e[1]))
-        .filter(|(e, t)| {
-            segment_hits_triangle(x[e[0] as usize], x[e[1] as usize], t.map(|i| x[i as usize]))
-        })
-        .count();
-    assert_eq!(self_intersections(&g, &x) as usize, hits);
+    assert_eq!(self_intersections(&g, &x), brute_intersections(&g, &x));
     // A single edge through a single triangle, on two triangles only.
     let tri = [Vec3::ZERO, Vec3::X, Vec3::Y];
     assert!(segment_hits_triangle(
@@ -222,6 +212,45 @@ fn intersection_metric_is_zero_on_a_flat_grid_and_one_for_one_edge_through_one_t
         Vec3::new(0.2, 0.2, 0.5),
         tri
     ));
+}
+
+/// Brute force: every edge against every triangle sharing no point with it.
+fn brute_intersections(g: &ClothGrid, x: &[Vec3]) -> u32 {
+    g.edges
+        .iter()
+        .flat_map(|e| g.triangles.iter().map(move |t| (e, t)))
+        .filter(|(e, t)| !t.contains(&e[0]) && !t.contains(&e[1]))
+        .filter(|(e, t)| {
+            segment_hits_triangle(x[e[0] as usize], x[e[1] as usize], t.map(|i| x[i as usize]))
+        })
+        .count() as u32
+}
+
+#[test]
+fn intersection_metric_matches_brute_force_on_a_crumpled_cloth() {
+    let g = grid(14, 12, 1.0);
+    let mut seed = 12345u64;
+    let mut noise = || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (seed >> 40) as f32 / (1u64 << 24) as f32 - 0.5
+    };
+    for spread in [0.02, 0.1, 0.5] {
+        let mut x: Vec<Vec3> = g
+            .rest_positions
+            .iter()
+            .map(|p| *p + Vec3::new(noise(), noise(), noise()) * spread)
+            .collect();
+        // One point flung far away makes triangles too big for the metric's grid.
+        x[40] = Vec3::new(30.0, -20.0, 10.0);
+        let exact = brute_intersections(&g, &x);
+        assert!(
+            spread < 0.1 || exact > 0,
+            "a crumpled cloth intersects itself"
+        );
+        assert_eq!(self_intersections(&g, &x), exact, "spread {spread}");
+    }
 }
 
 #[test]

@@ -187,6 +187,8 @@ pub struct Viewer {
     pub message: Option<String>,
     /// True while the solver cannot keep up and simulated time runs slower than real time.
     pub slow_motion: bool,
+    /// The frame at which the exact intersection counts are next taken.
+    counts_due: u64,
     /// Rolling statistics.
     pub stats: Stats,
     /// A scenario being played, if any.
@@ -223,6 +225,7 @@ impl Viewer {
             viewport: Vec2::new(1280.0, 720.0),
             message: None,
             slow_motion: false,
+            counts_due: 0,
             stats: Stats::default(),
             player: None,
             drag: Drag::None,
@@ -295,6 +298,9 @@ impl Viewer {
     /// Apply the edited parameters to the simulation (no jump; a new mesh size rebuilds).
     pub fn apply_params(&mut self) -> Result<(), ParamError> {
         let rebuild = self.sim.params().needs_rebuild(&self.params);
+        if rebuild {
+            self.counts_due = 0;
+        }
         match self.sim.set_params(self.params.clone()) {
             Ok(()) => {
                 if rebuild {
@@ -319,6 +325,7 @@ impl Viewer {
     /// Put the cloth back at rest and end any drag.
     pub fn reset(&mut self) {
         self.sim.reset();
+        self.counts_due = 0;
         self.previous.clear();
         self.drag = Drag::None;
         self.grab = None;
@@ -615,19 +622,7 @@ impl Viewer {
             }
         }
         if steps > 0 {
-            // The exact intersection counts cost milliseconds: a few times a second.
-            let counts =
-                self.sim.frame() % COUNTS_EVERY == 0 || self.stats.metrics == Metrics::default();
-            let last = self.stats.metrics;
-            self.stats.metrics = if counts {
-                self.sim.metrics()
-            } else {
-                Metrics {
-                    self_intersections: last.self_intersections,
-                    pole_crossings: last.pole_crossings,
-                    ..self.sim.strain_metrics()
-                }
-            };
+            self.update_metrics();
         }
         self.stats.steps_last_frame = steps;
         push_capped(&mut self.stats.frame_ms, (dt * 1000.0) as f32);
@@ -644,8 +639,33 @@ impl Viewer {
     }
 }
 
-/// Frames between the viewer's exact intersection counts.
+/// Fewest frames between the viewer's exact intersection counts.
 const COUNTS_EVERY: u64 = 10;
+
+/// Share of the frame time the exact counts may take on average (their stride grows with
+/// their cost, which is milliseconds at 50 x 50 and half a second at 512 x 512).
+const COUNTS_SHARE_S_PER_FRAME: f64 = 0.0005;
+
+impl Viewer {
+    /// The metrics after a step: the cheap ones every time, the exact intersection counts
+    /// when they are due (kept from the last count in between).
+    fn update_metrics(&mut self) {
+        let frame = self.sim.frame();
+        if frame < self.counts_due {
+            let last = self.stats.metrics;
+            self.stats.metrics = Metrics {
+                self_intersections: last.self_intersections,
+                pole_crossings: last.pole_crossings,
+                ..self.sim.strain_metrics()
+            };
+            return;
+        }
+        let started = Instant::now();
+        self.stats.metrics = self.sim.metrics();
+        let stride = (started.elapsed().as_secs_f64() / COUNTS_SHARE_S_PER_FRAME).ceil() as u64;
+        self.counts_due = frame + stride.clamp(COUNTS_EVERY, 1000);
+    }
+}
 
 fn push_capped(q: &mut VecDeque<f32>, v: f32) {
     if q.len() == HISTORY {

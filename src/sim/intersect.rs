@@ -42,12 +42,35 @@ pub fn segment_hits_triangle(p: Vec3, q: Vec3, tri: [Vec3; 3]) -> bool {
     e.iter().all(|&v| v >= 0.0) || e.iter().all(|&v| v <= 0.0)
 }
 
+/// Most grid cells a box may cover before it is tested against everything instead.
+const MAX_CELLS: i64 = 64;
+
+/// The grid cells `[lo, hi]` covers at cell size `size`, or `None` past [`MAX_CELLS`].
+fn cells(lo: Vec3, hi: Vec3, size: f32) -> Option<(glam::I64Vec3, glam::I64Vec3)> {
+    let a = (lo / size).floor().as_i64vec3();
+    let b = (hi / size).floor().as_i64vec3();
+    let n = (b - a + 1).max(glam::I64Vec3::ONE);
+    (n.x.saturating_mul(n.y).saturating_mul(n.z) <= MAX_CELLS).then_some((a, b))
+}
+
+fn cell_key(c: glam::I64Vec3) -> u64 {
+    // Wrapping mix of the three cell coordinates; collisions only cost extra box tests.
+    (c.x as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        ^ (c.y as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F)
+        ^ (c.z as u64).wrapping_mul(0x1656_67B1_9E37_79F9)
+}
+
 /// How many pairs of a triangle edge and a triangle that shares no point with it intersect.
 ///
-/// Brute force over all pairs, pruned only by bounding boxes sorted along the widest axis:
-/// exact up to f64 rounding, and blind to how the solver keeps layers apart.
+/// Every pair is tested exactly (up to f64 rounding), pruned only by bounding boxes found
+/// through a uniform grid of the median triangle's size; boxes too big for the grid
+/// are tested against all others. It shares nothing with the collision stages, so it can
+/// judge them.
 pub fn self_intersections(grid: &ClothGrid, positions: &[Vec3]) -> u32 {
     let tris = &grid.triangles;
+    if tris.is_empty() {
+        return 0;
+    }
     let boxes: Vec<(Vec3, Vec3)> = tris
         .iter()
         .map(|t| {
@@ -55,44 +78,78 @@ pub fn self_intersections(grid: &ClothGrid, positions: &[Vec3]) -> u32 {
             (a.min(b).min(c), a.max(b).max(c))
         })
         .collect();
-    let (lo, hi) = positions.iter().fold(
-        (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
-        |(l, h), &p| (l.min(p), h.max(p)),
-    );
-    let extent = hi - lo;
-    let axis = if extent.x >= extent.y && extent.x >= extent.z {
-        0
-    } else if extent.y >= extent.z {
-        1
+    let mut sizes: Vec<f32> = boxes.iter().map(|(l, h)| (*h - *l).max_element()).collect();
+    let mid = sizes.len() / 2;
+    let size = *sizes.select_nth_unstable_by(mid, f32::total_cmp).1;
+    let size = if size.is_finite() && size > 0.0 {
+        size
     } else {
-        2
+        1.0
     };
-    let mut order: Vec<u32> = (0..tris.len() as u32).collect();
-    order.sort_by(|&a, &b| boxes[a as usize].0[axis].total_cmp(&boxes[b as usize].0[axis]));
-    let starts: Vec<f32> = order.iter().map(|&t| boxes[t as usize].0[axis]).collect();
-    let widest = boxes
-        .iter()
-        .map(|(l, h)| h[axis] - l[axis])
-        .fold(0.0f32, f32::max);
-    let mut count = 0u32;
-    for &[a, b] in &grid.edges {
-        let (p, q) = (positions[a as usize], positions[b as usize]);
-        let (elo, ehi) = (p.min(q), p.max(q));
-        let first = starts.partition_point(|&s| s < elo[axis] - widest);
-        for &t in &order[first..] {
-            let (tlo, thi) = boxes[t as usize];
-            if tlo[axis] > ehi[axis] {
-                break;
+    // Triangles by cell (sorted keys), and those too big for the grid.
+    let (mut entries, mut big) = (Vec::new(), Vec::new());
+    for (t, &(lo, hi)) in boxes.iter().enumerate() {
+        match cells(lo, hi, size) {
+            Some((a, b)) => {
+                for z in a.z..=b.z {
+                    for y in a.y..=b.y {
+                        for x in a.x..=b.x {
+                            entries.push((cell_key(glam::I64Vec3::new(x, y, z)), t as u32));
+                        }
+                    }
+                }
             }
-            if thi.cmplt(elo).any() || tlo.cmpgt(ehi).any() {
-                continue;
-            }
-            let tri = tris[t as usize];
-            if tri.contains(&a) || tri.contains(&b) {
-                continue;
-            }
-            count += segment_hits_triangle(p, q, tri.map(|i| positions[i as usize])) as u32;
+            None => big.push(t as u32),
         }
+    }
+    entries.sort_unstable();
+    let is_big = {
+        let mut v = vec![false; tris.len()];
+        big.iter().for_each(|&t| v[t as usize] = true);
+        v
+    };
+    let test = |[a, b]: [u32; 2], t: u32| -> bool {
+        let (p, q) = (positions[a as usize], positions[b as usize]);
+        let (tlo, thi) = boxes[t as usize];
+        if thi.cmplt(p.min(q)).any() || tlo.cmpgt(p.max(q)).any() {
+            return false;
+        }
+        let tri = tris[t as usize];
+        !tri.contains(&a)
+            && !tri.contains(&b)
+            && segment_hits_triangle(p, q, tri.map(|i| positions[i as usize]))
+    };
+    let mut count = 0u32;
+    // Each triangle is seen once per edge: `seen[t]` holds the last edge that tested it.
+    let mut seen = vec![u32::MAX; tris.len()];
+    for (k, &edge) in grid.edges.iter().enumerate() {
+        let (p, q) = (positions[edge[0] as usize], positions[edge[1] as usize]);
+        match cells(p.min(q), p.max(q), size) {
+            Some((a, b)) => {
+                for z in a.z..=b.z {
+                    for y in a.y..=b.y {
+                        for x in a.x..=b.x {
+                            let key = cell_key(glam::I64Vec3::new(x, y, z));
+                            let from = entries.partition_point(|e| e.0 < key);
+                            for &(_, t) in entries[from..].iter().take_while(|e| e.0 == key) {
+                                if seen[t as usize] != k as u32 {
+                                    seen[t as usize] = k as u32;
+                                    count += test(edge, t) as u32;
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+            None => {
+                count += (0..tris.len() as u32)
+                    .filter(|&t| !is_big[t as usize] && test(edge, t))
+                    .count() as u32;
+            }
+        }
+    }
+    for &t in &big {
+        count += grid.edges.iter().filter(|&&e| test(e, t)).count() as u32;
     }
     count
 }

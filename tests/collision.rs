@@ -288,6 +288,7 @@ const STILL: SolidContact = SolidContact {
     ground_friction: 0.0,
     pole_friction: 0.1,
     pole_shift: Vec3::ZERO,
+    edge_reach: 0.1,
 };
 
 #[test]

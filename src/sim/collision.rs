@@ -12,7 +12,7 @@
 //! Contacts are resolved once each in a fixed order (Gauss–Seidel), on one thread: the same
 //! positions for any thread count.
 
-use super::lanes::Points;
+use super::lanes::{simd_kernel, Points};
 use glam::Vec3;
 
 /// Cells along each side of a broad-phase patch.
@@ -26,6 +26,15 @@ pub const CONE_LIMIT: f32 = 1.0;
 /// still be held off by it: closes the seams between neighbouring triangles, which tilt as
 /// contacts move them, and gives the cloth's border a rim.
 const BARY_SLACK: f32 = 0.2;
+
+/// Point–triangle tests a sub-step may make per cloth point before the narrow phase stops:
+/// three times what a flag folded flat onto itself needs.
+pub const CANDIDATES_PER_POINT: usize = 20;
+
+/// How much more than the point's motion against a triangle its distance to the triangle's
+/// plane may change for a sign change to count as a crossing (the rest is the triangle
+/// turning).
+const CROSSING_SLACK: f32 = 1.5;
 
 /// Self-collision's knobs for one sub-step.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -45,6 +54,8 @@ pub struct CollisionCounts {
     pub candidates: u32,
     /// Contacts that moved points.
     pub contacts: u32,
+    /// The narrow phase stopped at its budget ([`CANDIDATES_PER_POINT`]).
+    pub over_budget: bool,
 }
 
 #[derive(Debug, Clone, Copy, Default)]
@@ -67,6 +78,7 @@ pub struct CollisionScratch {
     pairs: Vec<[u32; 2]>,
     cell_lo: Vec<Vec3>,
     cell_hi: Vec<Vec3>,
+    refit: RefitScratch,
 }
 
 fn patches_of(nx: usize, ny: usize) -> Vec<Patch> {
@@ -114,11 +126,25 @@ pub fn resolve_self_collisions(
     {
         scratch.patches = patches_of(nx, ny);
     }
-    refit(nx, x, x0, contact.thickness, &mut scratch.patches);
+    refit(
+        (nx, ny),
+        x,
+        x0,
+        contact.thickness,
+        &mut scratch.patches,
+        &mut scratch.refit,
+    );
     broad_phase(scratch);
     counts.patch_pairs = scratch.pairs.len() as u32;
     let pairs = std::mem::take(&mut scratch.pairs);
+    // A tangled cloth can make every patch meet every other: past this budget the sub-step
+    // stops resolving rather than freezing the viewer for seconds.
+    let budget = (CANDIDATES_PER_POINT * nx * ny) as u32;
     for &[a, b] in &pairs {
+        if counts.candidates > budget {
+            counts.over_budget = true;
+            break;
+        }
         let (pa, pb) = (scratch.patches[a as usize], scratch.patches[b as usize]);
         narrow_phase(
             nx,
@@ -151,52 +177,144 @@ pub fn resolve_self_collisions(
     counts
 }
 
-/// Each patch's swept box and normal cone.
-fn refit(nx: usize, x: &Points, x0: &Points, thickness: f32, patches: &mut [Patch]) {
+/// Buffers of the refit: per point swept extremes, per cell normals, per column sums.
+#[derive(Debug, Clone, Default)]
+struct RefitScratch {
+    lo: [Vec<f32>; 3],
+    hi: [Vec<f32>; 3],
+    normal: [Vec<f32>; 3],
+    band_lo: [Vec<f32>; 3],
+    band_hi: [Vec<f32>; 3],
+    band_sum: [Vec<f32>; 3],
+    band_axis: [Vec<f32>; 3],
+    band_cos: Vec<f32>,
+}
+
+simd_kernel! {
+/// Each patch's swept box and normal cone, in whole-row loops the compiler vectorises.
+fn refit(
+    grid: (usize, usize),
+    x: &Points,
+    x0: &Points,
+    thickness: f32,
+    patches: &mut [Patch],
+    r: &mut RefitScratch,
+) {
+    let (nx, ny) = grid;
+    let n = nx * ny;
+    let (cx, cy) = (nx - 1, ny - 1);
+    let now = [&x.x[..n], &x.y[..n], &x.z[..n]];
+    let then = [&x0.x[..n], &x0.y[..n], &x0.z[..n]];
+    for a in 0..3 {
+        r.lo[a].resize(n, 0.0);
+        r.hi[a].resize(n, 0.0);
+        for ((lo, hi), (&p, &q)) in r.lo[a].iter_mut().zip(&mut r.hi[a]).zip(now[a].iter().zip(then[a])) {
+            *lo = p.min(q);
+            *hi = p.max(q);
+        }
+        r.normal[a].resize(cx * cy, 0.0);
+        for v in [&mut r.band_lo[a], &mut r.band_hi[a]] {
+            v.resize(nx, 0.0);
+        }
+        for v in [&mut r.band_sum[a], &mut r.band_axis[a]] {
+            v.resize(cx, 0.0);
+        }
+    }
+    r.band_cos.resize(cx, 0.0);
+    // Cell normals: the cross product of the diagonals, normalised (0 when degenerate).
+    for j in 0..cy {
+        let (top, bottom) = (j * nx, (j + 1) * nx);
+        let d = |a: usize, k: usize, l: usize| now[a][bottom + k] - now[a][top + l];
+        let cells = j * cx..(j + 1) * cx;
+        let [nx_, ny_, nz_] = &mut r.normal;
+        let (nxs, nys, nzs) = (&mut nx_[cells.clone()], &mut ny_[cells.clone()], &mut nz_[cells]);
+        for i in 0..cx {
+            let d1 = [d(0, i + 1, i), d(1, i + 1, i), d(2, i + 1, i)];
+            let d2 = [d(0, i, i + 1), d(1, i, i + 1), d(2, i, i + 1)];
+            let c = [
+                d1[1] * d2[2] - d1[2] * d2[1],
+                d1[2] * d2[0] - d1[0] * d2[2],
+                d1[0] * d2[1] - d1[1] * d2[0],
+            ];
+            let len2 = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
+            let inv = if len2 > 0.0 { 1.0 / len2.sqrt() } else { 0.0 };
+            nxs[i] = c[0] * inv;
+            nys[i] = c[1] * inv;
+            nzs[i] = c[2] * inv;
+        }
+    }
     let grow = Vec3::splat(thickness);
-    for p in patches.iter_mut() {
-        let (mut lo, mut hi) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
-        for j in p.c0.1..=p.c1.1 {
-            let r = j * nx + p.c0.0..j * nx + p.c1.0 + 1;
-            for pts in [x, x0] {
-                for (axis, v) in [&pts.x, &pts.y, &pts.z].into_iter().enumerate() {
-                    let row = &v[r.clone()];
-                    let (mn, mx) = row
-                        .iter()
-                        .fold((f32::MAX, f32::MIN), |(a, b), &q| (a.min(q), b.max(q)));
-                    lo[axis] = lo[axis].min(mn);
-                    hi[axis] = hi[axis].max(mx);
+    let across = cx.div_ceil(PATCH);
+    for band in patches.chunks_mut(across) {
+        let (j0, j1) = (band[0].c0.1, band[0].c1.1);
+        for a in 0..3 {
+            r.band_lo[a].copy_from_slice(&r.lo[a][j0 * nx..(j0 + 1) * nx]);
+            r.band_hi[a].copy_from_slice(&r.hi[a][j0 * nx..(j0 + 1) * nx]);
+            for j in j0 + 1..=j1 {
+                let row = j * nx..(j + 1) * nx;
+                for (b, &v) in r.band_lo[a].iter_mut().zip(&r.lo[a][row.clone()]) {
+                    *b = b.min(v);
+                }
+                for (b, &v) in r.band_hi[a].iter_mut().zip(&r.hi[a][row]) {
+                    *b = b.max(v);
+                }
+            }
+            r.band_sum[a].fill(0.0);
+            for j in j0..j1 {
+                for (b, &v) in r.band_sum[a].iter_mut().zip(&r.normal[a][j * cx..(j + 1) * cx]) {
+                    *b += v;
                 }
             }
         }
-        p.lo = lo - grow;
-        p.hi = hi + grow;
-        // The cells' normals (cross product of the diagonals) and their cone.
-        let mut sum = Vec3::ZERO;
-        let mut normals = [Vec3::ZERO; PATCH * PATCH];
-        let mut k = 0;
-        for j in p.c0.1..p.c1.1 {
-            for i in p.c0.0..p.c1.0 {
-                let q = j * nx + i;
-                let d1 = x.get(q + nx + 1) - x.get(q);
-                let d2 = x.get(q + nx) - x.get(q + 1);
-                let n = d1.cross(d2).normalize_or_zero();
-                normals[k] = n;
-                sum += n;
-                k += 1;
+        for p in band.iter_mut() {
+            let (mut lo, mut hi, mut sum) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN), Vec3::ZERO);
+            for a in 0..3 {
+                for i in p.c0.0..=p.c1.0 {
+                    lo[a] = lo[a].min(r.band_lo[a][i]);
+                    hi[a] = hi[a].max(r.band_hi[a][i]);
+                }
+                sum[a] = r.band_sum[a][p.c0.0..p.c1.0].iter().sum();
+            }
+            p.lo = lo - grow;
+            p.hi = hi + grow;
+            p.axis = sum.normalize_or_zero();
+            for a in 0..3 {
+                r.band_axis[a][p.c0.0..p.c1.0].fill(p.axis[a]);
             }
         }
-        let axis = sum.normalize_or_zero();
-        let cos = normals[..k]
-            .iter()
-            .map(|n| if *n == Vec3::ZERO { -1.0 } else { n.dot(axis) })
-            .fold(1.0f32, f32::min);
-        p.axis = axis;
-        p.spread = if axis == Vec3::ZERO {
-            std::f32::consts::PI
-        } else {
-            cos.clamp(-1.0, 1.0).acos()
-        };
+        // The least cosine between a cell's normal and its patch's axis, per column.
+        r.band_cos.fill(1.0);
+        for j in j0..j1 {
+            let cells = j * cx..(j + 1) * cx;
+            let (nx_, ny_, nz_) = (&r.normal[0][cells.clone()], &r.normal[1][cells.clone()], &r.normal[2][cells]);
+            let [ax, ay, az] = &r.band_axis;
+            for i in 0..cx {
+                let dot = nx_[i] * ax[i] + ny_[i] * ay[i] + nz_[i] * az[i];
+                r.band_cos[i] = r.band_cos[i].min(dot);
+            }
+        }
+        for p in band.iter_mut() {
+            let cos = r.band_cos[p.c0.0..p.c1.0].iter().copied().fold(1.0f32, f32::min);
+            p.spread = if p.axis == Vec3::ZERO {
+                std::f32::consts::PI
+            } else {
+                fast_acos(cos)
+            };
+        }
+    }
+}
+}
+
+/// `acos` to within 1e-4 rad (Abramowitz and Stegun 4.4.45), a tenth of the library's
+/// cost: cones need no more.
+fn fast_acos(x: f32) -> f32 {
+    let a = x.abs().min(1.0);
+    let r =
+        (1.0 - a).sqrt() * (1.570_728_8 + a * (-0.212_114_4 + a * (0.074_261 - 0.018_729_3 * a)));
+    if x >= 0.0 {
+        r
+    } else {
+        std::f32::consts::PI - r
     }
 }
 
@@ -207,7 +325,7 @@ fn touching(a: &Patch, b: &Patch) -> bool {
 
 /// Half-angle of a cone holding the cones of `a` and `b`.
 fn union_spread(a: &Patch, b: &Patch) -> f32 {
-    let between = a.axis.dot(b.axis).clamp(-1.0, 1.0).acos();
+    let between = fast_acos(a.axis.dot(b.axis));
     a.spread
         .max(b.spread)
         .max((between + a.spread + b.spread) * 0.5)
@@ -301,10 +419,10 @@ fn narrow_phase(
                 continue;
             }
             for cj in to.c0.1..to.c1.1 {
-                // Cells with a corner within one point of p are its own neighbourhood.
-                let near_row = cj + 2 >= j && cj <= j + 1;
                 for ci in to.c0.0..to.c1.0 {
-                    if near_row && ci + 2 >= i && ci <= i + 1 {
+                    // Cells with a corner within one point of p are its own neighbourhood
+                    // (pushing those apart fights the springs and pumps energy in).
+                    if ci + 2 >= i && ci <= i + 1 && cj + 2 >= j && cj <= j + 1 {
                         continue;
                     }
                     let c = (cj - to.c0.1) * width + (ci - to.c0.0);
@@ -386,6 +504,15 @@ fn point_triangle(
     let depth = t - side * d1;
     if depth <= 0.0 {
         return false;
+    }
+    if side * d1 < 0.0 {
+        // On the other side now. A real crossing needs the point to have moved that far
+        // against the triangle; a triangle that merely turned over (crumpling cloth) must
+        // not fling the point through it.
+        let rel = (pos - start) - (q - (c0[0] * bary[0] + c0[1] * bary[1] + c0[2] * bary[2]));
+        if d0 - side * d1 > CROSSING_SLACK * rel.length() + t {
+            return false;
+        }
     }
     let wp = weights[p];
     let wt = tri.map(|k| weights[k]);

@@ -27,31 +27,14 @@ pub fn resolve_contacts(
     ground: f32,
     pole: &PoleCapsule,
 ) -> usize {
-    let mut moved = 0;
     let top = pole.foot.y + pole.length;
-    let n = positions.len();
-    let mut flags = [0u32; CONTACT_CHUNK];
-    for start in (0..n).step_by(CONTACT_CHUNK) {
-        let end = (start + CONTACT_CHUNK).min(n);
-        let near = Reach {
-            ground,
-            foot: pole.foot,
-            top,
-            radius: pole.radius,
-        };
-        contact_candidates(
-            positions.slice(start..end),
-            previous.slice(start..end),
-            &weights[start..end],
-            near,
-            &mut flags[..end - start],
-        );
-        for (k, _) in flags[..end - start]
-            .iter()
-            .enumerate()
-            .filter(|(_, &f)| f != 0)
-        {
-            let i = start + k;
+    for_each_candidate(
+        positions,
+        previous,
+        weights,
+        ground,
+        pole,
+        |positions, i| {
             let mut touched = false;
             if positions.y[i] < ground {
                 positions.y[i] = ground;
@@ -65,7 +48,45 @@ pub fn resolve_contacts(
                     touched = true;
                 }
             }
-            moved += touched as usize;
+            touched
+        },
+    )
+}
+
+/// Run `contact` on every free point that may touch the ground or the pole (found in vector
+/// batches); it returns whether it moved the point. Returns how many moved.
+fn for_each_candidate(
+    positions: &mut Points,
+    previous: &Points,
+    weights: &[f32],
+    ground: f32,
+    pole: &PoleCapsule,
+    mut contact: impl FnMut(&mut Points, usize) -> bool,
+) -> usize {
+    let mut moved = 0;
+    let n = positions.len();
+    let mut flags = [0u32; CONTACT_CHUNK];
+    let near = Reach {
+        ground,
+        foot: pole.foot,
+        top: pole.foot.y + pole.length,
+        radius: pole.radius,
+    };
+    for start in (0..n).step_by(CONTACT_CHUNK) {
+        let end = (start + CONTACT_CHUNK).min(n);
+        contact_candidates(
+            positions.slice(start..end),
+            previous.slice(start..end),
+            &weights[start..end],
+            near,
+            &mut flags[..end - start],
+        );
+        for (k, _) in flags[..end - start]
+            .iter()
+            .enumerate()
+            .filter(|(_, &f)| f != 0)
+        {
+            moved += contact(positions, start + k) as usize;
         }
     }
     moved
@@ -175,6 +196,27 @@ pub struct SolidContact {
     pub pole_friction: f32,
     /// How far the pole moved this sub-step, m (friction acts on motion relative to it).
     pub pole_shift: Vec3,
+    /// Horizontal distance from the axis beyond which both ends of an edge put it out of the
+    /// pole's reach: the radius plus the longest edge, m.
+    pub edge_reach: f32,
+}
+
+simd_kernel! {
+    /// Flag the points whose path this sub-step comes within `reach` of the pole's axis
+    /// (horizontally, by bounding box).
+    fn near_axis(x: Xyz<'_>, x0: Xyz<'_>, foot: Vec3, reach: f32, flags: &mut [u32]) {
+        let n = flags.len();
+        let (px, pz, qx, qz) = (&x.x[..n], &x.z[..n], &x0.x[..n], &x0.z[..n]);
+        for i in 0..n {
+            let (ax, bx) = (px[i] - foot.x, qx[i] - foot.x);
+            let (az, bz) = (pz[i] - foot.z, qz[i] - foot.z);
+            let apart = ax.min(bx) > reach
+                || ax.max(bx) < -reach
+                || az.min(bz) > reach
+                || az.max(bz) < -reach;
+            flags[i] = (!apart) as u32;
+        }
+    }
 }
 
 /// Cut the sliding `slide` (motion relative to the surface, normal part removed) by Coulomb
@@ -200,31 +242,14 @@ pub fn resolve_solid_contacts(
     pole: &PoleCapsule,
     solid: SolidContact,
 ) -> usize {
-    let mut moved = 0;
     let top = pole.foot.y + pole.length;
-    let n = positions.len();
-    let mut flags = [0u32; CONTACT_CHUNK];
-    let near = Reach {
+    let mut moved = for_each_candidate(
+        positions,
+        previous,
+        weights,
         ground,
-        foot: pole.foot,
-        top,
-        radius: pole.radius,
-    };
-    for start in (0..n).step_by(CONTACT_CHUNK) {
-        let end = (start + CONTACT_CHUNK).min(n);
-        contact_candidates(
-            positions.slice(start..end),
-            previous.slice(start..end),
-            &weights[start..end],
-            near,
-            &mut flags[..end - start],
-        );
-        for (k, _) in flags[..end - start]
-            .iter()
-            .enumerate()
-            .filter(|(_, &f)| f != 0)
-        {
-            let i = start + k;
+        pole,
+        |positions, i| {
             let mut x = positions.get(i);
             let x0 = previous.get(i);
             let mut touched = false;
@@ -254,19 +279,28 @@ pub fn resolve_solid_contacts(
             }
             if touched {
                 positions.set(i, x);
-                moved += 1;
+            }
+            touched
+        },
+    );
+    // Edges: only those with both ends near the axis can reach the pole.
+    let n = positions.len();
+    let mut near = vec![0u32; n];
+    near_axis(
+        positions.slice(0..n),
+        previous.slice(0..n),
+        pole.foot,
+        solid.edge_reach,
+        &mut near,
+    );
+    for a in (0..n).filter(|&a| near[a] != 0) {
+        let first = edges.partition_point(|e| (e[0] as usize) < a);
+        for &[_, b] in edges[first..].iter().take_while(|e| e[0] as usize == a) {
+            if near[b as usize] != 0 {
+                moved +=
+                    pole_edge(positions, previous, weights, [a, b as usize], pole, solid) as usize;
             }
         }
-    }
-    for &[a, b] in edges {
-        moved += pole_edge(
-            positions,
-            previous,
-            weights,
-            [a as usize, b as usize],
-            pole,
-            solid,
-        ) as usize;
     }
     moved
 }

@@ -19,26 +19,42 @@ pub fn edges_of(triangles: &[[u32; 3]]) -> Vec<[u32; 2]> {
     edges
 }
 
-/// Signed volume of the tetrahedron (a, b, c, d), times 6, in f64.
-fn orient(a: DVec3, b: DVec3, c: DVec3, d: DVec3) -> f64 {
-    (b - a).cross(c - a).dot(d - a)
-}
-
 /// Share of the largest possible volume below which a segment and a triangle count as
 /// coplanar: f64 rounding of f32 input, not geometry.
 const COPLANAR: f64 = 1.0e-9;
 
 /// Whether segment `pq` meets triangle `abc` (touching counts; coplanar pairs, which no
 /// motion of the cloth makes, do not).
+///
+/// The segment's crossing of the triangle's plane is found from the ends' signed volumes,
+/// then tested against the triangle in the plane's best-conditioned projection: nearly
+/// coplanar pairs (cloth lying flat on the ground) stay reliable.
 pub fn segment_hits_triangle(p: Vec3, q: Vec3, tri: [Vec3; 3]) -> bool {
     let (p, q) = (p.as_dvec3(), q.as_dvec3());
     let [a, b, c] = tri.map(|v| v.as_dvec3());
-    let (sp, sq) = (orient(a, b, c, p), orient(a, b, c, q));
-    let scale = (b - a).cross(c - a).length() * (q - p).length();
+    let normal = (b - a).cross(c - a);
+    let (sp, sq) = (normal.dot(p - a), normal.dot(q - a));
+    let scale = normal.length() * (q - p).length();
     if (sp > 0.0 && sq > 0.0) || (sp < 0.0 && sq < 0.0) || sp.abs() + sq.abs() <= COPLANAR * scale {
         return false;
     }
-    let e = [orient(p, q, a, b), orient(p, q, b, c), orient(p, q, c, a)];
+    let hit = p + (q - p) * (sp / (sp - sq));
+    // Drop the normal's largest axis and test in the other two.
+    let m = normal.abs();
+    let (u, v) = if m.x >= m.y && m.x >= m.z {
+        (1, 2)
+    } else if m.y >= m.z {
+        (2, 0)
+    } else {
+        (0, 1)
+    };
+    let flat = |w: DVec3| glam::DVec2::new(w[u], w[v]);
+    let (h, a, b, c) = (flat(hit), flat(a), flat(b), flat(c));
+    let e = [
+        (b - a).perp_dot(h - a),
+        (c - b).perp_dot(h - b),
+        (a - c).perp_dot(h - c),
+    ];
     e.iter().all(|&v| v >= 0.0) || e.iter().all(|&v| v <= 0.0)
 }
 
@@ -67,9 +83,16 @@ fn cell_key(c: glam::I64Vec3) -> u64 {
 /// are tested against all others. It shares nothing with the collision stages, so it can
 /// judge them.
 pub fn self_intersections(grid: &ClothGrid, positions: &[Vec3]) -> u32 {
+    intersecting_pairs(grid, positions).len() as u32
+}
+
+/// The intersecting pairs [`self_intersections`] counts, as (edge index in `grid.edges`,
+/// triangle index), in a fixed order.
+pub fn intersecting_pairs(grid: &ClothGrid, positions: &[Vec3]) -> Vec<(u32, u32)> {
     let tris = &grid.triangles;
+    let mut pairs = Vec::new();
     if tris.is_empty() {
-        return 0;
+        return pairs;
     }
     let boxes: Vec<(Vec3, Vec3)> = tris
         .iter()
@@ -119,7 +142,6 @@ pub fn self_intersections(grid: &ClothGrid, positions: &[Vec3]) -> u32 {
             && !tri.contains(&b)
             && segment_hits_triangle(p, q, tri.map(|i| positions[i as usize]))
     };
-    let mut count = 0u32;
     // Each triangle is seen once per edge: `seen[t]` holds the last edge that tested it.
     let mut seen = vec![u32::MAX; tris.len()];
     for (k, &edge) in grid.edges.iter().enumerate() {
@@ -134,24 +156,30 @@ pub fn self_intersections(grid: &ClothGrid, positions: &[Vec3]) -> u32 {
                             for &(_, t) in entries[from..].iter().take_while(|e| e.0 == key) {
                                 if seen[t as usize] != k as u32 {
                                     seen[t as usize] = k as u32;
-                                    count += test(edge, t) as u32;
+                                    if test(edge, t) {
+                                        pairs.push((k as u32, t));
+                                    }
                                 }
                             }
                         }
                     }
                 }
             }
-            None => {
-                count += (0..tris.len() as u32)
+            None => pairs.extend(
+                (0..tris.len() as u32)
                     .filter(|&t| !is_big[t as usize] && test(edge, t))
-                    .count() as u32;
-            }
+                    .map(|t| (k as u32, t)),
+            ),
         }
     }
     for &t in &big {
-        count += grid.edges.iter().filter(|&&e| test(e, t)).count() as u32;
+        pairs.extend(
+            (0..grid.edges.len() as u32)
+                .filter(|&k| test(grid.edges[k as usize], t))
+                .map(|k| (k, t)),
+        );
     }
-    count
+    pairs
 }
 
 /// Share of the radius an edge may come inside the pole before it counts as crossing (the

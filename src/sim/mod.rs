@@ -876,6 +876,9 @@ impl Simulation {
                     ground_friction: self.params.friction,
                     pole_friction: self.params.pole_friction,
                     pole_shift: self.pole.offset - ws.pole_start,
+                    // An edge longer than three cells (a diagonal at 112 % strain) is a
+                    // blown-up cloth, which recovery catches.
+                    edge_reach: self.params.pole_radius + 3.0 * self.grid.cell,
                 },
             );
         } else {

@@ -643,7 +643,7 @@ fn report_distribution_iterations_by_mode() {
 
 #[test]
 fn every_preset_validates_and_the_new_knobs_reject_bad_values() {
-    for m in Method::ALL {
+    for &m in Method::ALL {
         let p = Params::preset(m);
         assert_eq!(p.validate(), Ok(()), "{m}");
         assert_eq!(p.method(), Some(m), "{m} is recognised as itself");
@@ -664,7 +664,7 @@ fn every_preset_validates_and_the_new_knobs_reject_bad_values() {
     for (name, value, range) in [
         ("pass_margin", "0.95", "0 ..= 0.9"),
         ("compliance", "-1", "0 ..= 10"),
-        ("bend_compliance", "NaN", "0 ..= 1000000000"),
+        ("bend_compliance", "NaN", "0 ..= 1e9"),
         ("bend_modulus", "2", "0 ..= 1"),
         ("wind_every", "0", "1 ..= 64"),
     ] {

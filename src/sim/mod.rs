@@ -14,6 +14,8 @@ pub mod integrate;
 pub mod intersect;
 pub mod lanes;
 pub mod metrics;
+#[macro_use]
+pub mod param_table;
 pub mod params;
 pub mod reference;
 pub mod smoothing;

@@ -1,9 +1,9 @@
-//! The solver's parameters: one serde struct, each field with a documented range, plus the
-//! method presets of the paper and its baselines.
+//! The solver's parameters, declared once in a table (each field with its doc, default,
+//! range and panel widget), plus the method presets of the paper and its baselines.
 
+use super::param_table::{ParamSpec, Widget};
 use serde::{Deserialize, Serialize};
 use std::fmt;
-use std::ops::RangeInclusive;
 
 /// A parameter that was rejected: which one, the value given and the range it must lie in.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -36,6 +36,56 @@ pub enum ParamError {
         /// What the field accepts.
         expected: String,
     },
+}
+
+/// A name that is none of an enum's variants, as `FromStr` reports it.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown {kind} '{value}'; allowed: {allowed}")]
+pub struct UnknownVariant {
+    /// What was being named ("method").
+    pub kind: &'static str,
+    /// The text given.
+    pub value: String,
+    /// The valid names, comma separated.
+    pub allowed: String,
+}
+
+/// Names for an enum's variants, one place for `Display`, `FromStr` and the README.
+macro_rules! named_enum {
+    ($ty:ident, $kind:literal, [$($variant:ident => $name:literal),+ $(,)?]) => {
+        impl $ty {
+            /// Every variant, in declaration order.
+            pub const ALL: &'static [$ty] = &[$($ty::$variant),+];
+
+            /// The variant's name as used on the command line and in files.
+            pub fn name(self) -> &'static str {
+                match self {
+                    $($ty::$variant => $name),+
+                }
+            }
+        }
+
+        impl fmt::Display for $ty {
+            fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str(self.name())
+            }
+        }
+
+        impl std::str::FromStr for $ty {
+            type Err = UnknownVariant;
+            fn from_str(s: &str) -> Result<Self, Self::Err> {
+                $ty::ALL
+                    .iter()
+                    .copied()
+                    .find(|v| v.name() == s.trim())
+                    .ok_or_else(|| UnknownVariant {
+                        kind: $kind,
+                        value: s.to_string(),
+                        allowed: [$($name),+].join(", "),
+                    })
+            }
+        }
+    };
 }
 
 /// Which time integrator advances velocities and positions.
@@ -81,45 +131,19 @@ pub enum Method {
     Xpbd,
 }
 
-impl Method {
-    /// All methods: drape's default first, then the paper's three, then XPBD.
-    pub const ALL: [Method; 5] = [
-        Method::Drape,
-        Method::Paper,
-        Method::Provot,
-        Method::Explicit,
-        Method::Xpbd,
-    ];
-
-    /// The method's name as used on the command line and in files.
-    pub fn name(self) -> &'static str {
-        match self {
-            Method::Drape => "drape",
-            Method::Paper => "paper",
-            Method::Provot => "provot",
-            Method::Explicit => "explicit",
-            Method::Xpbd => "xpbd",
-        }
-    }
-}
-
-impl fmt::Display for Method {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-impl std::str::FromStr for Method {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        Method::ALL
-            .into_iter()
-            .find(|m| m.name() == s)
-            .ok_or_else(|| {
-                format!("unknown method '{s}'; allowed: drape, paper, provot, explicit, xpbd")
-            })
-    }
-}
+named_enum!(Integrator, "integrator", [Kang => "kang", Explicit => "explicit", Xpbd => "xpbd"]);
+named_enum!(Attachment, "attachment", [Corners => "corners", Edge => "edge"]);
+named_enum!(
+    Method,
+    "method",
+    [
+        Drape => "drape",
+        Paper => "paper",
+        Provot => "provot",
+        Explicit => "explicit",
+        Xpbd => "xpbd",
+    ]
+);
 
 /// Default cloth thickness, m: about half a cell of the default 50 x 50 flag, 1 m wide.
 pub const DEFAULT_THICKNESS: f32 = 0.01;
@@ -150,119 +174,221 @@ pub struct Material {
     pub area_density: f32,
 }
 
-/// Every tunable of the simulation. Units are SI (metres, kilograms, seconds).
-///
-/// Ranges are enforced by [`Params::validate`]; see the README for what each does to the cloth.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct Params {
-    /// Mass points along the flag's width (hoist to fly), 2..=512.
-    pub nx: usize,
-    /// Mass points along the flag's height, 2..=512.
-    pub ny: usize,
-    /// Width of the flag in metres (cells are square, so height = width·(ny−1)/(nx−1)).
-    pub width: f32,
-    /// Total mass of the cloth in kilograms, shared equally by the points.
-    pub mass: f32,
-    /// Structural spring stiffness k in N/m. On square cells this is also the cloth's stretch
-    /// modulus in N per metre of width, whatever the mesh.
-    pub k: f32,
-    /// Shear spring stiffness as a fraction of k.
-    pub shear_fraction: f32,
-    /// Bend spring stiffness as a fraction of k (unless `mesh_scaling` derives it from
-    /// `bend_modulus`).
-    pub bend_fraction: f32,
-    /// Bending modulus in N·m: with `mesh_scaling`, each bend spring gets `bend_modulus / d²`
-    /// for cells `d` wide, so refining the mesh keeps the cloth's stiffness to folding.
-    pub bend_modulus: f32,
-    /// Sub-steps, passes and bend springs follow the mesh: `substeps` and `max_iterations`
-    /// are the counts for 50 points across and grow with the points across, and bend springs
-    /// take `bend_modulus`. Off, every number is literal (the paper's presets).
-    pub mesh_scaling: bool,
-    /// XPBD's stretch compliance in m/N for structural springs (shear springs: this over
-    /// `shear_fraction`); 0 is inextensible.
-    pub compliance: f32,
-    /// XPBD's bending compliance, 1/(N·m): each bend spring gets `bend_compliance · d²`.
-    pub bend_compliance: f32,
-    /// Spring damping coefficient in N·s/m (along each spring, treated implicitly).
-    pub damping: f32,
-    /// Gravitational acceleration in m/s², pointing down.
-    pub gravity: f32,
-    /// Linear air drag on every point, in 1/s (fraction of velocity lost per second).
-    pub air_drag: f32,
-    /// Mean wind speed in m/s.
-    pub wind_speed: f32,
-    /// Wind heading in degrees around the vertical axis; 0 blows along +x (away from the pole).
-    pub wind_direction: f32,
-    /// Gust strength: relative variation of the wind speed, 0 = steady.
-    pub wind_gust: f32,
-    /// Seed of the deterministic gust pattern.
-    pub wind_seed: u64,
-    /// Aerodynamic coefficient ½ρC of the quadratic air drag, kg/m³ (air is about 0.6).
-    pub aero: f32,
-    /// Time between frames h in seconds (the paper steps once per frame).
-    pub time_step: f32,
-    /// Sub-steps per frame; 1 reproduces the paper's one step per frame.
-    pub substeps: u32,
-    /// The time integrator.
-    pub integrator: Integrator,
-    /// Force distribution (paper §3.1) on or off.
-    pub distribution: bool,
-    /// Minimum acceleration μ in m/s²: force on S beyond m·μ is shared by the whole cloth.
-    pub mu: f32,
-    /// Provot's deformation-constraint pass on or off.
-    pub constraints: bool,
-    /// Critical deformation rate τc: springs may stretch at most this fraction past rest length.
-    pub tau_c: f32,
-    /// Share of τc the constraint pass and tethers keep in reserve: they limit springs to
-    /// `τc · (1 − pass_margin)`, so what a capped pass leaves over still sits under τc.
-    pub pass_margin: f32,
-    /// Cap on the constraint pass's iterations per step.
-    pub max_iterations: u32,
-    /// Tethers (long-range attachments) before the constraint pass: an addition to the paper
-    /// that keeps a hanging flag from sagging past τc; presets leave it as it is.
-    pub tethers: bool,
-    /// Angle smoothing (paper eq. 7) on or off.
-    pub smoothing: bool,
-    /// Smoothing weight α of eq. 7: the share a point keeps of itself; 1 = no smoothing.
-    pub alpha: f32,
-    /// Which hoist-edge points are tied to the pole.
-    pub attachment: Attachment,
-    /// Radius of the flagpole in metres (a capsule the cloth cannot enter).
-    pub pole_radius: f32,
-    /// Height of the ground plane in metres (the pole's foot stands on it).
-    pub ground_height: f32,
-    /// Kang's step treats only the springs; gravity, air, wind and the pole's push are added
-    /// explicitly. The paper's step divides them by `1 + h²Σk/m` too, which is what makes a
-    /// stiff flag fall in slow motion.
-    pub explicit_external: bool,
-    /// Sub-steps between updates of the air and wind forces, which are held in between (they
-    /// change slowly, and the triangles' wind is a fifth of a sub-step's work); 1 = every
-    /// sub-step.
-    pub wind_every: u32,
-    /// The constraint pass takes the springs along rows column by column from the hoist out
-    /// (Gauss–Seidel across the width) instead of in two colours.
-    pub outward: bool,
-    /// The constraint pass runs last in each sub-step, after smoothing and the contacts, so the
-    /// strain limit holds in the frame that is drawn (the paper's order ends with smoothing).
-    pub pass_last: bool,
-    /// Self-collision: points keep `thickness` from the triangles of other layers, against
-    /// the cloth passing through itself (an addition to the paper; off in every preset until
-    /// it holds the layers apart in all scenes: README, "Self-collision").
-    pub self_collision: bool,
-    /// The cloth's thickness in metres: the least distance kept between layers.
-    pub thickness: f32,
-    /// Coulomb friction coefficient of the cloth on itself and on the ground.
-    pub friction: f32,
-    /// The pole is a solid for the cloth's edges too, not only its points, with friction
-    /// `pole_friction` on the pole and `friction` on the ground (off in every preset, where
-    /// only points are held out, without friction).
-    pub solid_pole: bool,
-    /// Coulomb friction coefficient of the cloth on the pole; low lets a wrapped flag unwind.
-    pub pole_friction: f32,
-    /// Solver threads; 0 picks automatically (one below 256 x 256 points, else one per
-    /// core). Results are bit-identical for any value; only speed changes.
-    pub threads: u32,
+declare_params! {
+    /// Every tunable of the simulation. Units are SI (metres, kilograms, seconds).
+    ///
+    /// Declared once in this table: ranges are enforced by [`Params::validate`], and the
+    /// README's table and the panel's controls are made from the same entries.
+    #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+    #[serde(default, deny_unknown_fields)]
+    pub struct Params {
+        /// Grid points along the flag's width (hoist to fly); changing it rebuilds the cloth.
+        [Mesh] nx: usize = 50, range range::GRID,
+            widget Widget::new("mesh nx", "Mass points along the width; changing it rebuilds the cloth").log();
+        /// Grid points along the flag's height; changing it rebuilds the cloth.
+        [Mesh] ny: usize = 50, range range::GRID,
+            widget Widget::new("mesh ny", "Mass points along the height; changing it rebuilds the cloth").log();
+        /// Flag width in m (cells are square, so the height is width·(ny − 1)/(nx − 1)).
+        [Mesh] width: f32 = 1.0, range range::WIDTH;
+        /// Total mass in kg, shared equally by the points (0.2 kg/m² on the default flag);
+        /// heavier cloth needs more force to move.
+        [Material] mass: f32 = 0.2, range range::MASS,
+            widget Widget::new("mass (kg)", "Total mass of the flag: heavier cloth hangs lower and needs more force to move").span(0.01, 5.0).log();
+        /// Structural spring stiffness, N/m. On square cells it is also the cloth's stretch
+        /// modulus in N per metre of width, at any mesh. Higher resists stretch, but Kang's
+        /// step grows sluggish once `h²·Σk` exceeds a point's mass.
+        [Material] k: f32 = 0.05, range range::K,
+            widget Widget::new("k (N/m)", "Spring stiffness: higher resists stretch, but Kang's step grows sluggish when h²k outweighs a point's mass").span(0.001, 100.0).log();
+        /// Shear spring stiffness as a fraction of `k`.
+        [Material] shear_fraction: f32 = 0.5, range range::FRACTION;
+        /// Bend spring stiffness as a fraction of `k` (without `mesh_scaling`); resists
+        /// folding.
+        [Material] bend_fraction: f32 = 0.2, range range::FRACTION;
+        /// Bending modulus in N·m: with `mesh_scaling`, each bend spring gets
+        /// `bend_modulus / d²` for cells `d` wide, so a finer mesh folds as stiffly (4e-6 is
+        /// what the paper's constants give at 50 x 50).
+        [Material] bend_modulus: f32 = 4.0e-6, range range::BEND_MODULUS,
+            widget Widget::new("bending (N·m)", "Bending modulus: each bend spring gets it over the cell size squared, so folds keep their stiffness at any mesh").span(1.0e-8, 1.0e-2).log();
+        /// The mesh slider changes resolution, not the cloth: sub-steps grow with the points
+        /// across (`substeps` is the count at 50), passes with its square root
+        /// (⌈√(n/50)⌉ times `max_iterations`), and bend springs take `bend_modulus`. Off,
+        /// every number is literal (the paper's presets).
+        [Solver] mesh_scaling: bool = false,
+            widget Widget::new("mesh scaling", "Sub-steps and bend springs follow the mesh, so a finer mesh is the same cloth, not a softer one");
+        /// XPBD's stretch compliance, m/N per structural spring (shear: over
+        /// `shear_fraction`); 0 is inextensible.
+        [Material] compliance: f32 = 0.0, range range::COMPLIANCE,
+            widget Widget::new("compliance (m/N)", "XPBD stretch compliance: 0 is inextensible").span(0.0, 0.1);
+        /// XPBD's bending compliance, 1/(N·m): each bend spring gets `bend_compliance · d²`
+        /// (2.5e5 matches `bend_modulus`).
+        [Material] bend_compliance: f32 = 2.5e5, range range::BEND_COMPLIANCE,
+            widget Widget::new("bend compliance (1/N·m)", "XPBD bending compliance: higher folds more easily").span(1.0, 1.0e8).log();
+        /// Spring damping, N·s/m, along each spring (treated implicitly); calms oscillation
+        /// along springs.
+        [Material] damping: f32 = 2.0e-5, range range::DAMPING,
+            widget Widget::new("damping", "Spring damping (N·s/m): calms oscillation along the springs").span(0.0, 0.01);
+        /// Gravitational acceleration, m/s², downward.
+        [Air] gravity: f32 = 9.81, range range::GRAVITY,
+            widget Widget::new("gravity (m/s²)", "Pulls every point down");
+        /// Linear air drag on every point, 1/s; slows every point.
+        [Air] air_drag: f32 = 0.2, range range::AIR_DRAG,
+            widget Widget::new("air drag (1/s)", "Slows every point, as thick air would");
+        /// Mean wind speed, m/s.
+        [Air] wind_speed: f32 = 6.0, range range::WIND_SPEED,
+            widget Widget::new("wind (m/s)", "Mean wind speed: the flag streams out and flutters").span(0.0, 20.0);
+        /// Wind heading in degrees about the vertical; 0 blows along +x, away from the pole.
+        [Air] wind_direction: f32 = 10.0, range range::WIND_DIRECTION,
+            widget Widget::new("wind heading (°)", "Where the wind blows: 0 is straight away from the pole").span(-180.0, 180.0);
+        /// Relative gust strength; 0 is steady.
+        [Air] wind_gust: f32 = 0.3, range range::WIND_GUST,
+            widget Widget::new("gusts", "How much the wind varies: 0 is steady");
+        /// Seed of the deterministic gust pattern.
+        [Air] wind_seed: u64 = 1;
+        /// ½ρC of the quadratic air drag, kg/m³ (air: about 0.6); how hard air pushes the
+        /// cloth.
+        [Air] aero: f32 = 0.6, range range::AERO,
+            widget Widget::new("aero (½ρC)", "How hard the air pushes on the cloth");
+        /// Frame time h, s (the paper steps once per frame).
+        [Solver] time_step: f32 = 1.0 / 30.0, range range::TIME_STEP,
+            widget Widget::new("time step (ms)", "Frame time h: the paper steps once per frame; larger is cheaper and less accurate").span(5.0, 100.0).scaled(1000.0);
+        /// Steps per frame (at 50 points across with `mesh_scaling`); 1 is the paper's one
+        /// step per frame. More is stiffer and more accurate, and costs more.
+        [Solver] substeps: u32 = 1, range range::SUBSTEPS,
+            widget Widget::new("substeps", "Steps per frame (at 50 points across with mesh scaling): more is stiffer and more accurate, and costs time");
+        /// The time integrator: Kang's approximate implicit step (paper eq. 4), symplectic
+        /// Euler, or XPBD.
+        [Solver] integrator: Integrator = Integrator::Kang;
+        /// Force distribution (paper §3.1) on or off.
+        [Solver] distribution: bool = true,
+            widget Widget::new("distribution", "Share strong forces on the pole with the whole cloth (paper §3.1)");
+        /// Minimum acceleration μ, m/s². Force on S beyond `m·μ` moves the whole cloth;
+        /// smaller μ makes the flag follow the pole more rigidly.
+        [Solver] mu: f32 = 20.0, range range::MU,
+            widget Widget::new("μ (m/s²)", "Minimum acceleration: force on the pole beyond m·μ is shared by the whole cloth, so a lower μ makes the flag follow the pole more rigidly").span(0.0, 500.0);
+        /// Provot's deformation-constraint pass on or off.
+        [Solver] constraints: bool = true,
+            widget Widget::new("constraints", "Provot's pass: no spring stretches more than τc");
+        /// Critical deformation rate τc: springs stretch at most this fraction past their
+        /// rest length.
+        [Solver] tau_c: f32 = 0.1, range range::TAU_C,
+            widget Widget::new("τc", "Critical deformation rate: springs may stretch at most this fraction");
+        /// Share of τc the pass and tethers keep in reserve: they hold springs to
+        /// `τc·(1 − margin)`, so what one capped sweep leaves over stays under τc.
+        [Solver] pass_margin: f32 = 0.0, range range::PASS_MARGIN,
+            widget Widget::new("pass margin", "Share of τc the constraint pass keeps in reserve: it holds springs to τc·(1 − margin), so what a capped pass leaves over stays under τc");
+        /// Cap on constraint passes per sub-step (XPBD: its iterations).
+        [Solver] max_iterations: u32 = 10, range range::MAX_ITERATIONS,
+            widget Widget::new("iteration cap", "Most constraint passes per step: more holds the flag tighter, and costs time").log();
+        /// Tethers (long-range attachments) before the constraint pass: an addition to the
+        /// paper that keeps a hanging flag from sagging past τc.
+        [Solver] tethers: bool = true,
+            widget Widget::new("tethers", "Long-range attachments: the flag cannot sag further than τc from the pole (an addition)");
+        /// Angle smoothing (paper eq. 7) on or off.
+        [Solver] smoothing: bool = true,
+            widget Widget::new("smoothing", "Angle smoothing against zigzags (paper eq. 7)");
+        /// Eq. 7's α: the weight a point keeps of itself. 1 is no smoothing; smaller is
+        /// smoother.
+        [Solver] alpha: f32 = 0.9, range range::ALPHA,
+            widget Widget::new("α (smoothing)", "Eq. 7: the weight a point keeps of itself. 1 = no smoothing; lower smooths zigzags harder");
+        /// Which hoist-edge points are tied to the pole: the two corners, or the whole edge.
+        [Mesh] attachment: Attachment = Attachment::Corners;
+        /// The pole's radius, m; the cloth cannot enter it.
+        [Contact] pole_radius: f32 = 0.008, range range::POLE_RADIUS;
+        /// Height of the ground plane, m (the pole's foot stands on it).
+        [Contact] ground_height: f32 = 0.0, range range::GROUND_HEIGHT;
+        /// Kang's step takes only the springs; gravity, air and the pole's push act in full.
+        /// Off, Kang divides them by `1 + h²Σk/m` too, and a stiff flag falls in slow motion.
+        [Solver] explicit_external: bool = false,
+            widget Widget::new("explicit forces", "Kang's step treats only the springs; gravity, air and the pole's push act in full (without this a stiff flag falls in slow motion)");
+        /// Sub-steps between updates of the air's forces, held in between (they change
+        /// slowly); fewer updates cost less.
+        [Solver] wind_every: u32 = 1, range range::SUBSTEPS,
+            widget Widget::new("wind every", "Sub-steps between updates of the air's forces, held in between: fewer updates cost less").span(1.0, 8.0);
+        /// The pass runs after smoothing and contacts, so the strain limit holds in the frame
+        /// that is drawn (the paper's order ends with smoothing).
+        [Solver] pass_last: bool = false,
+            widget Widget::new("pass last", "The constraint pass runs after smoothing and contacts, so the strain limit holds in the drawn frame");
+        /// The pass takes the springs along rows column by column from the hoist out, so a
+        /// correction crosses the width in one sweep (instead of two colours).
+        [Solver] outward: bool = false,
+            widget Widget::new("outward", "The pass takes the springs along rows from the hoist out, so a correction crosses the width in one sweep");
+        /// Layers keep `thickness` apart, against the cloth passing through itself (an
+        /// addition; experimental, off in every preset: README, "Self-collision").
+        [Contact] self_collision: bool = false,
+            widget Widget::new("self-collision", "Layers keep the thickness apart, so the cloth does not pass through itself (an addition; experimental, see the README)");
+        /// The cloth's thickness, m (half a cell of the default flag): the least distance
+        /// between layers.
+        [Contact] thickness: f32 = DEFAULT_THICKNESS, range range::THICKNESS,
+            widget Widget::new("thickness (m)", "The least distance kept between two layers of cloth").log();
+        /// Coulomb friction of the cloth on itself and, with `solid_pole`, on the ground.
+        [Contact] friction: f32 = 0.3, range range::FRICTION,
+            widget Widget::new("friction", "Coulomb friction of the cloth on itself and on the ground: higher makes layers stick");
+        /// The cloth's edges are held out of the pole too, not only its points; pole and
+        /// ground get friction.
+        [Contact] solid_pole: bool = false,
+            widget Widget::new("solid pole", "The cloth's edges are held out of the pole too, not only its points; pole and ground get friction");
+        /// Coulomb friction on the pole (with `solid_pole`): low lets a wrapped flag unwind.
+        [Contact] pole_friction: f32 = 0.1, range range::FRICTION,
+            widget Widget::new("pole friction", "Coulomb friction on the pole: low lets a flag wrapped round the pole unwind in the wind");
+        /// Solver threads; 0 is automatic (one below 256 x 256 points, else one per core).
+        /// Only speed changes: the cloth moves the same, bit for bit.
+        [Solver] threads: u32 = 0, range range::THREADS;
+    }
+}
+
+/// Every name `Params::set` accepts: the fields in declaration order, then `method`.
+pub fn param_names() -> Vec<&'static str> {
+    PARAM_SPECS
+        .iter()
+        .map(|s| s.name)
+        .chain(std::iter::once("method"))
+        .collect()
+}
+
+/// The table's entry for the field `name`.
+pub fn spec(name: &str) -> Option<&'static ParamSpec> {
+    PARAM_SPECS.iter().find(|s| s.name == name)
+}
+
+/// The README's parameter table, made from the declarations: name, the `drape` default
+/// (with the paper's where it differs), the range and what the field does to the cloth.
+pub fn markdown_table() -> String {
+    let drape = Params::default();
+    let paper = Params::preset(Method::Paper);
+    let mut out = String::from(
+        "| name | default (`drape`) | range | what it does to the cloth |\n|---|---|---|---|\n",
+    );
+    let methods: Vec<&str> = Method::ALL.iter().map(|m| m.name()).collect();
+    out.push_str(&format!(
+        "| `method` | {} | {} | sets a preset's solver knobs (below), keeping the scene: mesh, mass, wind, pole |\n",
+        Method::Drape,
+        methods.join(", ")
+    ));
+    for s in PARAM_SPECS {
+        let value = drape.field_text(s.name).unwrap_or_default();
+        let theirs = paper.field_text(s.name).unwrap_or_default();
+        let default = if value == theirs {
+            value
+        } else {
+            format!("{value} (paper's: {theirs})")
+        };
+        let range = Params::range_text(s.name).unwrap_or_else(|| match s.name {
+            "integrator" => names(Integrator::ALL.iter().map(|v| v.name())),
+            "attachment" => names(Attachment::ALL.iter().map(|v| v.name())),
+            "wind_seed" => "any u64".into(),
+            _ => "true, false".into(),
+        });
+        out.push_str(&format!(
+            "| `{}` | {default} | {range} | {} |\n",
+            s.name,
+            s.description()
+        ));
+    }
+    out
+}
+
+fn names<'a>(it: impl Iterator<Item = &'a str>) -> String {
+    it.collect::<Vec<_>>().join(", ")
 }
 
 impl Default for Params {
@@ -333,144 +459,10 @@ pub mod range {
     pub const THREADS: RangeInclusive<u32> = 0..=256;
 }
 
-fn check_f32(field: &'static str, value: f32, r: RangeInclusive<f32>) -> Result<(), ParamError> {
-    if value.is_finite() && r.contains(&value) {
-        Ok(())
-    } else {
-        Err(ParamError::OutOfRange {
-            field,
-            value: value.to_string(),
-            range: format!("{} ..= {}", r.start(), r.end()),
-        })
-    }
-}
-
-fn check_int<T: PartialOrd + fmt::Display>(
-    field: &'static str,
-    value: T,
-    r: RangeInclusive<T>,
-) -> Result<(), ParamError> {
-    if r.contains(&value) {
-        Ok(())
-    } else {
-        Err(ParamError::OutOfRange {
-            field,
-            value: value.to_string(),
-            range: format!("{} ..= {}", r.start(), r.end()),
-        })
-    }
-}
-
-/// Every field name `Params::set` accepts, in declaration order.
-pub const PARAM_NAMES: &[&str] = &[
-    "nx",
-    "ny",
-    "width",
-    "mass",
-    "k",
-    "shear_fraction",
-    "bend_fraction",
-    "bend_modulus",
-    "mesh_scaling",
-    "compliance",
-    "bend_compliance",
-    "damping",
-    "gravity",
-    "air_drag",
-    "wind_speed",
-    "wind_direction",
-    "wind_gust",
-    "wind_seed",
-    "aero",
-    "time_step",
-    "substeps",
-    "integrator",
-    "distribution",
-    "mu",
-    "constraints",
-    "tau_c",
-    "pass_margin",
-    "max_iterations",
-    "tethers",
-    "smoothing",
-    "alpha",
-    "attachment",
-    "pole_radius",
-    "ground_height",
-    "explicit_external",
-    "wind_every",
-    "pass_last",
-    "outward",
-    "self_collision",
-    "thickness",
-    "friction",
-    "solid_pole",
-    "pole_friction",
-    "threads",
-    "method",
-];
-
-fn parse<T: std::str::FromStr>(
-    field: &'static str,
-    value: &str,
-    expected: &str,
-) -> Result<T, ParamError> {
-    value.trim().parse().map_err(|_| ParamError::BadValue {
-        field,
-        value: value.to_string(),
-        expected: expected.to_string(),
-    })
-}
-
 impl Params {
-    /// The parameters of one of the paper's methods, with drape's default scene.
+    /// The parameters of one of the methods, on drape's default scene.
     pub fn preset(method: Method) -> Params {
-        let mut p = Params {
-            nx: 50,
-            ny: 50,
-            width: 1.0,
-            mass: 0.2,
-            k: 0.05,
-            shear_fraction: 0.5,
-            bend_fraction: 0.2,
-            bend_modulus: 4.0e-6,
-            mesh_scaling: false,
-            compliance: 0.0,
-            bend_compliance: 2.5e5,
-            damping: 2.0e-5,
-            gravity: 9.81,
-            air_drag: 0.2,
-            wind_speed: 6.0,
-            wind_direction: 10.0,
-            wind_gust: 0.3,
-            wind_seed: 1,
-            aero: 0.6,
-            time_step: 1.0 / 30.0,
-            substeps: 1,
-            integrator: Integrator::Kang,
-            distribution: true,
-            mu: 20.0,
-            constraints: true,
-            tau_c: 0.1,
-            pass_margin: 0.0,
-            max_iterations: 10,
-            tethers: true,
-            smoothing: true,
-            alpha: 0.9,
-            attachment: Attachment::Corners,
-            pole_radius: 0.008,
-            ground_height: 0.0,
-            explicit_external: false,
-            wind_every: 1,
-            pass_last: false,
-            outward: false,
-            self_collision: false,
-            thickness: DEFAULT_THICKNESS,
-            friction: 0.3,
-            solid_pole: false,
-            pole_friction: 0.1,
-            threads: 0,
-        };
+        let mut p = Params::table_defaults();
         p.apply_method(method);
         p
     }
@@ -601,51 +593,11 @@ impl Params {
 
     /// The preset these stages match, if any.
     pub fn method(&self) -> Option<Method> {
-        Method::ALL.into_iter().find(|&m| {
+        Method::ALL.iter().copied().find(|&m| {
             let mut p = self.clone();
             p.apply_method(m);
             p == *self
         })
-    }
-
-    /// Check every field against its range; the error names the first bad field.
-    pub fn validate(&self) -> Result<(), ParamError> {
-        check_int("nx", self.nx, range::GRID)?;
-        check_int("ny", self.ny, range::GRID)?;
-        check_f32("width", self.width, range::WIDTH)?;
-        check_f32("mass", self.mass, range::MASS)?;
-        check_f32("k", self.k, range::K)?;
-        check_f32("shear_fraction", self.shear_fraction, range::FRACTION)?;
-        check_f32("bend_fraction", self.bend_fraction, range::FRACTION)?;
-        check_f32("bend_modulus", self.bend_modulus, range::BEND_MODULUS)?;
-        check_f32("compliance", self.compliance, range::COMPLIANCE)?;
-        check_f32(
-            "bend_compliance",
-            self.bend_compliance,
-            range::BEND_COMPLIANCE,
-        )?;
-        check_f32("damping", self.damping, range::DAMPING)?;
-        check_f32("gravity", self.gravity, range::GRAVITY)?;
-        check_f32("air_drag", self.air_drag, range::AIR_DRAG)?;
-        check_f32("wind_speed", self.wind_speed, range::WIND_SPEED)?;
-        check_f32("wind_direction", self.wind_direction, range::WIND_DIRECTION)?;
-        check_f32("wind_gust", self.wind_gust, range::WIND_GUST)?;
-        check_f32("aero", self.aero, range::AERO)?;
-        check_f32("time_step", self.time_step, range::TIME_STEP)?;
-        check_int("substeps", self.substeps, range::SUBSTEPS)?;
-        check_int("wind_every", self.wind_every, range::SUBSTEPS)?;
-        check_f32("mu", self.mu, range::MU)?;
-        check_f32("tau_c", self.tau_c, range::TAU_C)?;
-        check_f32("pass_margin", self.pass_margin, range::PASS_MARGIN)?;
-        check_int("max_iterations", self.max_iterations, range::MAX_ITERATIONS)?;
-        check_f32("alpha", self.alpha, range::ALPHA)?;
-        check_f32("pole_radius", self.pole_radius, range::POLE_RADIUS)?;
-        check_f32("ground_height", self.ground_height, range::GROUND_HEIGHT)?;
-        check_f32("thickness", self.thickness, range::THICKNESS)?;
-        check_f32("friction", self.friction, range::FRICTION)?;
-        check_f32("pole_friction", self.pole_friction, range::FRICTION)?;
-        check_int("threads", self.threads, range::THREADS)?;
-        Ok(())
     }
 
     /// Set one field from text by its name (as `--set name=value` does), validating the result.
@@ -653,105 +605,24 @@ impl Params {
     /// `method` is accepted too and applies a preset's stages. On error nothing changes.
     pub fn set(&mut self, name: &str, value: &str) -> Result<(), ParamError> {
         let mut p = self.clone();
-        const NUM: &str = "a number";
-        const INT: &str = "a whole number";
-        const BOOL: &str = "true or false";
-        match name {
-            "nx" => p.nx = parse("nx", value, INT)?,
-            "ny" => p.ny = parse("ny", value, INT)?,
-            "width" => p.width = parse("width", value, NUM)?,
-            "mass" => p.mass = parse("mass", value, NUM)?,
-            "k" => p.k = parse("k", value, NUM)?,
-            "shear_fraction" => p.shear_fraction = parse("shear_fraction", value, NUM)?,
-            "bend_fraction" => p.bend_fraction = parse("bend_fraction", value, NUM)?,
-            "bend_modulus" => p.bend_modulus = parse("bend_modulus", value, NUM)?,
-            "mesh_scaling" => p.mesh_scaling = parse("mesh_scaling", value, BOOL)?,
-            "compliance" => p.compliance = parse("compliance", value, NUM)?,
-            "bend_compliance" => p.bend_compliance = parse("bend_compliance", value, NUM)?,
-            "damping" => p.damping = parse("damping", value, NUM)?,
-            "gravity" => p.gravity = parse("gravity", value, NUM)?,
-            "air_drag" => p.air_drag = parse("air_drag", value, NUM)?,
-            "wind_speed" => p.wind_speed = parse("wind_speed", value, NUM)?,
-            "wind_direction" => p.wind_direction = parse("wind_direction", value, NUM)?,
-            "wind_gust" => p.wind_gust = parse("wind_gust", value, NUM)?,
-            "wind_seed" => p.wind_seed = parse("wind_seed", value, INT)?,
-            "aero" => p.aero = parse("aero", value, NUM)?,
-            "time_step" => p.time_step = parse("time_step", value, NUM)?,
-            "substeps" => p.substeps = parse("substeps", value, INT)?,
-            "integrator" => {
-                p.integrator = match value.trim() {
-                    "kang" => Integrator::Kang,
-                    "explicit" => Integrator::Explicit,
-                    "xpbd" => Integrator::Xpbd,
-                    _ => {
-                        return Err(ParamError::BadValue {
-                            field: "integrator",
-                            value: value.into(),
-                            expected: "kang, explicit or xpbd".into(),
-                        })
-                    }
-                }
-            }
-            "distribution" => p.distribution = parse("distribution", value, BOOL)?,
-            "mu" => p.mu = parse("mu", value, NUM)?,
-            "constraints" => p.constraints = parse("constraints", value, BOOL)?,
-            "tau_c" => p.tau_c = parse("tau_c", value, NUM)?,
-            "pass_margin" => p.pass_margin = parse("pass_margin", value, NUM)?,
-            "max_iterations" => p.max_iterations = parse("max_iterations", value, INT)?,
-            "tethers" => p.tethers = parse("tethers", value, BOOL)?,
-            "smoothing" => p.smoothing = parse("smoothing", value, BOOL)?,
-            "alpha" => p.alpha = parse("alpha", value, NUM)?,
-            "attachment" => {
-                p.attachment = match value.trim() {
-                    "corners" => Attachment::Corners,
-                    "edge" => Attachment::Edge,
-                    _ => {
-                        return Err(ParamError::BadValue {
-                            field: "attachment",
-                            value: value.into(),
-                            expected: "corners or edge".into(),
-                        })
-                    }
-                }
-            }
-            "pole_radius" => p.pole_radius = parse("pole_radius", value, NUM)?,
-            "ground_height" => p.ground_height = parse("ground_height", value, NUM)?,
-            "explicit_external" => p.explicit_external = parse("explicit_external", value, BOOL)?,
-            "wind_every" => p.wind_every = parse("wind_every", value, INT)?,
-            "pass_last" => p.pass_last = parse("pass_last", value, BOOL)?,
-            "outward" => p.outward = parse("outward", value, BOOL)?,
-            "self_collision" => p.self_collision = parse("self_collision", value, BOOL)?,
-            "thickness" => p.thickness = parse("thickness", value, NUM)?,
-            "friction" => p.friction = parse("friction", value, NUM)?,
-            "solid_pole" => p.solid_pole = parse("solid_pole", value, BOOL)?,
-            "pole_friction" => p.pole_friction = parse("pole_friction", value, NUM)?,
-            "threads" => p.threads = parse("threads", value, INT)?,
-            "method" => {
-                let m: Method = value.trim().parse().map_err(|_| ParamError::BadValue {
+        if name == "method" {
+            let m: Method = value
+                .parse()
+                .map_err(|e: UnknownVariant| ParamError::BadValue {
                     field: "method",
                     value: value.into(),
-                    expected: "drape, paper, provot, explicit or xpbd".into(),
+                    expected: e.allowed,
                 })?;
-                p.apply_method(m);
-            }
-            _ => {
-                return Err(ParamError::UnknownName {
-                    name: name.to_string(),
-                    valid: PARAM_NAMES.join(", "),
-                })
-            }
+            p.apply_method(m);
+        } else if !p.set_field(name, value)? {
+            return Err(ParamError::UnknownName {
+                name: name.to_string(),
+                valid: param_names().join(", "),
+            });
         }
         p.validate()?;
         *self = p;
         Ok(())
-    }
-
-    /// Whether going from `self` to `other` needs the cloth rebuilt (the grid's shape changed).
-    pub fn needs_rebuild(&self, other: &Params) -> bool {
-        self.nx != other.nx
-            || self.ny != other.ny
-            || self.width != other.width
-            || self.attachment != other.attachment
     }
 
     /// Height of the flag in metres, from the width and the square cells.

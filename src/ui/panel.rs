@@ -3,7 +3,8 @@
 
 use crate::app::viewer::{DragMode, Viewer};
 use crate::render::ViewMode;
-use crate::sim::params::range;
+use crate::sim::param_table::{FieldMut, Widget};
+use crate::sim::params::{self, range};
 use crate::sim::{Attachment, Integrator, Method, Params};
 use egui::{Slider, Ui};
 use std::path::PathBuf;
@@ -48,23 +49,45 @@ pub fn side_panel(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) -> O
     Some(response.response.rect)
 }
 
-/// A slider for one `f32` parameter with its range and tooltip; true when it changed.
-fn param_slider(
-    ui: &mut Ui,
-    value: &mut f32,
-    r: std::ops::RangeInclusive<f32>,
-    label: &str,
-    tip: &str,
-    log: bool,
-) -> bool {
-    ui.add(
-        Slider::new(value, r)
-            .text(label)
-            .logarithmic(log)
-            .clamping(egui::SliderClamping::Always),
-    )
-    .on_hover_text(tip)
-    .changed()
+/// The control the parameter table declares for the field `name` (a checkbox for a switch,
+/// a slider for a number, over the widget's span or else the field's range); true when it
+/// changed the value.
+fn control(ui: &mut Ui, p: &mut Params, name: &str) -> bool {
+    let Some(widget) = params::spec(name).and_then(|s| s.widget) else {
+        debug_assert!(false, "no widget declared for {name}");
+        return false;
+    };
+    let (min, max) = widget
+        .span
+        .or_else(|| params::spec(name).and_then(|s| s.range))
+        .unwrap_or((0.0, 1.0));
+    let response = match p.field_mut(name) {
+        Some(FieldMut::Bool(b)) => ui.checkbox(b, widget.label),
+        Some(FieldMut::F32(v)) if widget.scale != 1.0 => {
+            let scale = widget.scale as f32;
+            let mut shown = *v * scale;
+            let r = ui.add(slider(&mut shown, min as f32..=max as f32, &widget));
+            if r.changed() {
+                *v = shown / scale;
+            }
+            r
+        }
+        Some(FieldMut::F32(v)) => ui.add(slider(v, min as f32..=max as f32, &widget)),
+        Some(FieldMut::U32(v)) => ui.add(slider(v, min as u32..=max as u32, &widget)),
+        Some(FieldMut::Usize(v)) => ui.add(slider(v, min as usize..=max as usize, &widget)),
+        _ => return false,
+    };
+    response.on_hover_text(widget.tip).changed()
+}
+
+fn slider<'a, T: egui::emath::Numeric>(
+    value: &'a mut T,
+    r: std::ops::RangeInclusive<T>,
+    widget: &Widget,
+) -> Slider<'a> {
+    Slider::new(value, r)
+        .text(widget.label)
+        .logarithmic(widget.log)
 }
 
 /// The panel's contents, for the window and for tests (egui_kittest).
@@ -124,7 +147,7 @@ pub fn panel_contents(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) 
     egui::ComboBox::from_id_salt("method")
         .selected_text(method.map_or("custom", Method::name))
         .show_ui(ui, |ui| {
-            for m in Method::ALL {
+            for &m in Method::ALL {
                 if ui
                     .selectable_label(method == Some(m), m.name())
                     .on_hover_text(method_tip(m))
@@ -138,38 +161,18 @@ pub fn panel_contents(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) 
         .response
         .on_hover_text("A preset of the stages: the paper's method or one of its baselines");
     ui.horizontal_wrapped(|ui| {
-        changed |= ui
-            .checkbox(&mut p.distribution, "distribution")
-            .on_hover_text("Share strong forces on the pole with the whole cloth (paper §3.1)")
-            .changed();
-        changed |= ui
-            .checkbox(&mut p.smoothing, "smoothing")
-            .on_hover_text("Angle smoothing against zigzags (paper eq. 7)")
-            .changed();
-        changed |= ui
-            .checkbox(&mut p.constraints, "constraints")
-            .on_hover_text("Provot's pass: no spring stretches more than τc")
-            .changed();
-        changed |= ui
-            .checkbox(&mut p.tethers, "tethers")
-            .on_hover_text("Long-range attachments: the flag cannot sag further than τc from the pole (an addition)")
-            .changed();
-        changed |= ui
-            .checkbox(&mut p.explicit_external, "explicit forces")
-            .on_hover_text("Kang's step treats only the springs; gravity, air and the pole's push act in full (without this a stiff flag falls in slow motion)")
-            .changed();
-        changed |= ui
-            .checkbox(&mut p.pass_last, "pass last")
-            .on_hover_text("The constraint pass runs after smoothing and contacts, so the strain limit holds in the drawn frame")
-            .changed();
-        changed |= ui
-            .checkbox(&mut p.outward, "outward")
-            .on_hover_text("The pass takes the springs along rows from the hoist out, so a correction crosses the width in one sweep")
-            .changed();
-        changed |= ui
-            .checkbox(&mut p.mesh_scaling, "mesh scaling")
-            .on_hover_text("Sub-steps and bend springs follow the mesh, so a finer mesh is the same cloth, not a softer one")
-            .changed();
+        for name in [
+            "distribution",
+            "smoothing",
+            "constraints",
+            "tethers",
+            "explicit_external",
+            "pass_last",
+            "outward",
+            "mesh_scaling",
+        ] {
+            changed |= control(ui, &mut p, name);
+        }
         let mut explicit = p.integrator == Integrator::Explicit;
         if ui
             .checkbox(&mut explicit, "explicit")
@@ -182,54 +185,20 @@ pub fn panel_contents(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) 
     });
 
     ui.horizontal_wrapped(|ui| {
-        changed |= ui
-            .checkbox(&mut p.self_collision, "self-collision")
-            .on_hover_text("Layers keep the thickness apart, so the cloth does not pass through itself (an addition; experimental, see the README)")
-            .changed();
-        changed |= ui
-            .checkbox(&mut p.solid_pole, "solid pole")
-            .on_hover_text("The cloth's edges are held out of the pole too, not only its points; pole and ground get friction")
-            .changed();
+        changed |= control(ui, &mut p, "self_collision");
+        changed |= control(ui, &mut p, "solid_pole");
     });
     if p.self_collision || p.solid_pole {
-        changed |= param_slider(
-            ui,
-            &mut p.thickness,
-            range::THICKNESS,
-            "thickness (m)",
-            "The least distance kept between two layers of cloth",
-            true,
-        );
-        changed |= param_slider(
-            ui,
-            &mut p.friction,
-            range::FRICTION,
-            "friction",
-            "Coulomb friction of the cloth on itself and on the ground: higher makes layers stick",
-            false,
-        );
-        changed |= param_slider(
-            ui,
-            &mut p.pole_friction,
-            range::FRICTION,
-            "pole friction",
-            "Coulomb friction on the pole: low lets a flag wrapped round the pole unwind in the wind",
-            false,
-        );
+        for name in ["thickness", "friction", "pole_friction"] {
+            changed |= control(ui, &mut p, name);
+        }
     }
 
     ui.separator();
     ui.label("Solver");
-    changed |= param_slider(
-        ui,
-        &mut p.alpha,
-        range::ALPHA,
-        "α (smoothing)",
-        "Eq. 7: the weight a point keeps of itself. 1 = no smoothing; lower smooths zigzags harder",
-        false,
-    );
-    changed |= param_slider(ui, &mut p.mu, 0.0..=500.0, "μ (m/s²)", "Minimum acceleration: force on the pole beyond m·μ is shared by the whole cloth, so a lower μ makes the flag follow the pole more rigidly", false);
-    changed |= param_slider(ui, &mut p.k, 0.001..=100.0, "k (N/m)", "Spring stiffness: higher resists stretch, but Kang's step grows sluggish when h²k outweighs a point's mass", true);
+    for name in ["alpha", "mu", "k"] {
+        changed |= control(ui, &mut p, name);
+    }
     let material = p.material();
     ui.label(format!(
         "material: stretch {:.3} N/m, bending {:.2e} N·m, {:.3} kg/m²",
@@ -239,102 +208,18 @@ pub fn panel_contents(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) 
         "What the springs amount to as a cloth: the same at any mesh size with mesh scaling on",
     );
     if p.mesh_scaling {
-        changed |= param_slider(ui, &mut p.bend_modulus, 1.0e-8..=1.0e-2, "bending (N·m)", "Bending modulus: each bend spring gets it over the cell size squared, so folds keep their stiffness at any mesh", true);
+        changed |= control(ui, &mut p, "bend_modulus");
     }
     if p.integrator == Integrator::Xpbd {
-        changed |= param_slider(
-            ui,
-            &mut p.compliance,
-            0.0..=0.1,
-            "compliance (m/N)",
-            "XPBD stretch compliance: 0 is inextensible",
-            false,
-        );
-        changed |= param_slider(
-            ui,
-            &mut p.bend_compliance,
-            1.0..=1.0e8,
-            "bend compliance (1/N·m)",
-            "XPBD bending compliance: higher folds more easily",
-            true,
-        );
+        changed |= control(ui, &mut p, "compliance");
+        changed |= control(ui, &mut p, "bend_compliance");
     }
-    changed |= param_slider(
-        ui,
-        &mut p.pass_margin,
-        range::PASS_MARGIN,
-        "pass margin",
-        "Share of τc the constraint pass keeps in reserve: it holds springs to τc·(1 − margin), so what a capped pass leaves over stays under τc",
-        false,
-    );
-    changed |= param_slider(
-        ui,
-        &mut p.tau_c,
-        range::TAU_C,
-        "τc",
-        "Critical deformation rate: springs may stretch at most this fraction",
-        false,
-    );
-    let mut iterations = p.max_iterations;
-    if ui
-        .add(
-            Slider::new(&mut iterations, 1..=1000)
-                .text("iteration cap")
-                .logarithmic(true),
-        )
-        .on_hover_text(
-            "Most constraint passes per step: more holds the flag tighter, and costs time",
-        )
-        .changed()
-    {
-        p.max_iterations = iterations;
-        changed = true;
+    for name in ["pass_margin", "tau_c", "max_iterations"] {
+        changed |= control(ui, &mut p, name);
     }
-    let (mut nx, mut ny) = state.pending_mesh.unwrap_or((p.nx, p.ny));
-    let rx = ui
-        .add(
-            Slider::new(&mut nx, 2..=512)
-                .text("mesh nx")
-                .logarithmic(true),
-        )
-        .on_hover_text("Mass points along the width; changing it rebuilds the cloth");
-    let ry = ui
-        .add(
-            Slider::new(&mut ny, 2..=512)
-                .text("mesh ny")
-                .logarithmic(true),
-        )
-        .on_hover_text("Mass points along the height; changing it rebuilds the cloth");
-    if rx.changed() || ry.changed() {
-        state.pending_mesh = Some((nx, ny));
-    }
-    // Rebuild once the slider is let go (or was set without a drag), not on every tick.
-    if rx.drag_stopped() || ry.drag_stopped() || !(rx.dragged() || ry.dragged()) {
-        if let Some((nx, ny)) = state.pending_mesh.take() {
-            p.nx = nx;
-            p.ny = ny;
-            changed = true;
-        }
-    }
-    let mut h_ms = p.time_step * 1000.0;
-    if ui
-        .add(Slider::new(&mut h_ms, 5.0..=100.0).text("time step (ms)"))
-        .on_hover_text(
-            "Frame time h: the paper steps once per frame; larger is cheaper and less accurate",
-        )
-        .changed()
-    {
-        p.time_step = h_ms / 1000.0;
-        changed = true;
-    }
-    let mut substeps = p.substeps;
-    if ui
-        .add(Slider::new(&mut substeps, range::SUBSTEPS).text("substeps"))
-        .on_hover_text("Steps per frame (at 50 points across with mesh scaling): more is stiffer and more accurate, and costs time")
-        .changed()
-    {
-        p.substeps = substeps;
-        changed = true;
+    changed |= mesh_size(ui, &mut p, state);
+    for name in ["time_step", "substeps"] {
+        changed |= control(ui, &mut p, name);
     }
     if p.mesh_scaling
         && (p.effective_substeps() != p.substeps || p.effective_iterations() != p.max_iterations)
@@ -345,82 +230,22 @@ pub fn panel_contents(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) 
             p.effective_iterations()
         ));
     }
-    let mut wind_every = p.wind_every;
-    if ui
-        .add(Slider::new(&mut wind_every, 1..=8).text("wind every"))
-        .on_hover_text("Sub-steps between updates of the air's forces, held in between: fewer updates cost less")
-        .changed()
-    {
-        p.wind_every = wind_every;
-        changed = true;
-    }
+    changed |= control(ui, &mut p, "wind_every");
 
     ui.separator();
     ui.label("Cloth and air");
-    changed |= param_slider(
-        ui,
-        &mut p.mass,
-        0.01..=5.0,
-        "mass (kg)",
-        "Total mass of the flag: heavier cloth hangs lower and needs more force to move",
-        true,
-    );
-    changed |= param_slider(
-        ui,
-        &mut p.damping,
-        0.0..=0.01,
+    for name in [
+        "mass",
         "damping",
-        "Spring damping (N·s/m): calms oscillation along the springs",
-        false,
-    );
-    changed |= param_slider(
-        ui,
-        &mut p.gravity,
-        range::GRAVITY,
-        "gravity (m/s²)",
-        "Pulls every point down",
-        false,
-    );
-    changed |= param_slider(
-        ui,
-        &mut p.air_drag,
-        range::AIR_DRAG,
-        "air drag (1/s)",
-        "Slows every point, as thick air would",
-        false,
-    );
-    changed |= param_slider(
-        ui,
-        &mut p.wind_speed,
-        0.0..=20.0,
-        "wind (m/s)",
-        "Mean wind speed: the flag streams out and flutters",
-        false,
-    );
-    changed |= param_slider(
-        ui,
-        &mut p.wind_direction,
-        -180.0..=180.0,
-        "wind heading (°)",
-        "Where the wind blows: 0 is straight away from the pole",
-        false,
-    );
-    changed |= param_slider(
-        ui,
-        &mut p.wind_gust,
-        range::WIND_GUST,
-        "gusts",
-        "How much the wind varies: 0 is steady",
-        false,
-    );
-    changed |= param_slider(
-        ui,
-        &mut p.aero,
-        range::AERO,
-        "aero (½ρC)",
-        "How hard the air pushes on the cloth",
-        false,
-    );
+        "gravity",
+        "air_drag",
+        "wind_speed",
+        "wind_direction",
+        "wind_gust",
+        "aero",
+    ] {
+        changed |= control(ui, &mut p, name);
+    }
     ui.horizontal(|ui| {
         ui.label("attached")
             .on_hover_text("Which points of the hoist edge hold the flag on the pole");
@@ -491,6 +316,31 @@ pub fn panel_contents(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) 
             }
         }
     });
+}
+
+/// The mesh sliders: the size is applied once a slider is let go (a rebuild), not on every
+/// tick of a drag; true when it changed.
+fn mesh_size(ui: &mut Ui, p: &mut Params, state: &mut PanelState) -> bool {
+    let (mut nx, mut ny) = state.pending_mesh.unwrap_or((p.nx, p.ny));
+    let mut sizes = [(&mut nx, "nx"), (&mut ny, "ny")].map(|(v, name)| {
+        let widget = params::spec(name)
+            .and_then(|s| s.widget)
+            .unwrap_or(Widget::new(name, ""));
+        ui.add(slider(v, range::GRID, &widget))
+            .on_hover_text(widget.tip)
+    });
+    let [rx, ry] = &mut sizes;
+    if rx.changed() || ry.changed() {
+        state.pending_mesh = Some((nx, ny));
+    }
+    if rx.drag_stopped() || ry.drag_stopped() || !(rx.dragged() || ry.dragged()) {
+        if let Some((nx, ny)) = state.pending_mesh.take() {
+            p.nx = nx;
+            p.ny = ny;
+            return true;
+        }
+    }
+    false
 }
 
 fn method_tip(m: Method) -> &'static str {

@@ -188,31 +188,24 @@ impl ParamValue for bool {
     }
 }
 
-impl ParamValue for Integrator {
-    const EXPECTED: &'static str = "kang, explicit or xpbd";
-    fn parse_text(text: &str) -> Option<Self> {
-        text.parse().ok()
-    }
-    fn text(&self) -> String {
-        self.to_string()
-    }
-    fn field_mut(&mut self) -> FieldMut<'_> {
-        FieldMut::Integrator(self)
-    }
+macro_rules! named_value {
+    ($ty:ident, $expected:literal) => {
+        impl ParamValue for $ty {
+            const EXPECTED: &'static str = $expected;
+            fn parse_text(text: &str) -> Option<Self> {
+                text.parse().ok()
+            }
+            fn text(&self) -> String {
+                self.to_string()
+            }
+            fn field_mut(&mut self) -> FieldMut<'_> {
+                FieldMut::$ty(self)
+            }
+        }
+    };
 }
-
-impl ParamValue for Attachment {
-    const EXPECTED: &'static str = "corners or edge";
-    fn parse_text(text: &str) -> Option<Self> {
-        text.parse().ok()
-    }
-    fn text(&self) -> String {
-        self.to_string()
-    }
-    fn field_mut(&mut self) -> FieldMut<'_> {
-        FieldMut::Attachment(self)
-    }
-}
+named_value!(Integrator, "kang, explicit or xpbd");
+named_value!(Attachment, "corners or edge");
 
 /// A numeric type with a range to check.
 pub trait Ranged: ParamValue + PartialOrd + Copy {

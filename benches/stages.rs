@@ -7,6 +7,7 @@ use drape::bench::prepared;
 use drape::sim::cloth::{stiffness_by_kind, ClothGrid};
 use drape::sim::constraints::{strain_limit, ConstraintScratch};
 use drape::sim::contact::{resolve_contacts, PoleCapsule};
+use drape::sim::context::StepContext;
 use drape::sim::forces::{add_external_forces, add_spring_forces, ForceScratch};
 use drape::sim::integrate::{kang_step, KangScratch};
 use drape::sim::lanes::{Exec, Points};
@@ -64,7 +65,7 @@ fn stages(c: &mut Criterion) {
     let exec = Exec::serial();
     for n in [50, 256] {
         let s = state(n);
-        let (h, m) = (s.params.time_step, s.params.mass / s.grid.len() as f32);
+        let ctx = StepContext::new(&exec, &s.grid, &s.params, s.params.time_step, &s.weights);
         let k = stiffness_by_kind(&s.params);
         let (x, v) = (points(&s.x), points(&s.v));
         let wind = Vec3::new(6.0, 0.0, -1.0);
@@ -74,29 +75,8 @@ fn stages(c: &mut Criterion) {
             let mut scratch = ForceScratch::default();
             b.iter(|| {
                 f.fill_zero();
-                add_spring_forces(
-                    &exec,
-                    &s.grid,
-                    k,
-                    s.params.damping,
-                    &x,
-                    &v,
-                    &mut f,
-                    &mut scratch,
-                );
-                add_external_forces(
-                    &exec,
-                    &s.grid,
-                    &s.params,
-                    wind,
-                    h,
-                    m,
-                    &s.weights,
-                    &x,
-                    &v,
-                    &mut f,
-                    &mut scratch,
-                );
+                add_spring_forces(&ctx, &x, &v, &mut f, &mut scratch);
+                add_external_forces(&ctx, wind, &x, &v, &mut f, &mut scratch);
                 black_box(&f);
             })
         });
@@ -105,9 +85,7 @@ fn stages(c: &mut Criterion) {
             b.iter(|| {
                 f.fill(Vec3::ZERO);
                 reference::add_spring_forces(&s.grid, k, s.params.damping, &s.x, &s.v, &mut f);
-                reference::add_external_forces(
-                    &s.grid, &s.params, wind, h, m, &s.held, &s.x, &s.v, &mut f,
-                );
+                reference::add_external_forces(&ctx, wind, &s.x, &s.v, &mut f);
                 black_box(&f);
             })
         });
@@ -118,19 +96,7 @@ fn stages(c: &mut Criterion) {
             let mut scratch = KangScratch::default();
             let (mut xx, mut vv) = (x.clone(), v.clone());
             b.iter(|| {
-                kang_step(
-                    &exec,
-                    &s.grid,
-                    k,
-                    s.params.damping,
-                    m,
-                    h,
-                    &forces,
-                    &[],
-                    &mut xx,
-                    &mut vv,
-                    &mut scratch,
-                );
+                kang_step(&ctx, &forces, &[], &mut xx, &mut vv, &mut scratch);
                 black_box(&xx);
             })
         });
@@ -138,18 +104,7 @@ fn stages(c: &mut Criterion) {
             let mut scratch = reference::KangScratch::default();
             let (mut xx, mut vv) = (s.x.clone(), s.v.clone());
             b.iter(|| {
-                reference::kang_step(
-                    &s.grid,
-                    k,
-                    s.params.damping,
-                    m,
-                    h,
-                    &forces_v,
-                    &[],
-                    &mut xx,
-                    &mut vv,
-                    &mut scratch,
-                );
+                reference::kang_step(&ctx, &forces_v, &[], &mut xx, &mut vv, &mut scratch);
                 black_box(&xx);
             })
         });
@@ -159,17 +114,7 @@ fn stages(c: &mut Criterion) {
             let mut scratch = ConstraintScratch::default();
             b.iter_batched_ref(
                 || x.clone(),
-                |xx| {
-                    black_box(strain_limit(
-                        &exec,
-                        &s.grid,
-                        xx,
-                        &s.weights,
-                        s.params.tau_c,
-                        10,
-                        &mut scratch,
-                    ))
-                },
+                |xx| black_box(strain_limit(&ctx, xx, s.params.tau_c, 10, &mut scratch)),
                 BatchSize::SmallInput,
             )
         });

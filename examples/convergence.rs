@@ -11,6 +11,7 @@
 use drape::bench::{force_input, prepared};
 use drape::sim::cloth::ClothGrid;
 use drape::sim::constraints::{strain_limit_ordered, ConstraintScratch, RowOrder};
+use drape::sim::context::StepContext;
 use drape::sim::lanes::{Exec, Points};
 use drape::sim::{reference, Method};
 use glam::Vec3;
@@ -101,16 +102,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let mut p = Points::default();
             p.load(x);
             let mut scratch = ConstraintScratch::default();
-            strain_limit_ordered(
-                &Exec::serial(),
-                &grid,
-                &mut p,
-                &weights,
-                TAU_C,
-                k,
-                &mut scratch,
-                order,
-            );
+            let (exec, params) = (Exec::serial(), drape::sim::Params::default());
+            let ctx = StepContext::new(&exec, &grid, &params, 1.0 / 30.0, &weights);
+            strain_limit_ordered(&ctx, &mut p, TAU_C, k, &mut scratch, order);
             *x = p.to_vec3();
         })
     };

@@ -3,6 +3,7 @@
 
 use drape::bench::prepared;
 use drape::sim::constraints::{strain_limit_ordered, ConstraintScratch, RowOrder};
+use drape::sim::context::StepContext;
 use drape::sim::lanes::{constrained_count, Exec, Points};
 use drape::sim::Method;
 use std::time::Instant;
@@ -35,16 +36,8 @@ fn main() {
             for _ in 0..reps {
                 x.copy_from(&start);
                 let t = Instant::now();
-                let r = strain_limit_ordered(
-                    &exec,
-                    sim.grid(),
-                    &mut x,
-                    &weights,
-                    0.1,
-                    10,
-                    &mut scratch,
-                    order,
-                );
+                let ctx = StepContext::new(&exec, sim.grid(), sim.params(), 1.0 / 30.0, &weights);
+                let r = strain_limit_ordered(&ctx, &mut x, 0.1, 10, &mut scratch, order);
                 secs += t.elapsed().as_secs_f64();
                 sweeps += u64::from(r.sweeps);
             }

@@ -47,6 +47,7 @@ fn main() {
 #[allow(dead_code)]
 pub fn stages(p: &drape::sim::Params) {
     let mut sim = drape::sim::Simulation::new(p.clone()).unwrap();
+    sim.set_stage_timing(true);
     let mut t = drape::sim::StageTimes::default();
     for _ in 0..30 {
         sim.step(&Default::default());

@@ -212,6 +212,8 @@ pub fn prepared_in(
 ) -> Simulation {
     let p = scene_params(scene, method, n, tethers, threads);
     let mut sim = Simulation::new(p).expect("benchmark parameters are valid");
+    // The rows report each stage's share.
+    sim.set_stage_timing(true);
     let warmup = match scene {
         BenchScene::PaperFrame => WARMUP_FRAMES,
         BenchScene::Settled => SETTLED_WARMUP_FRAMES,

@@ -4,6 +4,7 @@
 use drape::sim::cloth::{stiffness_by_kind, ClothGrid};
 use drape::sim::constraints::{strain_limit, ConstraintScratch, STRAIN_TOLERANCE};
 use drape::sim::contact::{resolve_contacts, velocity_from_positions, PoleCapsule};
+use drape::sim::context::StepContext;
 use drape::sim::forces::{add_external_forces, add_spring_forces, wind_at, ForceScratch};
 use drape::sim::integrate::{explicit_step, kang_step, KangScratch, Prescribed};
 use drape::sim::lanes::{Exec, Points};
@@ -95,45 +96,19 @@ fn forces_match_the_reference_bit_for_bit() {
         let k = stiffness_by_kind(&c.params);
         let wind = wind_at(&c.params, 0.7);
         let mut expected = vec![Vec3::ZERO; c.grid.len()];
+        let w = weights(&c.held);
+        let serial = Exec::serial();
+        let ctx = StepContext::new(&serial, &c.grid, &c.params, h, &w);
+        assert_eq!(ctx.point_mass, m);
         reference::add_spring_forces(&c.grid, k, c.params.damping, &c.x, &c.v, &mut expected);
-        reference::add_external_forces(
-            &c.grid,
-            &c.params,
-            wind,
-            h,
-            m,
-            &c.held,
-            &c.x,
-            &c.v,
-            &mut expected,
-        );
+        reference::add_external_forces(&ctx, wind, &c.x, &c.v, &mut expected);
         for exec in executors(c.grid.len()) {
             let (x, v) = (points(&c.x), points(&c.v));
             let mut f = Points::zeros(c.grid.len());
             let mut scratch = ForceScratch::default();
-            add_spring_forces(
-                &exec,
-                &c.grid,
-                k,
-                c.params.damping,
-                &x,
-                &v,
-                &mut f,
-                &mut scratch,
-            );
-            add_external_forces(
-                &exec,
-                &c.grid,
-                &c.params,
-                wind,
-                h,
-                m,
-                &weights(&c.held),
-                &x,
-                &v,
-                &mut f,
-                &mut scratch,
-            );
+            let ctx = StepContext { exec: &exec, ..ctx };
+            add_spring_forces(&ctx, &x, &v, &mut f, &mut scratch);
+            add_external_forces(&ctx, wind, &x, &v, &mut f, &mut scratch);
             assert_eq!(
                 f.to_vec3(),
                 expected,
@@ -158,17 +133,18 @@ fn integrators_match_the_reference_bit_for_bit() {
             velocity: Vec3::new(0.5, 0.0, -1.0),
         }];
         let (mut xk, mut vk) = (c.x.clone(), c.v.clone());
+        let w = weights(&c.held);
+        let serial = Exec::serial();
+        let ctx = StepContext::new(&serial, &c.grid, &c.params, h, &w);
+        assert_eq!((ctx.point_mass, ctx.stiffness()), (m, k));
+        let mut reference_scratch = reference::KangScratch::default();
         reference::kang_step(
-            &c.grid,
-            k,
-            c.params.damping,
-            m,
-            h,
+            &ctx,
             &forces,
             &prescribed,
             &mut xk,
             &mut vk,
-            &mut reference::KangScratch::default(),
+            &mut reference_scratch,
         );
         let (mut xe, mut ve) = (c.x.clone(), c.v.clone());
         reference::explicit_step(m, h, &forces, &prescribed, &mut xe, &mut ve);
@@ -180,19 +156,8 @@ fn integrators_match_the_reference_bit_for_bit() {
             for _ in 0..2 {
                 x.load(&c.x);
                 v.load(&c.v);
-                kang_step(
-                    &exec,
-                    &c.grid,
-                    k,
-                    c.params.damping,
-                    m,
-                    h,
-                    &f,
-                    &prescribed,
-                    &mut x,
-                    &mut v,
-                    &mut scratch,
-                );
+                let ctx = StepContext { exec: &exec, ..ctx };
+                kang_step(&ctx, &f, &prescribed, &mut x, &mut v, &mut scratch);
                 assert_eq!(
                     (x.to_vec3(), v.to_vec3()),
                     (xk.clone(), vk.clone()),
@@ -200,7 +165,8 @@ fn integrators_match_the_reference_bit_for_bit() {
                 );
             }
             let (mut x, mut v) = (points(&c.x), points(&c.v));
-            explicit_step(&exec, &c.grid, m, h, &f, &prescribed, &mut x, &mut v);
+            let ctx = StepContext { exec: &exec, ..ctx };
+            explicit_step(&ctx, &f, &prescribed, &mut x, &mut v);
             assert_eq!(
                 (x.to_vec3(), v.to_vec3()),
                 (xe.clone(), ve.clone()),
@@ -293,11 +259,11 @@ fn constraint_pass_meets_the_reference_criterion_on_any_thread_count() {
         let mut results = Vec::new();
         for exec in executors(c.grid.len()) {
             let mut x = points(&c.x);
+            let w = weights(&c.held);
+            let ctx = StepContext::new(&exec, &c.grid, &c.params, 1.0 / 30.0, &w);
             let f = strain_limit(
-                &exec,
-                &c.grid,
+                &ctx,
                 &mut x,
-                &weights(&c.held),
                 tau_c,
                 50_000,
                 &mut ConstraintScratch::default(),
@@ -327,15 +293,9 @@ fn constraint_pass_meets_the_reference_criterion_on_any_thread_count() {
         );
         // The capped pass reports the same thing as the reference: not converged.
         let mut x = points(&c.x);
-        let capped = strain_limit(
-            &Exec::serial(),
-            &c.grid,
-            &mut x,
-            &weights(&c.held),
-            tau_c,
-            1,
-            &mut ConstraintScratch::default(),
-        );
+        let (w, serial) = (weights(&c.held), Exec::serial());
+        let ctx = StepContext::new(&serial, &c.grid, &c.params, 1.0 / 30.0, &w);
+        let capped = strain_limit(&ctx, &mut x, tau_c, 1, &mut ConstraintScratch::default());
         let mut y = c.x.clone();
         let capped_ref = reference::strain_limit(&c.grid, &mut y, &c.held, tau_c, 1);
         assert_eq!(

@@ -2,6 +2,7 @@
 
 use drape::sim::cloth::{ClothGrid, Springs};
 use drape::sim::constraints::{strain_limit, ConstraintScratch, STRAIN_TOLERANCE};
+use drape::sim::context::StepContext;
 use drape::sim::distribute::{distribute_force, DrivenForce};
 use drape::sim::integrate::{kang_step, KangScratch};
 use drape::sim::lanes::{Exec, Points};
@@ -29,15 +30,9 @@ fn project(
     cap: u32,
 ) -> drape::sim::constraints::ConstraintReport {
     let mut p = points(x);
-    let r = strain_limit(
-        &Exec::serial(),
-        grid,
-        &mut p,
-        &weights(held),
-        tau_c,
-        cap,
-        &mut ConstraintScratch::default(),
-    );
+    let (params, w, exec) = (Params::default(), weights(held), Exec::serial());
+    let ctx = StepContext::new(&exec, grid, &params, 1.0 / 30.0, &w);
+    let r = strain_limit(&ctx, &mut p, tau_c, cap, &mut ConstraintScratch::default());
     *x = p.to_vec3();
     r
 }
@@ -208,28 +203,25 @@ fn kang_step_matches_hand_computation_on_two_points() {
     let expected_x = [h * expected_v[0], 1.5 + h * expected_v[1]];
 
     // The plain reference and the fast kernel both match the hand computation.
+    // Only structural springs: the stiffness is k, the damping c.
+    let params = Params {
+        k: k as f32,
+        damping: c as f32,
+        ..Params::default()
+    };
+    let exec = Exec::serial();
+    let ctx = StepContext {
+        point_mass: m as f32,
+        ..StepContext::new(&exec, &grid, &params, h as f32, &[1.0, 1.0])
+    };
     let (mut xr, mut vr) = (x.clone(), v.clone());
-    drape::sim::reference::kang_step(
-        &grid,
-        [k as f32, 0.0, 0.0],
-        c as f32,
-        m as f32,
-        h as f32,
-        &forces,
-        &[],
-        &mut xr,
-        &mut vr,
-        &mut drape::sim::reference::KangScratch::default(),
-    );
+    let mut reference_scratch = drape::sim::reference::KangScratch::default();
+    drape::sim::reference::kang_step(&ctx, &forces, &[], &mut xr, &mut vr, &mut reference_scratch);
     let (mut xp, mut vp) = (points(&x), points(&v));
+    let forces = points(&forces);
     kang_step(
-        &Exec::serial(),
-        &grid,
-        [k as f32, 0.0, 0.0],
-        c as f32,
-        m as f32,
-        h as f32,
-        &points(&forces),
+        &ctx,
+        &forces,
         &[],
         &mut xp,
         &mut vp,
@@ -720,16 +712,13 @@ fn xpbd_two_points_match_a_hand_computation() {
     // Point 0 held, point 1 free at 1.5: C = 0.5, α̃ = α / h², Δλ = −C / (1/m + α̃), and the
     // free point moves by Δλ / m along the spring.
     let mut x = points(&[Vec3::ZERO, Vec3::new(1.5, 0.0, 0.0)]);
-    xpbd_project(
-        &grid,
-        &mut x,
-        &[0.0, 1.0],
-        [alpha, alpha, alpha],
-        m,
-        h,
-        1,
-        &mut XpbdScratch::default(),
-    );
+    let (exec, params) = (Exec::serial(), Params::default());
+    let context = |weights| StepContext {
+        point_mass: m,
+        ..StepContext::new(&exec, &grid, &params, h, weights)
+    };
+    let ctx = context(&[0.0, 1.0]);
+    xpbd_project(&ctx, &mut x, [alpha; 3], 1, &mut XpbdScratch::default());
     let tilde = f64::from(alpha) / f64::from(h * h);
     let dl = -0.5 / (1.0 / f64::from(m) + tilde);
     let expected = 1.5 + dl / f64::from(m);
@@ -741,16 +730,8 @@ fn xpbd_two_points_match_a_hand_computation() {
     assert_eq!(x.get(0), Vec3::ZERO, "the held point stays");
     // Both free and rigid: each moves half way, so the spring is at rest length.
     let mut x = points(&[Vec3::ZERO, Vec3::new(0.0, 1.5, 0.0)]);
-    xpbd_project(
-        &grid,
-        &mut x,
-        &[1.0, 1.0],
-        [0.0; 3],
-        m,
-        h,
-        1,
-        &mut XpbdScratch::default(),
-    );
+    let ctx = context(&[1.0, 1.0]);
+    xpbd_project(&ctx, &mut x, [0.0; 3], 1, &mut XpbdScratch::default());
     assert!((x.get(0).y - 0.25).abs() < 1e-6 && (x.get(1).y - 1.25).abs() < 1e-6);
 }
 
@@ -770,13 +751,15 @@ fn xpbd_with_zero_compliance_holds_every_length() {
     w[grid.attached[0] as usize] = 0.0;
     // Rigid structural springs; shear and bending nearly free (rigid shear and bend springs
     // on top over-determine the grid, and Gauss–Seidel then converges far more slowly).
+    let exec = Exec::serial();
+    let ctx = StepContext {
+        point_mass: 1e-3,
+        ..StepContext::new(&exec, &grid, &p, 1.0 / 300.0, &w)
+    };
     xpbd_project(
-        &grid,
+        &ctx,
         &mut x,
-        &w,
         [0.0, 1.0e6, 1.0e6],
-        1e-3,
-        1.0 / 300.0,
         2000,
         &mut XpbdScratch::default(),
     );
@@ -849,4 +832,41 @@ fn drape_and_xpbd_are_deterministic_on_any_thread_count() {
         assert_eq!(one, run(1), "{method}: the same run twice");
         assert_eq!(one, run(2), "{method}: one thread and two");
     }
+}
+
+#[test]
+fn the_workspace_drops_at_any_time_and_stage_timing_is_off_unless_asked() {
+    use drape::sim::{FrameInput, PoleDrive, Simulation};
+    let p = Params {
+        nx: 20,
+        ny: 14,
+        ..Params::default()
+    };
+    let (mut kept, mut dropped) = (
+        Simulation::new(p.clone()).unwrap(),
+        Simulation::new(p).unwrap(),
+    );
+    for frame in 0..12 {
+        let input = FrameInput {
+            pole: PoleDrive::Follow(Vec3::new(0.03 * frame as f32, 0.0, 0.0)),
+            grab: None,
+        };
+        let report = kept.step(&input);
+        assert_eq!(
+            report.times,
+            Default::default(),
+            "no clock reads unless asked"
+        );
+        dropped.drop_workspace();
+        dropped.step(&input);
+    }
+    assert_eq!(
+        kept.positions(),
+        dropped.positions(),
+        "the workspace holds no state"
+    );
+    assert_eq!(kept.velocities(), dropped.velocities());
+    dropped.set_stage_timing(true);
+    let timed = dropped.step(&FrameInput::default()).times;
+    assert!(timed.forces > 0.0 && timed.integration > 0.0 && timed.constraints > 0.0);
 }

@@ -211,7 +211,9 @@ pub struct Viewer {
 impl Viewer {
     /// A viewer of a new simulation with `params`.
     pub fn new(params: Params) -> Result<Viewer, ParamError> {
-        let sim = Simulation::new(params.clone())?;
+        let mut sim = Simulation::new(params.clone())?;
+        // The panel shows each stage's share of the solver's time.
+        sim.set_stage_timing(true);
         Ok(Viewer {
             sim,
             params,

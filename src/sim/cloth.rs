@@ -134,125 +134,15 @@ impl ClothGrid {
     pub fn new(params: &Params) -> ClothGrid {
         let (nx, ny) = (params.nx, params.ny);
         let cell = params.cell_size();
-        let idx = |i: usize, j: usize| j * nx + i;
-        let hoist_x = params.pole_radius * 1.5;
-        let top = params.ground_height + FLAG_TOP;
-        let mut rest_positions = Vec::with_capacity(nx * ny);
-        let mut uvs = Vec::with_capacity(nx * ny);
-        for j in 0..ny {
-            for i in 0..nx {
-                // A gentle ripple out of the plane: a perfectly flat flag in the plane of the
-                // pole's axis would fall edge-on onto the pole and never find its way around.
-                let (u, v) = (i as f32 / (nx - 1) as f32, j as f32 / (ny - 1) as f32);
-                let z = START_RIPPLE
-                    * params.width
-                    * (std::f32::consts::PI * u).sin()
-                    * (std::f32::consts::PI * v).cos();
-                rest_positions.push(Vec3::new(
-                    hoist_x + i as f32 * cell,
-                    top - j as f32 * cell,
-                    z,
-                ));
-                uvs.push(Vec2::new(
-                    i as f32 / (nx - 1) as f32,
-                    j as f32 / (ny - 1) as f32,
-                ));
-            }
-        }
-
-        let mut springs = Springs::default();
-        let diag = cell * std::f32::consts::SQRT_2;
-        // Structural: rows, then columns.
-        for j in 0..ny {
-            for i in 0..nx - 1 {
-                springs.push(idx(i, j), idx(i + 1, j), cell);
-            }
-        }
-        for j in 0..ny - 1 {
-            for i in 0..nx {
-                springs.push(idx(i, j), idx(i, j + 1), cell);
-            }
-        }
-        springs.structural_end = springs.len();
-        for j in 0..ny - 1 {
-            for i in 0..nx - 1 {
-                springs.push(idx(i, j), idx(i + 1, j + 1), diag);
-                springs.push(idx(i + 1, j), idx(i, j + 1), diag);
-            }
-        }
-        springs.shear_end = springs.len();
-        for j in 0..ny {
-            for i in 0..nx.saturating_sub(2) {
-                springs.push(idx(i, j), idx(i + 2, j), 2.0 * cell);
-            }
-        }
-        for j in 0..ny.saturating_sub(2) {
-            for i in 0..nx {
-                springs.push(idx(i, j), idx(i, j + 2), 2.0 * cell);
-            }
-        }
-
-        let mut spring_counts = vec![[0u8; 3]; nx * ny];
-        for s in 0..springs.len() {
-            let kind = springs.kind(s) as usize;
-            spring_counts[springs.a[s] as usize][kind] += 1;
-            spring_counts[springs.b[s] as usize][kind] += 1;
-        }
-
-        let mut triangles = Vec::with_capacity(2 * (nx - 1) * (ny - 1));
-        for j in 0..ny - 1 {
-            for i in 0..nx - 1 {
-                let (a, b, c, d) = (idx(i, j), idx(i + 1, j), idx(i, j + 1), idx(i + 1, j + 1));
-                // Rows go down (−y) as j grows, so (a, c, b) is counter-clockwise from +z.
-                triangles.push([a as u32, c as u32, b as u32]);
-                triangles.push([b as u32, c as u32, d as u32]);
-            }
-        }
-
+        let (rest_positions, uvs) = starting_pose(params);
+        let springs = grid_springs(nx, ny, cell);
+        let spring_counts = springs_per_point(&springs, nx * ny);
+        let triangles = grid_triangles(nx, ny);
         let attached: Vec<u32> = match params.attachment {
-            Attachment::Corners => vec![idx(0, 0) as u32, idx(0, ny - 1) as u32],
-            Attachment::Edge => (0..ny).map(|j| idx(0, j) as u32).collect(),
+            Attachment::Corners => vec![0, ((ny - 1) * nx) as u32],
+            Attachment::Edge => (0..ny).map(|j| (j * nx) as u32).collect(),
         };
-
-        let is_attached = |p: usize| attached.contains(&(p as u32));
-        let mut tethers = Vec::new();
-        for p in (0..nx * ny).filter(|&p| !is_attached(p)) {
-            let anchors: Vec<u32> = match params.attachment {
-                Attachment::Corners => attached.clone(),
-                Attachment::Edge => vec![(p / nx * nx) as u32],
-            };
-            for s in anchors {
-                let d = rest_positions[p].distance(rest_positions[s as usize]);
-                tethers.push((p as u32, s, d));
-            }
-        }
-        // Each point's k-th tether (in the order of `tethers`) goes into pass k.
-        let passes = match params.attachment {
-            Attachment::Corners => attached.len(),
-            Attachment::Edge => 1,
-        };
-        let mut tether_passes = vec![
-            TetherPass {
-                anchor: vec![0; ny],
-                rest: vec![-1.0; nx * ny],
-            };
-            passes
-        ];
-        let mut seen = vec![0usize; nx * ny];
-        for &(p, s, d) in &tethers {
-            let (p, k) = (p as usize, seen[p as usize]);
-            tether_passes[k].anchor[p / nx] = s;
-            tether_passes[k].rest[p] = d;
-            seen[p] += 1;
-        }
-        for pass in &mut tether_passes {
-            // Rows whose points are all held keep anchor 0; fill them with a real anchor.
-            for j in 0..ny {
-                if pass.rest[j * nx..(j + 1) * nx].iter().all(|&r| r < 0.0) {
-                    pass.anchor[j] = attached[0];
-                }
-            }
-        }
+        let (tethers, tether_passes) = tethers_of(params, &attached, &rest_positions);
         let edges = super::intersect::edges_of(&triangles);
         ClothGrid {
             edges,
@@ -269,6 +159,146 @@ impl ClothGrid {
             spring_counts,
         }
     }
+}
+
+/// The flag's starting pose, flat out from the pole with a gentle ripple, and its UVs.
+fn starting_pose(params: &Params) -> (Vec<Vec3>, Vec<Vec2>) {
+    let (nx, ny) = (params.nx, params.ny);
+    let cell = params.cell_size();
+    let hoist_x = params.pole_radius * 1.5;
+    let top = params.ground_height + FLAG_TOP;
+    let mut rest_positions = Vec::with_capacity(nx * ny);
+    let mut uvs = Vec::with_capacity(nx * ny);
+    for j in 0..ny {
+        for i in 0..nx {
+            // A gentle ripple out of the plane: a perfectly flat flag in the plane of the
+            // pole's axis would fall edge-on onto the pole and never find its way around.
+            let (u, v) = (i as f32 / (nx - 1) as f32, j as f32 / (ny - 1) as f32);
+            let z = START_RIPPLE
+                * params.width
+                * (std::f32::consts::PI * u).sin()
+                * (std::f32::consts::PI * v).cos();
+            rest_positions.push(Vec3::new(
+                hoist_x + i as f32 * cell,
+                top - j as f32 * cell,
+                z,
+            ));
+            uvs.push(Vec2::new(u, v));
+        }
+    }
+    (rest_positions, uvs)
+}
+
+/// Structural springs (rows, then columns), shear, then bend, at their rest lengths.
+fn grid_springs(nx: usize, ny: usize, cell: f32) -> Springs {
+    let idx = |i: usize, j: usize| j * nx + i;
+    let mut springs = Springs::default();
+    let diag = cell * std::f32::consts::SQRT_2;
+    for j in 0..ny {
+        for i in 0..nx - 1 {
+            springs.push(idx(i, j), idx(i + 1, j), cell);
+        }
+    }
+    for j in 0..ny - 1 {
+        for i in 0..nx {
+            springs.push(idx(i, j), idx(i, j + 1), cell);
+        }
+    }
+    springs.structural_end = springs.len();
+    for j in 0..ny - 1 {
+        for i in 0..nx - 1 {
+            springs.push(idx(i, j), idx(i + 1, j + 1), diag);
+            springs.push(idx(i + 1, j), idx(i, j + 1), diag);
+        }
+    }
+    springs.shear_end = springs.len();
+    for j in 0..ny {
+        for i in 0..nx.saturating_sub(2) {
+            springs.push(idx(i, j), idx(i + 2, j), 2.0 * cell);
+        }
+    }
+    for j in 0..ny.saturating_sub(2) {
+        for i in 0..nx {
+            springs.push(idx(i, j), idx(i, j + 2), 2.0 * cell);
+        }
+    }
+    springs
+}
+
+/// Each point's springs of each kind.
+fn springs_per_point(springs: &Springs, n: usize) -> Vec<[u8; 3]> {
+    let mut spring_counts = vec![[0u8; 3]; n];
+    for s in 0..springs.len() {
+        let kind = springs.kind(s) as usize;
+        spring_counts[springs.a[s] as usize][kind] += 1;
+        spring_counts[springs.b[s] as usize][kind] += 1;
+    }
+    spring_counts
+}
+
+/// Two triangles per cell, counter-clockwise from +z.
+fn grid_triangles(nx: usize, ny: usize) -> Vec<[u32; 3]> {
+    let idx = |i: usize, j: usize| j * nx + i;
+    let mut triangles = Vec::with_capacity(2 * (nx - 1) * (ny - 1));
+    for j in 0..ny - 1 {
+        for i in 0..nx - 1 {
+            let (a, b, c, d) = (idx(i, j), idx(i + 1, j), idx(i, j + 1), idx(i + 1, j + 1));
+            // Rows go down (−y) as j grows, so (a, c, b) is counter-clockwise from +z.
+            triangles.push([a as u32, c as u32, b as u32]);
+            triangles.push([b as u32, c as u32, d as u32]);
+        }
+    }
+    triangles
+}
+
+/// Every free point's tethers to its anchors in S, and the same tethers in passes that the
+/// kernel runs point by point.
+fn tethers_of(
+    params: &Params,
+    attached: &[u32],
+    rest_positions: &[Vec3],
+) -> (Vec<(u32, u32, f32)>, Vec<TetherPass>) {
+    let (nx, ny) = (params.nx, params.ny);
+    let is_attached = |p: usize| attached.contains(&(p as u32));
+    let mut tethers = Vec::new();
+    for p in (0..nx * ny).filter(|&p| !is_attached(p)) {
+        let anchors: Vec<u32> = match params.attachment {
+            Attachment::Corners => attached.to_vec(),
+            Attachment::Edge => vec![(p / nx * nx) as u32],
+        };
+        for s in anchors {
+            let d = rest_positions[p].distance(rest_positions[s as usize]);
+            tethers.push((p as u32, s, d));
+        }
+    }
+    // Each point's k-th tether (in the order of `tethers`) goes into pass k.
+    let passes = match params.attachment {
+        Attachment::Corners => attached.len(),
+        Attachment::Edge => 1,
+    };
+    let mut tether_passes = vec![
+        TetherPass {
+            anchor: vec![0; ny],
+            rest: vec![-1.0; nx * ny],
+        };
+        passes
+    ];
+    let mut seen = vec![0usize; nx * ny];
+    for &(p, s, d) in &tethers {
+        let (p, k) = (p as usize, seen[p as usize]);
+        tether_passes[k].anchor[p / nx] = s;
+        tether_passes[k].rest[p] = d;
+        seen[p] += 1;
+    }
+    for pass in &mut tether_passes {
+        // Rows whose points are all held keep anchor 0; fill them with a real anchor.
+        for j in 0..ny {
+            if pass.rest[j * nx..(j + 1) * nx].iter().all(|&r| r < 0.0) {
+                pass.anchor[j] = attached[0];
+            }
+        }
+    }
+    (tethers, tether_passes)
 }
 
 /// Per-kind stiffness `[structural, shear, bend]` from the parameters.

@@ -146,31 +146,17 @@ pub fn resolve_self_collisions(
             break;
         }
         let (pa, pb) = (scratch.patches[a as usize], scratch.patches[b as usize]);
-        narrow_phase(
+        let mut cloth = Layers {
             nx,
             ny,
-            x,
-            x0,
+            x: &mut *x,
+            x0: &mut *x0,
             weights,
             contact,
-            &pa,
-            &pb,
-            scratch,
-            &mut counts,
-        );
+        };
+        narrow_phase(&mut cloth, &pa, &pb, scratch, &mut counts);
         if a != b {
-            narrow_phase(
-                nx,
-                ny,
-                x,
-                x0,
-                weights,
-                contact,
-                &pb,
-                &pa,
-                scratch,
-                &mut counts,
-            );
+            narrow_phase(&mut cloth, &pb, &pa, scratch, &mut counts);
         }
     }
     scratch.pairs = pairs;
@@ -221,13 +207,29 @@ fn refit(
         }
     }
     r.band_cos.resize(cx, 0.0);
-    // Cell normals: the cross product of the diagonals, normalised (0 when degenerate).
+    cell_normals(now, nx, ny, &mut r.normal);
+    let grow = Vec3::splat(thickness);
+    let across = cx.div_ceil(PATCH);
+    for band in patches.chunks_mut(across) {
+        fit_band(band, r, nx, grow);
+    }
+}
+}
+
+/// Unit normals of every cell: the cross product of its diagonals (0 when degenerate).
+#[inline(always)]
+fn cell_normals(now: [&[f32]; 3], nx: usize, ny: usize, normal: &mut [Vec<f32>; 3]) {
+    let (cx, cy) = (nx - 1, ny - 1);
     for j in 0..cy {
         let (top, bottom) = (j * nx, (j + 1) * nx);
         let d = |a: usize, k: usize, l: usize| now[a][bottom + k] - now[a][top + l];
         let cells = j * cx..(j + 1) * cx;
-        let [nx_, ny_, nz_] = &mut r.normal;
-        let (nxs, nys, nzs) = (&mut nx_[cells.clone()], &mut ny_[cells.clone()], &mut nz_[cells]);
+        let [nx_, ny_, nz_] = normal;
+        let (nxs, nys, nzs) = (
+            &mut nx_[cells.clone()],
+            &mut ny_[cells.clone()],
+            &mut nz_[cells],
+        );
         for i in 0..cx {
             let d1 = [d(0, i + 1, i), d(1, i + 1, i), d(2, i + 1, i)];
             let d2 = [d(0, i, i + 1), d(1, i, i + 1), d(2, i, i + 1)];
@@ -243,66 +245,143 @@ fn refit(
             nzs[i] = c[2] * inv;
         }
     }
-    let grow = Vec3::splat(thickness);
-    let across = cx.div_ceil(PATCH);
-    for band in patches.chunks_mut(across) {
-        let (j0, j1) = (band[0].c0.1, band[0].c1.1);
-        for a in 0..3 {
-            r.band_lo[a].copy_from_slice(&r.lo[a][j0 * nx..(j0 + 1) * nx]);
-            r.band_hi[a].copy_from_slice(&r.hi[a][j0 * nx..(j0 + 1) * nx]);
-            for j in j0 + 1..=j1 {
-                let row = j * nx..(j + 1) * nx;
-                for (b, &v) in r.band_lo[a].iter_mut().zip(&r.lo[a][row.clone()]) {
-                    *b = b.min(v);
-                }
-                for (b, &v) in r.band_hi[a].iter_mut().zip(&r.hi[a][row]) {
-                    *b = b.max(v);
-                }
+}
+
+/// The box, axis and cone of each patch of one band of patch rows.
+#[inline(always)]
+fn fit_band(band: &mut [Patch], r: &mut RefitScratch, nx: usize, grow: Vec3) {
+    let cx = nx - 1;
+    let (j0, j1) = (band[0].c0.1, band[0].c1.1);
+    for a in 0..3 {
+        r.band_lo[a].copy_from_slice(&r.lo[a][j0 * nx..(j0 + 1) * nx]);
+        r.band_hi[a].copy_from_slice(&r.hi[a][j0 * nx..(j0 + 1) * nx]);
+        for j in j0 + 1..=j1 {
+            let row = j * nx..(j + 1) * nx;
+            for (b, &v) in r.band_lo[a].iter_mut().zip(&r.lo[a][row.clone()]) {
+                *b = b.min(v);
             }
-            r.band_sum[a].fill(0.0);
-            for j in j0..j1 {
-                for (b, &v) in r.band_sum[a].iter_mut().zip(&r.normal[a][j * cx..(j + 1) * cx]) {
-                    *b += v;
-                }
+            for (b, &v) in r.band_hi[a].iter_mut().zip(&r.hi[a][row]) {
+                *b = b.max(v);
             }
         }
-        for p in band.iter_mut() {
-            let (mut lo, mut hi, mut sum) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN), Vec3::ZERO);
-            for a in 0..3 {
-                for i in p.c0.0..=p.c1.0 {
-                    lo[a] = lo[a].min(r.band_lo[a][i]);
-                    hi[a] = hi[a].max(r.band_hi[a][i]);
-                }
-                sum[a] = r.band_sum[a][p.c0.0..p.c1.0].iter().sum();
-            }
-            p.lo = lo - grow;
-            p.hi = hi + grow;
-            p.axis = sum.normalize_or_zero();
-            for a in 0..3 {
-                r.band_axis[a][p.c0.0..p.c1.0].fill(p.axis[a]);
-            }
-        }
-        // The least cosine between a cell's normal and its patch's axis, per column.
-        r.band_cos.fill(1.0);
+        r.band_sum[a].fill(0.0);
         for j in j0..j1 {
-            let cells = j * cx..(j + 1) * cx;
-            let (nx_, ny_, nz_) = (&r.normal[0][cells.clone()], &r.normal[1][cells.clone()], &r.normal[2][cells]);
-            let [ax, ay, az] = &r.band_axis;
-            for i in 0..cx {
-                let dot = nx_[i] * ax[i] + ny_[i] * ay[i] + nz_[i] * az[i];
-                r.band_cos[i] = r.band_cos[i].min(dot);
+            for (b, &v) in r.band_sum[a]
+                .iter_mut()
+                .zip(&r.normal[a][j * cx..(j + 1) * cx])
+            {
+                *b += v;
             }
-        }
-        for p in band.iter_mut() {
-            let cos = r.band_cos[p.c0.0..p.c1.0].iter().copied().fold(1.0f32, f32::min);
-            p.spread = if p.axis == Vec3::ZERO {
-                std::f32::consts::PI
-            } else {
-                fast_acos(cos)
-            };
         }
     }
+    for p in band.iter_mut() {
+        let (mut lo, mut hi, mut sum) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN), Vec3::ZERO);
+        for a in 0..3 {
+            for i in p.c0.0..=p.c1.0 {
+                lo[a] = lo[a].min(r.band_lo[a][i]);
+                hi[a] = hi[a].max(r.band_hi[a][i]);
+            }
+            sum[a] = r.band_sum[a][p.c0.0..p.c1.0].iter().sum();
+        }
+        p.lo = lo - grow;
+        p.hi = hi + grow;
+        p.axis = sum.normalize_or_zero();
+        for a in 0..3 {
+            r.band_axis[a][p.c0.0..p.c1.0].fill(p.axis[a]);
+        }
+    }
+    // The least cosine between a cell's normal and its patch's axis, per column.
+    r.band_cos.fill(1.0);
+    for j in j0..j1 {
+        let cells = j * cx..(j + 1) * cx;
+        let (nx_, ny_, nz_) = (
+            &r.normal[0][cells.clone()],
+            &r.normal[1][cells.clone()],
+            &r.normal[2][cells],
+        );
+        let [ax, ay, az] = &r.band_axis;
+        for i in 0..cx {
+            let dot = nx_[i] * ax[i] + ny_[i] * ay[i] + nz_[i] * az[i];
+            r.band_cos[i] = r.band_cos[i].min(dot);
+        }
+    }
+    for p in band.iter_mut() {
+        let cos = r.band_cos[p.c0.0..p.c1.0]
+            .iter()
+            .copied()
+            .fold(1.0f32, f32::min);
+        p.spread = if p.axis == Vec3::ZERO {
+            std::f32::consts::PI
+        } else {
+            fast_acos(cos)
+        };
+    }
 }
+
+/// Which side of the triangle (as it was at the sub-step's start, corners `c0`) the point
+/// started on, as a sign against today's normal `n`, and how far from it. A point that came from
+/// beyond the triangle's edges cannot have crossed it: it keeps the side `d1` says, at the
+/// thickness `t`.
+fn start_side(start: Vec3, c0: [Vec3; 3], n: Vec3, d1: f32, t: f32) -> (f32, f32) {
+    let here = if d1 < 0.0 { -1.0 } else { 1.0 };
+    match project(start, c0) {
+        Some((b0, n0)) if inside(b0) => {
+            let b0 = clamp_bary(b0);
+            let q0 = c0[0] * b0[0] + c0[1] * b0[1] + c0[2] * b0[2];
+            let d0 = (start - q0).dot(n0);
+            if d0.abs() > 1.0e-9 {
+                (d0.signum() * n0.dot(n).signum(), d0.abs())
+            } else {
+                (here, 0.0)
+            }
+        }
+        _ => (here, t),
+    }
+}
+
+/// One point–triangle contact once resolved: where on the triangle, the push's direction,
+/// its depth and the pair's summed inverse weights.
+struct Touch {
+    bary: [f32; 3],
+    normal: Vec3,
+    depth: f32,
+    denom: f32,
+}
+
+/// Coulomb friction: the sliding of `p` over the triangle this sub-step, cut by μ · depth.
+fn rub(
+    x: &mut Points,
+    x0: &Points,
+    weights: &[f32],
+    p: usize,
+    tri: [usize; 3],
+    touch: &Touch,
+    friction: f32,
+) {
+    let Touch {
+        bary,
+        normal,
+        depth,
+        denom,
+    } = *touch;
+    let wp = weights[p];
+    let wt = tri.map(|k| weights[k]);
+    let slide = (x.get(p) - x0.get(p))
+        - tri
+            .iter()
+            .zip(bary)
+            .map(|(&k, u)| (x.get(k) - x0.get(k)) * u)
+            .sum::<Vec3>();
+    let tangential = slide - normal * slide.dot(normal);
+    let len = tangential.length();
+    if len > 0.0 {
+        let cut = (friction * depth / len).min(1.0);
+        let mu = cut / denom;
+        x.set(p, x.get(p) - tangential * (wp * mu));
+        for (c, &k) in tri.iter().enumerate() {
+            x.set(k, x.get(k) + tangential * (wt[c] * bary[c] * mu));
+        }
+    }
 }
 
 /// `acos` to within 1e-4 rad (Abramowitz and Stegun 4.4.45), a tenth of the library's
@@ -376,20 +455,27 @@ fn broad_phase(scratch: &mut CollisionScratch) {
     scratch.pairs.sort_unstable();
 }
 
-/// The points of patch `from` against the triangles of patch `to`.
-#[allow(clippy::too_many_arguments)]
-fn narrow_phase(
+/// The cloth as the narrow phase sees it: the grid's size, the positions now and at the
+/// sub-step's start, the held points and the contact's knobs.
+struct Layers<'a> {
     nx: usize,
     ny: usize,
-    x: &mut Points,
-    x0: &mut Points,
-    weights: &[f32],
+    x: &'a mut Points,
+    x0: &'a mut Points,
+    weights: &'a [f32],
     contact: SelfContact,
+}
+
+/// The points of patch `from` against the triangles of patch `to`.
+fn narrow_phase(
+    cloth: &mut Layers,
     from: &Patch,
     to: &Patch,
     scratch: &mut CollisionScratch,
     counts: &mut CollisionCounts,
 ) {
+    let (nx, ny, weights, contact) = (cloth.nx, cloth.ny, cloth.weights, cloth.contact);
+    let (x, x0) = (&mut *cloth.x, &mut *cloth.x0);
     // Swept boxes of the target's cells.
     let t = contact.thickness;
     scratch.cell_lo.clear();
@@ -484,23 +570,8 @@ fn point_triangle(
     let q = corners[0] * bary[0] + corners[1] * bary[1] + corners[2] * bary[2];
     let d1 = (pos - q).dot(n);
     let t = contact.thickness;
-    // Where the point was at the start, against the triangle as it was then.
-    let start = x0.get(p);
-    let c0 = tri.map(|k| x0.get(k));
-    let (side, d0) = match project(start, c0) {
-        Some((b0, n0)) if inside(b0) => {
-            let b0 = clamp_bary(b0);
-            let q0 = c0[0] * b0[0] + c0[1] * b0[1] + c0[2] * b0[2];
-            let d0 = (start - q0).dot(n0);
-            if d0.abs() > 1.0e-9 {
-                (d0.signum() * n0.dot(n).signum(), d0.abs())
-            } else {
-                (if d1 < 0.0 { -1.0 } else { 1.0 }, 0.0)
-            }
-        }
-        // It came from beyond the triangle's edges: it cannot have crossed this one.
-        _ => (if d1 < 0.0 { -1.0 } else { 1.0 }, t),
-    };
+    let (start, c0) = (x0.get(p), tri.map(|k| x0.get(k)));
+    let (side, d0) = start_side(start, c0, n, d1, t);
     let depth = t - side * d1;
     if depth <= 0.0 {
         return false;
@@ -535,24 +606,14 @@ fn point_triangle(
     for (c, &k) in tri.iter().enumerate() {
         shift(k, -normal * (wt[c] * bary[c] * lambda), x, x0);
     }
-    // Friction: the sliding of p over the triangle this sub-step, cut by μ · depth.
     if contact.friction > 0.0 {
-        let slide = (x.get(p) - x0.get(p))
-            - tri
-                .iter()
-                .zip(bary)
-                .map(|(&k, u)| (x.get(k) - x0.get(k)) * u)
-                .sum::<Vec3>();
-        let tangential = slide - normal * slide.dot(normal);
-        let len = tangential.length();
-        if len > 0.0 {
-            let cut = (contact.friction * depth / len).min(1.0);
-            let mu = cut / denom;
-            x.set(p, x.get(p) - tangential * (wp * mu));
-            for (c, &k) in tri.iter().enumerate() {
-                x.set(k, x.get(k) + tangential * (wt[c] * bary[c] * mu));
-            }
-        }
+        let touch = Touch {
+            bary,
+            normal,
+            depth,
+            denom,
+        };
+        rub(x, x0, weights, p, tri, &touch, contact.friction);
     }
     true
 }

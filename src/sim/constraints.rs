@@ -7,6 +7,7 @@
 //! top, in bands that split over threads. The pass stays Gauss–Seidel from group to group.
 
 use super::cloth::ClothGrid;
+use super::context::StepContext;
 use super::lanes::{
     simd_kernel, Exec, Family, Points, Xyz, XyzMut, ANTI_DIAGONAL, DIAGONAL, HORIZONTAL, VERTICAL,
 };
@@ -268,19 +269,27 @@ fn project_horizontal(
 /// fit in the L1 cache beside the positions.
 const CORRECTION_BLOCK: usize = 2048;
 
+/// What every sweep of one constraint pass reads.
+struct Pass<'a> {
+    exec: &'a Exec,
+    grid: &'a ClothGrid,
+    /// 0 for a held point, 1 for a free one.
+    weights: &'a [f32],
+    /// Rows with no held point (they take the kernels without weights).
+    free_rows: &'a [bool],
+    tau_c: f32,
+}
+
 /// One colour of a family joining row `j` to row `j + 1`: the springs of rows `j` with the
 /// given parity.
-#[allow(clippy::too_many_arguments)]
 fn project_between_rows(
-    exec: &Exec,
-    grid: &ClothGrid,
+    pass: &Pass,
     family: Family,
     x: &mut Points,
-    w: &[f32],
-    free_rows: &[bool],
     parity: usize,
     lim: Limit,
 ) -> bool {
+    let (exec, grid, w, free_rows) = (pass.exec, pass.grid, pass.weights, pass.free_rows);
     let (nx, ny) = (grid.nx, grid.ny);
     if ny <= parity + 1 {
         return false;
@@ -448,16 +457,9 @@ pub fn band_height(ny: usize) -> usize {
 
 /// The springs of `families` between rows, spring row by spring row from the top, in bands of
 /// [`band_height`]: even bands, then odd bands (which share no point with each other).
-#[allow(clippy::too_many_arguments)]
-fn project_banded(
-    exec: &Exec,
-    grid: &ClothGrid,
-    families: &[Family],
-    x: &mut Points,
-    w: &[f32],
-    free_rows: &[bool],
-    tau_c: f32,
-) -> bool {
+fn project_banded(pass: &Pass, families: &[Family], x: &mut Points) -> bool {
+    let (exec, grid, w, free_rows) = (pass.exec, pass.grid, pass.weights, pass.free_rows);
+    let tau_c = pass.tau_c;
     let (nx, ny) = (grid.nx, grid.ny);
     let spring_rows = ny.saturating_sub(1);
     let bh = band_height(ny);
@@ -494,17 +496,8 @@ fn project_banded(
 
 /// One Gauss–Seidel sweep: row springs in two colours, then columns, then both diagonals
 /// (in `order`); true if any spring was corrected.
-#[allow(clippy::too_many_arguments)]
-fn sweep(
-    exec: &Exec,
-    grid: &ClothGrid,
-    x: &mut Points,
-    w: &[f32],
-    scratch: &mut ConstraintScratch,
-    free_rows: &[bool],
-    tau_c: f32,
-    order: RowOrder,
-) -> bool {
+fn sweep(pass: &Pass, x: &mut Points, scratch: &mut ConstraintScratch, order: RowOrder) -> bool {
+    let (exec, grid, w, tau_c) = (pass.exec, pass.grid, pass.weights, pass.tau_c);
     let lim = limit(HORIZONTAL, grid.cell, tau_c);
     let mut found = if order == RowOrder::Outward {
         project_outward(exec, grid, x, w, scratch, lim)
@@ -514,22 +507,14 @@ fn sweep(
     };
     match order {
         RowOrder::Banded | RowOrder::Outward => {
-            found |= project_banded(exec, grid, &[VERTICAL], x, w, free_rows, tau_c);
-            found |= project_banded(
-                exec,
-                grid,
-                &[DIAGONAL, ANTI_DIAGONAL],
-                x,
-                w,
-                free_rows,
-                tau_c,
-            );
+            found |= project_banded(pass, &[VERTICAL], x);
+            found |= project_banded(pass, &[DIAGONAL, ANTI_DIAGONAL], x);
         }
         RowOrder::RedBlack => {
             for family in [VERTICAL, DIAGONAL, ANTI_DIAGONAL] {
                 let lim = limit(family, grid.cell, tau_c);
                 for parity in 0..2 {
-                    found |= project_between_rows(exec, grid, family, x, w, free_rows, parity, lim);
+                    found |= project_between_rows(pass, family, x, parity, lim);
                 }
             }
         }
@@ -544,19 +529,15 @@ fn sweep(
 /// a free one. Each sweep visits the eight colours in a fixed order, so the result is
 /// deterministic and independent of the thread count.
 pub fn strain_limit(
-    exec: &Exec,
-    grid: &ClothGrid,
+    ctx: &StepContext,
     positions: &mut Points,
-    weights: &[f32],
     tau_c: f32,
     max_iterations: u32,
     scratch: &mut ConstraintScratch,
 ) -> ConstraintReport {
     strain_limit_ordered(
-        exec,
-        grid,
+        ctx,
         positions,
-        weights,
         tau_c,
         max_iterations,
         scratch,
@@ -566,17 +547,15 @@ pub fn strain_limit(
 
 /// [`strain_limit`] with a chosen order of the springs (the `drape` preset's outward order,
 /// and the alternatives measured in the README).
-#[allow(clippy::too_many_arguments)]
 pub fn strain_limit_ordered(
-    exec: &Exec,
-    grid: &ClothGrid,
+    ctx: &StepContext,
     positions: &mut Points,
-    weights: &[f32],
     tau_c: f32,
     max_iterations: u32,
     scratch: &mut ConstraintScratch,
     order: RowOrder,
 ) -> ConstraintReport {
+    let (exec, grid, weights) = (ctx.exec, ctx.grid, ctx.weights);
     if !has_avx2() {
         scratch.prepare(grid.nx, weights);
     }
@@ -592,9 +571,14 @@ pub fn strain_limit_ordered(
         if iterations == max_iterations {
             break !any_super_elastic(grid, positions, weights, tau_c);
         }
-        if !sweep(
-            exec, grid, positions, weights, scratch, &free_rows, tau_c, order,
-        ) {
+        let pass = Pass {
+            exec,
+            grid,
+            weights,
+            free_rows: &free_rows,
+            tau_c,
+        };
+        if !sweep(&pass, positions, scratch, order) {
             break true;
         }
         iterations += 1;
@@ -756,16 +740,13 @@ mod avx2 {
     /// `wb` non-null), each end moves by its weight over their sum; without, half each.
     /// Returns the over-limit lanes as bits.
     #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
     unsafe fn lane8<const WEIGHTED: bool>(
         a: [*mut f32; 3],
         b: [*mut f32; 3],
-        wa: *const f32,
-        wb: *const f32,
+        [wa, wb]: [*const f32; 2],
         i: usize,
         mask: Option<__m256i>,
-        trigger2: __m256,
-        target: __m256,
+        [trigger2, target]: [__m256; 2],
     ) -> i32 {
         let one = _mm256_set1_ps(1.0);
         let [ax, ay, az] = a.map(|p| p.add(i));
@@ -830,18 +811,17 @@ mod avx2 {
         assert!(!WEIGHTED || (wa.len() >= n && wb.len() >= n));
         let pa = [a.x.as_mut_ptr(), a.y.as_mut_ptr(), a.z.as_mut_ptr()];
         let pb = [b.x.as_mut_ptr(), b.y.as_mut_ptr(), b.z.as_mut_ptr()];
-        let (wa, wb) = (wa.as_ptr(), wb.as_ptr());
-        let trigger2 = _mm256_set1_ps(lim.trigger2);
-        let target = _mm256_set1_ps(lim.target);
+        let w = [wa.as_ptr(), wb.as_ptr()];
+        let lim = [_mm256_set1_ps(lim.trigger2), _mm256_set1_ps(lim.target)];
         let mut any = 0;
         let mut i = 0;
         while i + 8 <= n {
-            any |= lane8::<WEIGHTED>(pa, pb, wa, wb, i, None, trigger2, target);
+            any |= lane8::<WEIGHTED>(pa, pb, w, i, None, lim);
             i += 8;
         }
         if i < n {
             let mask = Some(first_lanes(n - i));
-            any |= lane8::<WEIGHTED>(pa, pb, wa, wb, i, mask, trigger2, target);
+            any |= lane8::<WEIGHTED>(pa, pb, w, i, mask, lim);
         }
         any != 0
     }

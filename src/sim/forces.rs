@@ -1,7 +1,7 @@
 //! Forces on every mass point before distribution: spring forces with damping, gravity,
 //! air drag and an aerodynamic wind force per triangle.
 
-use super::cloth::ClothGrid;
+use super::context::StepContext;
 use super::lanes::{simd_kernel, Band, Exec, Points, Xyz, XyzMut, ANTI_DIAGONAL, SPRING_ORDER};
 use super::params::Params;
 use glam::Vec3;
@@ -50,17 +50,15 @@ pub struct ForceScratch {
 }
 
 simd_kernel! {
-    /// Hooke plus damping along each spring of a row: `out = dir (k (len − rest) + c v·dir)`.
+    /// Hooke plus damping along each spring of a row: `out = dir (k (len − rest) + c v·dir)`,
+    /// from the ends' positions and velocities and the springs' `[k, rest, c]`.
     fn spring_force_row(
-        a: Xyz<'_>,
-        b: Xyz<'_>,
-        va: Xyz<'_>,
-        vb: Xyz<'_>,
+        ends: [Xyz<'_>; 2],
+        velocities: [Xyz<'_>; 2],
         out: XyzMut<'_>,
-        k: f32,
-        rest: f32,
-        damping: f32,
+        spring: [f32; 3],
     ) {
+        let ([a, b], [va, vb], [k, rest, damping]) = (ends, velocities, spring);
         let n = out.x.len();
         let (ax, ay, az) = (&a.x[..n], &a.y[..n], &a.z[..n]);
         let (bx, by, bz) = (&b.x[..n], &b.y[..n], &b.z[..n]);
@@ -230,17 +228,15 @@ fn zero_phantoms(
 /// reach it (recomputing the few above it) and adds them to its points in the reference's
 /// order, so bands are independent (one parallel region) and the sums agree bit for bit with
 /// [`super::reference::add_spring_forces`].
-#[allow(clippy::too_many_arguments)]
 pub fn add_spring_forces(
-    exec: &Exec,
-    grid: &ClothGrid,
-    stiffness: [f32; 3],
-    damping: f32,
+    ctx: &StepContext,
     positions: &Points,
     velocities: &Points,
     forces: &mut Points,
     scratch: &mut ForceScratch,
 ) {
+    let (exec, grid) = (ctx.exec, ctx.grid);
+    let (stiffness, damping) = (ctx.stiffness(), ctx.damping());
     let (nx, ny) = (grid.nx, grid.ny);
     let rows = force_band_rows(exec, nx, ny);
     scratch
@@ -268,15 +264,12 @@ pub fn add_spring_forces(
                     let span = band.span(&(lo..band.r1.min(fam_rows.end).max(lo)), &cols);
                     if !span.is_empty() {
                         let k = stiffness[family.kind as usize];
+                        let far = span.start + off..span.end + off;
                         spring_force_row(
-                            positions.slice(span.clone()),
-                            positions.slice(span.start + off..span.end + off),
-                            velocities.slice(span.clone()),
-                            velocities.slice(span.start + off..span.end + off),
+                            [positions.slice(span.clone()), positions.slice(far.clone())],
+                            [velocities.slice(span.clone()), velocities.slice(far)],
                             buf.slice_mut(band.local(&span)),
-                            k,
-                            family.rest(grid.cell),
-                            damping,
+                            [k, family.rest(grid.cell), damping],
                         );
                         zero_phantoms(buf, &band, &span, &cols);
                     }
@@ -307,20 +300,16 @@ pub fn add_spring_forces(
 /// by its three corners. The per-point coefficient is capped at `m/h`, so one step cannot
 /// reverse the relative air speed, which would go unstable for very light cloth. Banded like
 /// [`add_spring_forces`]; agrees bit for bit with [`super::reference::add_external_forces`].
-#[allow(clippy::too_many_arguments)]
 pub fn add_external_forces(
-    exec: &Exec,
-    grid: &ClothGrid,
-    params: &Params,
+    ctx: &StepContext,
     wind: Vec3,
-    h: f32,
-    point_mass: f32,
-    weights: &[f32],
     positions: &Points,
     velocities: &Points,
     forces: &mut Points,
     scratch: &mut ForceScratch,
 ) {
+    let (exec, grid, params, h) = (ctx.exec, ctx.grid, ctx.params, ctx.h);
+    let (point_mass, weights) = (ctx.point_mass, ctx.weights);
     let (nx, ny) = (grid.nx, grid.ny);
     let weight = -params.gravity * point_mass;
     let drag = params.air_drag * point_mass;
@@ -368,34 +357,50 @@ pub fn add_external_forces(
                     zero_phantoms(buf, &band, &span, &cells);
                 }
             }
-            // Each point receives its triangles in the reference's order (cells row by row, the
-            // first triangle before the second): the cell up-left's second triangle (as d), the
-            // cell above (as c), the cell to the left (as b), then its own cell's first (as a).
-            let order: [(bool, usize, usize); 6] = [
-                (true, 1, 1),
-                (false, 0, 1),
-                (true, 0, 1),
-                (false, 1, 0),
-                (true, 1, 0),
-                (false, 0, 0),
-            ];
-            for (second, di, dj) in order {
-                let keys = band.span(&band.keys(&cell_rows, dj), &cells);
-                if keys.is_empty() {
-                    continue;
-                }
-                let off = dj * nx + di;
-                let buf = if second { &s.second } else { &s.first };
-                let targets = keys.start + off..keys.end + off;
-                add_row_free(
-                    part.sub(band.target(&keys, off)),
-                    buf.slice(band.local(&keys)),
-                    &weights[targets],
-                );
-            }
+            gather_triangle_forces(&band, &mut part, s, weights, &cells, &cell_rows);
             false
         },
     );
+}
+
+/// Each point receives its triangles in the reference's order (cells row by row, the first
+/// triangle before the second): the cell up-left's second triangle (as d), the cell above
+/// (as c), the cell to the left (as b), then its own cell's first (as a). Each entry is
+/// (second triangle, di, dj).
+const TRIANGLE_ORDER: [(bool, usize, usize); 6] = [
+    (true, 1, 1),
+    (false, 0, 1),
+    (true, 0, 1),
+    (false, 1, 0),
+    (true, 1, 0),
+    (false, 0, 0),
+];
+
+/// Add the band's triangle forces (computed into `s`) onto its free points, in
+/// [`TRIANGLE_ORDER`].
+fn gather_triangle_forces(
+    band: &Band,
+    part: &mut XyzMut<'_>,
+    s: &BandScratch,
+    weights: &[f32],
+    cells: &std::ops::Range<usize>,
+    cell_rows: &std::ops::Range<usize>,
+) {
+    let nx = band.nx;
+    for (second, di, dj) in TRIANGLE_ORDER {
+        let keys = band.span(&band.keys(cell_rows, dj), cells);
+        if keys.is_empty() {
+            continue;
+        }
+        let off = dj * nx + di;
+        let buf = if second { &s.second } else { &s.first };
+        let targets = keys.start + off..keys.end + off;
+        add_row_free(
+            part.sub(band.target(&keys, off)),
+            buf.slice(band.local(&keys)),
+            &weights[targets],
+        );
+    }
 }
 
 simd_kernel! {

@@ -2,6 +2,7 @@
 //! symplectic Euler as the explicit baseline.
 
 use super::cloth::ClothGrid;
+use super::context::StepContext;
 use super::forces::add_scaled;
 use super::forces::force_band_rows;
 use super::lanes::{banded_points, simd_kernel, Band, Exec, Points, Xyz, XyzMut, SPRING_ORDER};
@@ -127,14 +128,8 @@ simd_kernel! {
 /// `K = Σ_j k_ij` and `C` sums the damping `c` of the point's springs (damping enters the
 /// sweep as Baraff–Witkin's velocity Jacobian, so it is stable at any size). Agrees bit for
 /// bit with [`super::reference::kang_step`].
-#[allow(clippy::too_many_arguments)]
 pub fn kang_step(
-    exec: &Exec,
-    grid: &ClothGrid,
-    stiffness: [f32; 3],
-    damping: f32,
-    point_mass: f32,
-    h: f32,
+    ctx: &StepContext,
     forces: &Points,
     prescribed: &[Prescribed],
     positions: &mut Points,
@@ -142,8 +137,7 @@ pub fn kang_step(
     scratch: &mut KangScratch,
 ) {
     kang_step_split(
-        exec, grid, stiffness, damping, point_mass, h, forces, None, prescribed, positions,
-        velocities, scratch,
+        ctx, forces, None, prescribed, positions, velocities, scratch,
     );
 }
 
@@ -152,14 +146,8 @@ pub fn kang_step(
 /// divides every force by `m + h C + h² K`, which slows a stiff cloth's fall under gravity by
 /// that factor; non-stiff forces need no implicit treatment. With `None` this is
 /// [`kang_step`].
-#[allow(clippy::too_many_arguments)]
 pub fn kang_step_split(
-    exec: &Exec,
-    grid: &ClothGrid,
-    stiffness: [f32; 3],
-    damping: f32,
-    point_mass: f32,
-    h: f32,
+    ctx: &StepContext,
     forces: &Points,
     external: Option<&Points>,
     prescribed: &[Prescribed],
@@ -167,33 +155,11 @@ pub fn kang_step_split(
     velocities: &mut Points,
     scratch: &mut KangScratch,
 ) {
+    let (exec, grid, point_mass, h) = (ctx.exec, ctx.grid, ctx.point_mass, ctx.h);
     let (nx, ny) = (grid.nx, grid.ny);
     let n = grid.len();
-    let h2 = h * h;
-    let key = (
-        n,
-        [
-            stiffness[0].to_bits(),
-            stiffness[1].to_bits(),
-            stiffness[2].to_bits(),
-            damping.to_bits(),
-            point_mass.to_bits(),
-            h.to_bits(),
-        ],
-    );
-    if scratch.denominator_key != Some(key) {
-        scratch.denominator.clear();
-        scratch
-            .denominator
-            .extend(grid.spring_counts.iter().map(|c| {
-                let springs = (c[0] as f32) + (c[1] as f32) + (c[2] as f32);
-                let k_sum = c[0] as f32 * stiffness[0]
-                    + c[1] as f32 * stiffness[1]
-                    + c[2] as f32 * stiffness[2];
-                point_mass + h * damping * springs + h2 * k_sum
-            }));
-        scratch.denominator_key = Some(key);
-    }
+    cached_denominators(ctx, scratch);
+    cached_masks(nx, ny, scratch);
     let denom = &scratch.denominator;
     scratch.dv_star.resize(n);
     banded_points(exec, nx, ny, &mut scratch.dv_star, |part, r| {
@@ -204,18 +170,6 @@ pub fn kang_step_split(
         scratch.dv_star.set(i, p.velocity - velocities.get(i));
     }
     scratch.neighbour_sum.resize(n);
-    if scratch.masks_for != (nx, ny) || scratch.masks.len() != SPRING_ORDER.len() {
-        scratch.masks = SPRING_ORDER
-            .iter()
-            .map(|&(family, _)| {
-                let cols = family.columns(nx);
-                (0..n)
-                    .map(|k| if cols.contains(&(k % nx)) { 1.0 } else { 0.0 })
-                    .collect()
-            })
-            .collect();
-        scratch.masks_for = (nx, ny);
-    }
     let (dv_star, masks) = (&scratch.dv_star, &scratch.masks);
     // One region: each band sums its points' neighbour estimates, then updates v and x.
     let rows = force_band_rows(exec, nx, ny);
@@ -231,31 +185,7 @@ pub fn kang_step_split(
         &mut state,
         |b, mut sum, (v, x)| {
             let band = Band::new(b, rows, sum.x.len(), nx);
-            sum.x.fill(0.0);
-            sum.y.fill(0.0);
-            sum.z.fill(0.0);
-            for (pass, &(family, second)) in SPRING_ORDER.iter().enumerate() {
-                let w = h * damping + h2 * stiffness[family.kind as usize];
-                let off = family.offset(nx);
-                let (cols, fam_rows) = (family.columns(nx), family.rows(ny));
-                // The second end receives the first end's estimate, and the first the second's.
-                let (dj, target_off, source_off) = if second {
-                    (family.dj, off, 0)
-                } else {
-                    (0, 0, off)
-                };
-                let keys = band.span(&band.keys(&fam_rows, dj), &cols);
-                if keys.is_empty() {
-                    continue;
-                }
-                let dst = sum.sub(band.target(&keys, target_off));
-                let src = dv_star.slice(keys.start + source_off..keys.end + source_off);
-                if family.di == 0 {
-                    add_scaled(dst, src, w);
-                } else {
-                    add_scaled_masked(dst, src, &masks[pass][keys], w);
-                }
-            }
+            sum_neighbour_estimates(ctx, &band, &mut sum, dv_star, masks);
             let all = band.r0 * nx..band.r1 * nx;
             match external {
                 None => velocity_row(
@@ -288,18 +218,103 @@ pub fn kang_step_split(
     );
 }
 
+/// Each point's `m + h C + h² K`, recomputed only when the mesh or a knob changed.
+fn cached_denominators(ctx: &StepContext, scratch: &mut KangScratch) {
+    let (grid, point_mass, h) = (ctx.grid, ctx.point_mass, ctx.h);
+    let (stiffness, damping) = (ctx.stiffness(), ctx.damping());
+    let n = grid.len();
+    let h2 = h * h;
+    let key = (
+        n,
+        [
+            stiffness[0].to_bits(),
+            stiffness[1].to_bits(),
+            stiffness[2].to_bits(),
+            damping.to_bits(),
+            point_mass.to_bits(),
+            h.to_bits(),
+        ],
+    );
+    if scratch.denominator_key != Some(key) {
+        scratch.denominator.clear();
+        scratch
+            .denominator
+            .extend(grid.spring_counts.iter().map(|c| {
+                let springs = (c[0] as f32) + (c[1] as f32) + (c[2] as f32);
+                let k_sum = c[0] as f32 * stiffness[0]
+                    + c[1] as f32 * stiffness[1]
+                    + c[2] as f32 * stiffness[2];
+                point_mass + h * damping * springs + h2 * k_sum
+            }));
+        scratch.denominator_key = Some(key);
+    }
+}
+
+/// Per spring family, 1 on the columns where its springs start, for the masked kernels.
+fn cached_masks(nx: usize, ny: usize, scratch: &mut KangScratch) {
+    let n = nx * ny;
+    if scratch.masks_for != (nx, ny) || scratch.masks.len() != SPRING_ORDER.len() {
+        scratch.masks = SPRING_ORDER
+            .iter()
+            .map(|&(family, _)| {
+                let cols = family.columns(nx);
+                (0..n)
+                    .map(|k| if cols.contains(&(k % nx)) { 1.0 } else { 0.0 })
+                    .collect()
+            })
+            .collect();
+        scratch.masks_for = (nx, ny);
+    }
+}
+
+/// Into `sum`, each of the band's points' neighbour estimates weighted by their springs'
+/// `h c + h² k`.
+fn sum_neighbour_estimates(
+    ctx: &StepContext,
+    band: &Band,
+    sum: &mut XyzMut<'_>,
+    dv_star: &Points,
+    masks: &[Vec<f32>],
+) {
+    let (nx, ny, h) = (ctx.grid.nx, ctx.grid.ny, ctx.h);
+    let (stiffness, damping) = (ctx.stiffness(), ctx.damping());
+    let h2 = h * h;
+    sum.x.fill(0.0);
+    sum.y.fill(0.0);
+    sum.z.fill(0.0);
+    for (pass, &(family, second)) in SPRING_ORDER.iter().enumerate() {
+        let w = h * damping + h2 * stiffness[family.kind as usize];
+        let off = family.offset(nx);
+        let (cols, fam_rows) = (family.columns(nx), family.rows(ny));
+        // The second end receives the first end's estimate, and the first the second's.
+        let (dj, target_off, source_off) = if second {
+            (family.dj, off, 0)
+        } else {
+            (0, 0, off)
+        };
+        let keys = band.span(&band.keys(&fam_rows, dj), &cols);
+        if keys.is_empty() {
+            continue;
+        }
+        let dst = sum.sub(band.target(&keys, target_off));
+        let src = dv_star.slice(keys.start + source_off..keys.end + source_off);
+        if family.di == 0 {
+            add_scaled(dst, src, w);
+        } else {
+            add_scaled_masked(dst, src, &masks[pass][keys], w);
+        }
+    }
+}
+
 /// One symplectic Euler step: `v += F h / m`, then `x += h·v`.
-#[allow(clippy::too_many_arguments)]
 pub fn explicit_step(
-    exec: &Exec,
-    grid: &ClothGrid,
-    point_mass: f32,
-    h: f32,
+    ctx: &StepContext,
     forces: &Points,
     prescribed: &[Prescribed],
     positions: &mut Points,
     velocities: &mut Points,
 ) {
+    let (exec, grid, point_mass, h) = (ctx.exec, ctx.grid, ctx.point_mass, ctx.h);
     let scale = h / point_mass;
     banded_points(exec, grid.nx, grid.ny, velocities, |part, r| {
         explicit_velocity_row(part, forces.slice(r), scale)

@@ -101,31 +101,8 @@ pub fn intersecting_pairs(grid: &ClothGrid, positions: &[Vec3]) -> Vec<(u32, u32
             (a.min(b).min(c), a.max(b).max(c))
         })
         .collect();
-    let mut sizes: Vec<f32> = boxes.iter().map(|(l, h)| (*h - *l).max_element()).collect();
-    let mid = sizes.len() / 2;
-    let size = *sizes.select_nth_unstable_by(mid, f32::total_cmp).1;
-    let size = if size.is_finite() && size > 0.0 {
-        size
-    } else {
-        1.0
-    };
-    // Triangles by cell (sorted keys), and those too big for the grid.
-    let (mut entries, mut big) = (Vec::new(), Vec::new());
-    for (t, &(lo, hi)) in boxes.iter().enumerate() {
-        match cells(lo, hi, size) {
-            Some((a, b)) => {
-                for z in a.z..=b.z {
-                    for y in a.y..=b.y {
-                        for x in a.x..=b.x {
-                            entries.push((cell_key(glam::I64Vec3::new(x, y, z)), t as u32));
-                        }
-                    }
-                }
-            }
-            None => big.push(t as u32),
-        }
-    }
-    entries.sort_unstable();
+    let size = median_size(&boxes);
+    let (entries, big) = bin_triangles(&boxes, size);
     let is_big = {
         let mut v = vec![false; tris.len()];
         big.iter().for_each(|&t| v[t as usize] = true);
@@ -147,24 +124,17 @@ pub fn intersecting_pairs(grid: &ClothGrid, positions: &[Vec3]) -> Vec<(u32, u32
     for (k, &edge) in grid.edges.iter().enumerate() {
         let (p, q) = (positions[edge[0] as usize], positions[edge[1] as usize]);
         match cells(p.min(q), p.max(q), size) {
-            Some((a, b)) => {
-                for z in a.z..=b.z {
-                    for y in a.y..=b.y {
-                        for x in a.x..=b.x {
-                            let key = cell_key(glam::I64Vec3::new(x, y, z));
-                            let from = entries.partition_point(|e| e.0 < key);
-                            for &(_, t) in entries[from..].iter().take_while(|e| e.0 == key) {
-                                if seen[t as usize] != k as u32 {
-                                    seen[t as usize] = k as u32;
-                                    if test(edge, t) {
-                                        pairs.push((k as u32, t));
-                                    }
-                                }
-                            }
+            Some((a, b)) => for_each_cell(a, b, |key| {
+                let from = entries.partition_point(|e| e.0 < key);
+                for &(_, t) in entries[from..].iter().take_while(|e| e.0 == key) {
+                    if seen[t as usize] != k as u32 {
+                        seen[t as usize] = k as u32;
+                        if test(edge, t) {
+                            pairs.push((k as u32, t));
                         }
                     }
                 }
-            }
+            }),
             None => pairs.extend(
                 (0..tris.len() as u32)
                     .filter(|&t| !is_big[t as usize] && test(edge, t))
@@ -180,6 +150,44 @@ pub fn intersecting_pairs(grid: &ClothGrid, positions: &[Vec3]) -> Vec<(u32, u32
         );
     }
     pairs
+}
+
+/// The median of the boxes' largest sides (1 when that is zero or not finite): the grid's
+/// cell size.
+fn median_size(boxes: &[(Vec3, Vec3)]) -> f32 {
+    let mut sizes: Vec<f32> = boxes.iter().map(|(l, h)| (*h - *l).max_element()).collect();
+    let mid = sizes.len() / 2;
+    let size = *sizes.select_nth_unstable_by(mid, f32::total_cmp).1;
+    if size.is_finite() && size > 0.0 {
+        size
+    } else {
+        1.0
+    }
+}
+
+/// The triangles by grid cell, as (cell key, triangle) sorted by key, and those whose boxes
+/// are too big for the grid.
+fn bin_triangles(boxes: &[(Vec3, Vec3)], size: f32) -> (Vec<(u64, u32)>, Vec<u32>) {
+    let (mut entries, mut big) = (Vec::new(), Vec::new());
+    for (t, &(lo, hi)) in boxes.iter().enumerate() {
+        match cells(lo, hi, size) {
+            Some((a, b)) => for_each_cell(a, b, |key| entries.push((key, t as u32))),
+            None => big.push(t as u32),
+        }
+    }
+    entries.sort_unstable();
+    (entries, big)
+}
+
+/// Call `f` with the key of every cell from `a` to `b`, z, then y, then x outermost first.
+fn for_each_cell(a: glam::I64Vec3, b: glam::I64Vec3, mut f: impl FnMut(u64)) {
+    for z in a.z..=b.z {
+        for y in a.y..=b.y {
+            for x in a.x..=b.x {
+                f(cell_key(glam::I64Vec3::new(x, y, z)));
+            }
+        }
+    }
 }
 
 /// Share of the radius an edge may come inside the pole before it counts as crossing (the

@@ -5,9 +5,9 @@
 use super::cloth::ClothGrid;
 use super::constraints::{ConstraintReport, STRAIN_TOLERANCE};
 use super::contact::{push_out_of_pole, PoleCapsule};
+use super::context::StepContext;
 use super::forces::SKIN_FRICTION;
 use super::integrate::Prescribed;
-use super::params::Params;
 use glam::Vec3;
 
 /// Spring forces (Hooke's law plus damping along the spring) added into `forces`.
@@ -49,18 +49,15 @@ pub fn add_spring_forces(
 /// tangential part (`c_t` = [`SKIN_FRICTION`], so wind along the flag streams it out), shared
 /// by its three corners. The per-point coefficient is capped at `m/h`, so one step cannot
 /// reverse the relative air speed, which would go unstable for very light cloth.
-#[allow(clippy::too_many_arguments)]
 pub fn add_external_forces(
-    grid: &ClothGrid,
-    params: &Params,
+    ctx: &StepContext,
     wind: Vec3,
-    h: f32,
-    point_mass: f32,
-    held: &[bool],
     positions: &[Vec3],
     velocities: &[Vec3],
     forces: &mut [Vec3],
 ) {
+    let (grid, params, h, point_mass) = (ctx.grid, ctx.params, ctx.h, ctx.point_mass);
+    let held: Vec<bool> = (0..positions.len()).map(|i| ctx.held(i)).collect();
     let gravity = Vec3::new(0.0, -params.gravity * point_mass, 0.0);
     let drag = params.air_drag * point_mass;
     for i in 0..forces.len() {
@@ -106,19 +103,16 @@ pub struct KangScratch {
 /// neighbours' estimates: `Δv = (F h + Σ_j (h c + h² k_ij) Δv*_j) / (m + h C + h² K)`, where
 /// `K = Σ_j k_ij` and `C` sums the damping `c` of the point's springs (damping enters the
 /// sweep as Baraff–Witkin's velocity Jacobian, so it is stable at any size).
-#[allow(clippy::too_many_arguments)]
 pub fn kang_step(
-    grid: &ClothGrid,
-    stiffness: [f32; 3],
-    damping: f32,
-    point_mass: f32,
-    h: f32,
+    ctx: &StepContext,
     forces: &[Vec3],
     prescribed: &[Prescribed],
     positions: &mut [Vec3],
     velocities: &mut [Vec3],
     scratch: &mut KangScratch,
 ) {
+    let (grid, point_mass, h) = (ctx.grid, ctx.point_mass, ctx.h);
+    let (stiffness, damping) = (ctx.stiffness(), ctx.damping());
     let n = positions.len();
     let s = &grid.springs;
     scratch.dv_star.resize(n, Vec3::ZERO);

@@ -8,6 +8,7 @@
 //! from the top row down and from the hoist out.
 
 use super::cloth::ClothGrid;
+use super::context::StepContext;
 use super::lanes::{
     simd_kernel, Family, Points, XyzMut, ANTI_DIAGONAL, BEND_HORIZONTAL, BEND_VERTICAL, DIAGONAL,
     HORIZONTAL, VERTICAL,
@@ -82,17 +83,14 @@ simd_kernel! {
 /// `iterations` XPBD sweeps over every spring. `compliance` is the per-kind `[structural,
 /// shear, bend]` compliance in m/N and `h` the sub-step; `weights` are 1 for free points and
 /// 0 for held ones (the uniform point mass cancels out of the update but scales α̃).
-#[allow(clippy::too_many_arguments)]
 pub fn xpbd_project(
-    grid: &ClothGrid,
+    ctx: &StepContext,
     positions: &mut Points,
-    weights: &[f32],
     compliance: [f32; 3],
-    point_mass: f32,
-    h: f32,
     iterations: u32,
     scratch: &mut XpbdScratch,
 ) {
+    let (grid, weights, point_mass, h) = (ctx.grid, ctx.weights, ctx.point_mass, ctx.h);
     let (nx, ny) = (grid.nx, grid.ny);
     let n = grid.len();
     scratch.lambda.resize_with(XPBD_ORDER.len(), Vec::new);

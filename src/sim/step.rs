@@ -1,0 +1,629 @@
+//! One frame of the solver: its sub-steps, each the stages called in a fixed order, with
+//! the frame's input shared out over them and a non-finite frame undone.
+
+use super::collision::{resolve_self_collisions, SelfContact};
+use super::constraints::{strain_limit_ordered, tether, RowOrder};
+use super::contact::{self, resolve_contacts, resolve_solid_contacts, SolidContact};
+use super::context::StepContext;
+use super::distribute::{distribute_force, DrivenForce};
+use super::forces;
+use super::integrate::{explicit_step, kang_step_split, Prescribed};
+use super::lanes::{self, banded_points};
+use super::params::Integrator;
+use super::{xpbd, FrameInput, Grab, Pole, PoleDrive, Simulation, BLOWUP_DISTANCE};
+use glam::Vec3;
+use serde::Serialize;
+use std::time::Instant;
+
+/// Wall-clock seconds each stage took in the last frame (summed over sub-steps), when stage
+/// timing is on ([`Simulation::set_stage_timing`]); all zero otherwise.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct StageTimes {
+    /// Spring, gravity, drag and wind forces.
+    pub forces: f64,
+    /// Force distribution (eq. 5–6), including the pole's inverse dynamics.
+    pub distribution: f64,
+    /// The time integrator.
+    pub integration: f64,
+    /// Provot's constraint pass.
+    pub constraints: f64,
+    /// Angle smoothing (eq. 7).
+    pub smoothing: f64,
+    /// Contacts and velocity update.
+    pub contacts: f64,
+    /// Self-collision.
+    pub self_collision: f64,
+}
+
+impl StageTimes {
+    /// Add another frame's times to these.
+    pub fn add(&mut self, other: &StageTimes) {
+        self.forces += other.forces;
+        self.distribution += other.distribution;
+        self.integration += other.integration;
+        self.constraints += other.constraints;
+        self.smoothing += other.smoothing;
+        self.contacts += other.contacts;
+        self.self_collision += other.self_collision;
+    }
+
+    /// Sum of all stages, s.
+    pub fn total(&self) -> f64 {
+        self.forces
+            + self.distribution
+            + self.integration
+            + self.constraints
+            + self.smoothing
+            + self.contacts
+            + self.self_collision
+    }
+
+    fn slot(&mut self, stage: Stage) -> &mut f64 {
+        match stage {
+            Stage::Forces => &mut self.forces,
+            Stage::Driven => &mut self.distribution,
+            Stage::Integrate => &mut self.integration,
+            Stage::Constraints => &mut self.constraints,
+            Stage::Smoothing => &mut self.smoothing,
+            Stage::SelfCollision => &mut self.self_collision,
+            Stage::Contacts | Stage::Velocities => &mut self.contacts,
+        }
+    }
+}
+
+/// What one frame did.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct StepReport {
+    /// Constraint iterations summed over the frame's sub-steps.
+    pub constraint_iterations: u32,
+    /// Sweeps over all constrained springs summed over the sub-steps (each iteration, plus
+    /// the sweep that finds nothing left or checks the capped result).
+    pub constraint_sweeps: u32,
+    /// True when every sub-step's constraint pass converged (or the pass is off).
+    pub converged: bool,
+    /// The acceleration the distribution shared out in the last sub-step, m/s².
+    pub distributed_acceleration: Vec3,
+    /// Time per stage (zero unless stage timing is on).
+    pub times: StageTimes,
+    /// True when the frame went non-finite and the last good state was restored.
+    pub recovered: bool,
+    /// Self-contacts resolved, summed over the sub-steps.
+    pub self_contacts: u32,
+}
+
+/// The state a frame started from: what a frame that goes non-finite is rolled back to.
+#[derive(Debug, Clone, Default)]
+pub struct Snapshot {
+    /// Positions, m.
+    pub positions: Vec<Vec3>,
+    /// Velocities, m/s.
+    pub velocities: Vec<Vec3>,
+    /// The pole.
+    pub pole: Pole,
+}
+
+/// The stages of a sub-step, in the names the orders below use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Stage {
+    /// Springs, gravity, air, wind.
+    Forces,
+    /// The pole's and the grab's forces, and their distribution.
+    Driven,
+    /// The time integrator, then S and a grabbed point moved to their targets.
+    Integrate,
+    /// XPBD's constraints, tethers and Provot's pass.
+    Constraints,
+    /// Angle smoothing.
+    Smoothing,
+    /// Cloth against cloth.
+    SelfCollision,
+    /// Ground and pole.
+    Contacts,
+    /// Velocities consistent with the corrected positions.
+    Velocities,
+}
+
+use Stage::*;
+
+/// The paper's order: the pass, then smoothing, then contacts.
+const PAPER_ORDER: [Stage; 8] = [
+    Forces,
+    Driven,
+    Integrate,
+    Constraints,
+    Smoothing,
+    SelfCollision,
+    Contacts,
+    Velocities,
+];
+/// `pass_last`: the pass has the last word on every spring (after smoothing and the paper's
+/// point contacts), but for the layers, which must hold in every frame.
+const PASS_LAST_ORDER: [Stage; 8] = [
+    Forces,
+    Driven,
+    Integrate,
+    Smoothing,
+    Contacts,
+    Constraints,
+    SelfCollision,
+    Velocities,
+];
+/// `pass_last` with `solid_pole`: the solid pole too must hold in every frame.
+const PASS_LAST_SOLID_ORDER: [Stage; 8] = [
+    Forces,
+    Driven,
+    Integrate,
+    Smoothing,
+    Constraints,
+    SelfCollision,
+    Contacts,
+    Velocities,
+];
+
+/// One sub-step's share of the frame's input.
+#[derive(Debug, Clone, Copy)]
+struct SubstepInput {
+    /// Its index in the frame.
+    index: u32,
+    /// What the pole does.
+    drive: PoleDrive,
+    /// Where a grabbed point is at the sub-step's end.
+    grab: Option<Grab>,
+}
+
+/// Adds each stage's wall-clock time to its slot, or does nothing when timing is off.
+struct StageClock(Option<Instant>);
+
+impl StageClock {
+    fn start(on: bool) -> StageClock {
+        StageClock(on.then(Instant::now))
+    }
+
+    fn lap(&mut self, slot: &mut f64) {
+        if let Some(then) = self.0 {
+            let now = Instant::now();
+            *slot += (now - then).as_secs_f64();
+            self.0 = Some(now);
+        }
+    }
+}
+
+impl Simulation {
+    /// Advance one frame of length `time_step` (in `substeps` equal sub-steps).
+    pub fn step(&mut self, input: &FrameInput) -> StepReport {
+        self.last_good.positions.clone_from(&self.positions);
+        self.last_good.velocities.clone_from(&self.velocities);
+        self.last_good.pole = self.pole;
+
+        let n = self.params.effective_substeps();
+        let h = self.params.time_step / n as f32;
+        let mut report = StepReport {
+            converged: true,
+            ..StepReport::default()
+        };
+        // A grab must name a cloth point off the pole (the pole holds S) and a finite target.
+        let grab = input.grab.filter(|g| {
+            (g.point as usize) < self.positions.len()
+                && g.target.is_finite()
+                && !self.grid.attached.contains(&g.point)
+        });
+        self.ws.x.load(&self.positions);
+        self.ws.v.load(&self.velocities);
+        let exec = self.exec.clone();
+        exec.install(|| self.substeps(n, h, input.pole, grab, &mut report));
+        self.ws.x.store(&mut self.positions);
+        self.ws.v.store(&mut self.velocities);
+        self.frame += 1;
+        if !self.is_finite() {
+            self.roll_back();
+            report.recovered = true;
+        }
+        report
+    }
+
+    fn is_finite(&self) -> bool {
+        lanes::all_within(&self.ws.x, BLOWUP_DISTANCE)
+            && lanes::all_finite(&self.ws.v)
+            && self.pole.offset.is_finite()
+            && self.pole.velocity.is_finite()
+    }
+
+    /// Back to the frame's start, at rest.
+    fn roll_back(&mut self) {
+        std::mem::swap(&mut self.positions, &mut self.last_good.positions);
+        self.velocities.iter_mut().for_each(|v| *v = Vec3::ZERO);
+        self.pole = Pole {
+            offset: self.last_good.pole.offset,
+            velocity: Vec3::ZERO,
+        };
+        self.recoveries += 1;
+        log::warn!(
+            "simulation went non-finite at frame {}; restored the last good state",
+            self.frame
+        );
+    }
+
+    /// The frame's sub-steps, each with its share of the pole's motion and the grab.
+    fn substeps(
+        &mut self,
+        n: u32,
+        h: f32,
+        pole: PoleDrive,
+        grab: Option<Grab>,
+        report: &mut StepReport,
+    ) {
+        let start_offset = self.pole.offset;
+        for index in 0..n {
+            let fraction = (index + 1) as f32 / n as f32;
+            let drive = match pole {
+                PoleDrive::Hold => PoleDrive::Follow(start_offset),
+                PoleDrive::Follow(target) if target.is_finite() => {
+                    PoleDrive::Follow(start_offset.lerp(target, fraction))
+                }
+                PoleDrive::Follow(_) => PoleDrive::Follow(start_offset),
+                PoleDrive::Force(f) if f.is_finite() => PoleDrive::Force(f),
+                PoleDrive::Force(_) => PoleDrive::Force(Vec3::ZERO),
+            };
+            let grab = grab.map(|g| Grab {
+                point: g.point,
+                target: self.last_good.positions[g.point as usize].lerp(g.target, fraction),
+            });
+            let sub = SubstepInput { index, drive, grab };
+            self.substep(h, &sub, report);
+        }
+    }
+
+    /// One sub-step: the stages in their order, each timed when asked.
+    fn substep(&mut self, h: f32, sub: &SubstepInput, report: &mut StepReport) {
+        self.begin_substep(sub.grab);
+        let order = match (self.params.pass_last, self.params.solid_pole) {
+            (false, _) => &PAPER_ORDER,
+            (true, false) => &PASS_LAST_ORDER,
+            (true, true) => &PASS_LAST_SOLID_ORDER,
+        };
+        let mut clock = StageClock::start(self.stage_timing);
+        let mut times = StageTimes::default();
+        for &stage in order {
+            self.run_stage(stage, h, sub, report);
+            clock.lap(times.slot(stage));
+        }
+        self.time += f64::from(h);
+        report.times.add(&times);
+    }
+
+    fn run_stage(&mut self, stage: Stage, h: f32, sub: &SubstepInput, report: &mut StepReport) {
+        match stage {
+            Forces => self.stage_forces(h, sub.index),
+            Driven => self.stage_driven_forces(h, sub, report),
+            Integrate => self.stage_integrate(h, sub),
+            Constraints => self.stage_constraints(h, sub.drive, report),
+            Smoothing => self.stage_smoothing(),
+            SelfCollision => self.stage_self_collision(report),
+            Contacts => self.stage_contacts(),
+            Velocities => self.stage_velocities(h, sub.grab),
+        }
+    }
+
+    /// The sub-step's start: positions kept for the contacts and velocities, and the held
+    /// points' weights (S unless released, and a grabbed point) set to 0.
+    fn begin_substep(&mut self, grab: Option<Grab>) {
+        let ws = &mut self.ws;
+        ws.substep_start.copy_from(&ws.x);
+        ws.weights.clear();
+        ws.weights.resize(self.grid.len(), 1.0);
+        if !self.released {
+            for &s in &self.grid.attached {
+                ws.weights[s as usize] = 0.0;
+            }
+        }
+        ws.pole_start = self.pole.offset;
+        if let Some(g) = grab {
+            ws.weights[g.point as usize] = 0.0;
+        }
+    }
+
+    /// The force on the whole pole that gives S the acceleration `a` once distribution has
+    /// shared its excess (inverse dynamics for follow mode and grabs).
+    fn inverse_dynamics(&self, a: Vec3, driven_mass: f32) -> Vec3 {
+        let mu = self.params.mu;
+        let magnitude = a.length();
+        if self.params.distribution && magnitude > mu {
+            let dir = a / magnitude;
+            dir * (driven_mass * mu + self.params.mass * (magnitude - mu))
+        } else {
+            a * driven_mass
+        }
+    }
+
+    /// Springs, gravity, drag and wind. With `explicit_external` the springs go to `forces`
+    /// and the rest to `external`; with `wind_every` above 1 the air's forces are computed
+    /// every that many sub-steps and held.
+    fn stage_forces(&mut self, h: f32, substep: u32) {
+        let ws = &mut self.ws;
+        let ctx = StepContext::new(&self.exec, &self.grid, &self.params, h, &ws.weights);
+        let params = ctx.params;
+        ws.forces.resize(ctx.grid.len());
+        ws.forces.fill_zero();
+        if params.integrator != Integrator::Xpbd {
+            let scratch = &mut ws.force_scratch;
+            forces::add_spring_forces(&ctx, &ws.x, &ws.v, &mut ws.forces, scratch);
+        }
+        let wind = forces::wind_at(params, self.time as f32);
+        if !params.splits_external() {
+            let scratch = &mut ws.force_scratch;
+            forces::add_external_forces(&ctx, wind, &ws.x, &ws.v, &mut ws.forces, scratch);
+            return;
+        }
+        ws.external.resize(ctx.grid.len());
+        let every = params.wind_every.max(1);
+        if every > 1 && substep % every != 0 {
+            ws.external.copy_from(&ws.held_external);
+            return;
+        }
+        // Held forces act for `every` sub-steps, so the air's cap uses that span.
+        let held = ctx.over(h * every as f32);
+        ws.external.fill_zero();
+        let scratch = &mut ws.force_scratch;
+        forces::add_external_forces(&held, wind, &ws.x, &ws.v, &mut ws.external, scratch);
+        if every > 1 {
+            ws.held_external.copy_from(&ws.external);
+        }
+    }
+
+    /// The driven forces (pole, grab) and their distribution; in follow mode the pole's
+    /// prescribed velocity is kept for the integrator.
+    fn stage_driven_forces(&mut self, h: f32, sub: &SubstepInput, report: &mut StepReport) {
+        let m = self.point_mass();
+        let attached = &self.grid.attached;
+        let s_mass = m * attached.len() as f32;
+        let mut pole_velocity = None;
+        let pole_force = match sub.drive {
+            PoleDrive::Follow(target) => {
+                let v_req = (target - self.pole.offset) / h;
+                let a_req = (v_req - self.pole.velocity) / h;
+                pole_velocity = Some(v_req);
+                self.inverse_dynamics(a_req, s_mass)
+            }
+            PoleDrive::Force(f) => f,
+            PoleDrive::Hold => Vec3::ZERO,
+        };
+        let grab = sub.grab.map(|g| {
+            let i = g.point as usize;
+            let v_req = (g.target - self.ws.x.get(i)) / h;
+            let a_req = (v_req - self.ws.v.get(i)) / h;
+            (g.point, self.inverse_dynamics(a_req, m), v_req)
+        });
+        let ws = &mut self.ws;
+        ws.driven.clear();
+        ws.prescribed.clear();
+        let per_point = pole_force / attached.len() as f32;
+        let held: &[u32] = if self.released { &[] } else { attached };
+        for &point in held {
+            ws.driven.push(DrivenForce {
+                point,
+                force: per_point,
+            });
+            if let Some(velocity) = pole_velocity {
+                ws.prescribed.push(Prescribed { point, velocity });
+            }
+        }
+        if let Some((point, force, velocity)) = grab {
+            ws.driven.push(DrivenForce { point, force });
+            ws.prescribed.push(Prescribed { point, velocity });
+        }
+        let target = if self.params.splits_external() {
+            &mut ws.external
+        } else {
+            &mut ws.forces
+        };
+        let (mu, on) = (self.params.mu, self.params.distribution);
+        report.distributed_acceleration =
+            distribute_force(target, m, &ws.driven, mu, on).acceleration;
+        ws.pole_velocity = pole_velocity;
+    }
+
+    /// Integrate, then move S rigidly with the pole and a grabbed point to its target.
+    fn stage_integrate(&mut self, h: f32, sub: &SubstepInput) {
+        let ws = &mut self.ws;
+        let ctx = StepContext::new(&self.exec, &self.grid, &self.params, h, &ws.weights);
+        let params = ctx.params;
+        if params.splits_external() && params.integrator == Integrator::Explicit {
+            let e = &ws.external;
+            banded_points(
+                ctx.exec,
+                ctx.grid.nx,
+                ctx.grid.ny,
+                &mut ws.forces,
+                |part, r| forces::add_scaled(part, e.slice(r), 1.0),
+            );
+        }
+        let external = params.splits_external().then_some(&ws.external);
+        let (x, v, prescribed) = (&mut ws.x, &mut ws.v, &ws.prescribed);
+        match params.integrator {
+            Integrator::Kang => {
+                kang_step_split(&ctx, &ws.forces, external, prescribed, x, v, &mut ws.kang)
+            }
+            Integrator::Explicit => explicit_step(&ctx, &ws.forces, prescribed, x, v),
+            // XPBD's prediction: the springs act later, as constraints.
+            Integrator::Xpbd => explicit_step(&ctx, &ws.external, prescribed, x, v),
+        }
+        self.move_pole(h, sub.drive);
+        if let Some(g) = sub.grab {
+            self.ws.x.set(g.point as usize, g.target);
+        }
+    }
+
+    /// The pole after the integrator: where follow mode puts it, or carried by S's mean
+    /// velocity in force mode; S moves with it as one, exactly (until the cloth is let go).
+    fn move_pole(&mut self, h: f32, drive: PoleDrive) {
+        let ws = &mut self.ws;
+        let attached = &self.grid.attached;
+        match drive {
+            PoleDrive::Follow(target) => {
+                self.pole.velocity = ws.pole_velocity.unwrap_or(Vec3::ZERO);
+                self.pole.offset = target;
+            }
+            _ if self.released => self.pole.velocity = Vec3::ZERO,
+            _ => {
+                let mean = attached.iter().map(|&s| ws.v.get(s as usize)).sum::<Vec3>()
+                    / attached.len() as f32;
+                self.pole.velocity = mean;
+                self.pole.offset += mean * h;
+            }
+        }
+        if self.released {
+            return;
+        }
+        for &s in attached {
+            let s = s as usize;
+            ws.x.set(s, self.grid.rest_positions[s] + self.pole.offset);
+            ws.v.set(s, self.pole.velocity);
+        }
+    }
+
+    /// XPBD's constraints (with that integrator), then tethers and Provot's pass.
+    fn stage_constraints(&mut self, h: f32, drive: PoleDrive, report: &mut StepReport) {
+        if self.params.integrator == Integrator::Xpbd {
+            self.stage_xpbd(h, drive);
+        }
+        let ws = &mut self.ws;
+        let ctx = StepContext::new(&self.exec, &self.grid, &self.params, h, &ws.weights);
+        let params = ctx.params;
+        if !params.constraints {
+            return;
+        }
+        if params.tethers && !self.released {
+            tether(ctx.grid, &mut ws.x, ctx.weights, params.pass_tau());
+        }
+        let order = if params.outward {
+            RowOrder::Outward
+        } else {
+            RowOrder::Banded
+        };
+        let (tau, cap) = (params.pass_tau(), params.effective_iterations());
+        let c = strain_limit_ordered(&ctx, &mut ws.x, tau, cap, &mut ws.constraints, order);
+        report.constraint_iterations += c.iterations;
+        report.constraint_sweeps += c.sweeps;
+        report.converged &= c.converged;
+    }
+
+    /// XPBD's distance constraints. In force mode the pole's points take part as free points
+    /// (so the cloth pulls back on the pole), then move on together by their mean
+    /// correction: the pole stays rigid.
+    fn stage_xpbd(&mut self, h: f32, drive: PoleDrive) {
+        let (params, grid, ws) = (&self.params, &self.grid, &mut self.ws);
+        let pushed = matches!(drive, PoleDrive::Force(_)) && !self.released;
+        if pushed {
+            for &s in &grid.attached {
+                ws.weights[s as usize] = 1.0;
+            }
+        }
+        let d = grid.cell;
+        let shear = if params.shear_fraction > 0.0 {
+            params.compliance / params.shear_fraction
+        } else {
+            f32::INFINITY
+        };
+        let compliance = [params.compliance, shear, params.bend_compliance * d * d];
+        let ctx = StepContext::new(&self.exec, grid, params, h, &ws.weights);
+        let iterations = params.effective_iterations();
+        xpbd::xpbd_project(&ctx, &mut ws.x, compliance, iterations, &mut ws.xpbd);
+        if !pushed {
+            return;
+        }
+        let attached = &grid.attached;
+        let mean = attached
+            .iter()
+            .map(|&s| ws.x.get(s as usize) - (grid.rest_positions[s as usize] + self.pole.offset))
+            .sum::<Vec3>()
+            / attached.len() as f32;
+        self.pole.offset += mean;
+        self.pole.velocity += mean / h;
+        for &s in attached {
+            let s = s as usize;
+            ws.x.set(s, grid.rest_positions[s] + self.pole.offset);
+            ws.v.set(s, self.pole.velocity);
+            ws.weights[s] = 0.0;
+        }
+    }
+
+    /// Angle smoothing (eq. 7).
+    fn stage_smoothing(&mut self) {
+        if !self.params.smoothing {
+            return;
+        }
+        let ws = &mut self.ws;
+        let alpha = self.params.alpha;
+        let (x, w, scratch) = (&mut ws.x, &ws.weights, &mut ws.smooth);
+        super::smoothing::smooth_angles(&self.exec, &self.grid, x, w, alpha, scratch);
+    }
+
+    /// Self-collision (with `self_collision`).
+    fn stage_self_collision(&mut self, report: &mut StepReport) {
+        if !self.params.self_collision {
+            return;
+        }
+        let ws = &mut self.ws;
+        let contact = SelfContact {
+            thickness: self.params.thickness,
+            friction: self.params.friction,
+        };
+        let counts = resolve_self_collisions(
+            (self.grid.nx, self.grid.ny),
+            &mut ws.x,
+            &mut ws.substep_start,
+            &ws.weights,
+            contact,
+            &mut ws.collision,
+        );
+        report.self_contacts += counts.contacts;
+    }
+
+    /// The ground and the pole: the paper's point contact, or the solid pole's.
+    fn stage_contacts(&mut self) {
+        let capsule = self.pole_capsule();
+        let (params, ws) = (&self.params, &mut self.ws);
+        if !params.solid_pole {
+            let ground = params.ground_height;
+            resolve_contacts(&mut ws.x, &ws.substep_start, &ws.weights, ground, &capsule);
+            return;
+        }
+        let solid = SolidContact {
+            ground_friction: params.friction,
+            pole_friction: params.pole_friction,
+            pole_shift: self.pole.offset - ws.pole_start,
+            // An edge longer than three cells (a diagonal at 112 % strain) is a blown-up
+            // cloth, which recovery catches.
+            edge_reach: params.pole_radius + 3.0 * self.grid.cell,
+        };
+        resolve_solid_contacts(
+            &mut ws.x,
+            &ws.substep_start,
+            &ws.weights,
+            &self.grid.edges,
+            params.ground_height,
+            &capsule,
+            solid,
+        );
+    }
+
+    /// Velocities consistent with the sub-step's corrected positions.
+    fn stage_velocities(&mut self, h: f32, grab: Option<Grab>) {
+        let (grid, ws) = (&self.grid, &mut self.ws);
+        let inv_h = 1.0 / h;
+        let (x, x0, w) = (&ws.x, &ws.substep_start, &ws.weights);
+        banded_points(&self.exec, grid.nx, grid.ny, &mut ws.v, |part, r| {
+            contact::velocity_from_positions(
+                part,
+                x.slice(r.clone()),
+                x0.slice(r.clone()),
+                &w[r],
+                inv_h,
+            )
+        });
+        if let Some(g) = grab {
+            let i = g.point as usize;
+            ws.v.set(i, (g.target - ws.substep_start.get(i)) * inv_h);
+        }
+    }
+}

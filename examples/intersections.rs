@@ -2,7 +2,7 @@
 //! --example intersections -- SCENARIO.ron FRAMES [name=value ...]`.
 fn main() {
     let args: Vec<String> = std::env::args().collect();
-    let scenario = drape::scenario::Scenario::load(std::path::Path::new(&args[1])).unwrap();
+    let scenario = drape::model::scenario::Scenario::load(std::path::Path::new(&args[1])).unwrap();
     let frames: u32 = args[2].parse().unwrap();
     let mut p = drape::sim::Params::default();
     scenario.apply_initial(&mut p).unwrap();
@@ -11,7 +11,7 @@ fn main() {
         p.set(k, v).unwrap();
     }
     let mut sim = drape::sim::Simulation::new(p).unwrap();
-    let mut player = drape::scenario::Player::new(scenario);
+    let mut player = drape::model::scenario::Player::new(scenario);
     for f in 1..=frames {
         player.step(&mut sim).unwrap();
         let g = sim.grid();

@@ -7,10 +7,14 @@ struct Globals {
     shadow: mat4x4<f32>,     // projects world points onto the ground along the light
     eye: vec4<f32>,
     light_dir: vec4<f32>,    // unit vector toward the sun
-    // x: view mode (0 shaded, 1 strain, 2 mask), y: tau_c, z: ground height, w: legend on
+    // x: tau_c, y: ground height
     params: vec4<f32>,
     // x, y: viewport size in pixels
     viewport: vec4<f32>,
+    // x: view mode (0 shaded, 1 strain, 2 mask)
+    mode: vec4<u32>,
+    // The strain legend's bar in pixels from the top-left: x, y (top), width, height
+    legend: vec4<f32>,
 };
 
 @group(0) @binding(0) var<uniform> g: Globals;
@@ -23,7 +27,7 @@ const GROUND_NEAR = vec3<f32>(0.42, 0.47, 0.36);
 const SUN = vec3<f32>(1.0, 0.96, 0.88);
 
 fn is_mask() -> bool {
-    return i32(g.params.x + 0.5) == 2;
+    return g.mode.x == 2u;
 }
 
 fn sky_colour(dir: vec3<f32>) -> vec3<f32> {
@@ -84,7 +88,7 @@ fn vs_ground(@builtin(vertex_index) i: u32) -> GroundOut {
         vec2<f32>(-1.0, -1.0), vec2<f32>(1.0, -1.0), vec2<f32>(1.0, 1.0),
         vec2<f32>(-1.0, -1.0), vec2<f32>(1.0, 1.0), vec2<f32>(-1.0, 1.0));
     let c = corners[i] * 60.0;
-    let world = vec3<f32>(c.x, g.params.z, c.y);
+    let world = vec3<f32>(c.x, g.params.y, c.y);
     var o: GroundOut;
     o.clip = g.view_proj * vec4<f32>(world, 1.0);
     o.world = world;
@@ -166,16 +170,16 @@ fn lit(albedo: vec3<f32>, n_in: vec3<f32>, world: vec3<f32>, shininess: f32, spe
 
 @fragment
 fn fs_cloth(in: ClothOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
-    let mode = i32(g.params.x + 0.5);
-    if (mode == 2) {
+    let mode = g.mode.x;
+    if (mode == 2u) {
         return vec4<f32>(1.0, 1.0, 1.0, 1.0);
     }
     // Two-sided lighting: the back face is lit with the flipped normal.
     var n = normalize(in.normal);
     if (!front) { n = -n; }
     var albedo = textureSample(flag_tex, flag_sampler, in.uv).rgb;
-    if (mode == 1) {
-        albedo = strain_colour(in.strain, g.params.y);
+    if (mode == 1u) {
+        albedo = strain_colour(in.strain, g.params.x);
     }
     // Light through the cloth: a little of the sun reaches the side facing away.
     let through = max(dot(-n, g.light_dir.xyz), 0.0) * 0.25;
@@ -245,7 +249,7 @@ fn vs_solid(v: SolidIn) -> SolidOut {
 
 @fragment
 fn fs_solid(in: SolidOut) -> @location(0) vec4<f32> {
-    if (i32(g.params.x + 0.5) == 2) {
+    if (g.mode.x == 2u) {
         discard;
     }
     return vec4<f32>(lit(in.colour.rgb, in.normal, in.world, 48.0, 0.35), in.colour.a);
@@ -264,9 +268,9 @@ fn vs_legend(@builtin(vertex_index) i: u32) -> LegendOut {
         vec2<f32>(0.0, 0.0), vec2<f32>(1.0, 1.0), vec2<f32>(0.0, 1.0));
     let c = corners[i];
     let size = g.viewport.xy;
-    // 40 % of the width, 12 px tall, 16 px from the right and 28 px from the bottom.
-    let w = size.x * 0.4;
-    let px = vec2<f32>(size.x - 16.0 - w + c.x * w, size.y - 28.0 - c.y * 12.0);
+    // The bar's rectangle comes from the one layout the labels use too (LegendLayout).
+    let l = g.legend;
+    let px = vec2<f32>(l.x + c.x * l.z, l.y + l.w - c.y * l.w);
     var o: LegendOut;
     o.clip = vec4<f32>(px.x / size.x * 2.0 - 1.0, 1.0 - px.y / size.y * 2.0, 0.0, 1.0);
     o.t = c.x;
@@ -275,12 +279,12 @@ fn vs_legend(@builtin(vertex_index) i: u32) -> LegendOut {
 
 @fragment
 fn fs_legend(in: LegendOut) -> @location(0) vec4<f32> {
-    let tau = g.params.y;
+    let tau = g.params.x;
     var c = strain_colour(in.t * 2.0 * tau, tau);
     // Ticks at 0, tau_c and 2 tau_c.
-    let px = in.t * g.viewport.x * 0.4;
-    let mid = abs(px - g.viewport.x * 0.2);
-    if (mid < 1.0 || px < 1.5 || px > g.viewport.x * 0.4 - 1.5) {
+    let px = in.t * g.legend.z;
+    let mid = abs(px - g.legend.z * 0.5);
+    if (mid < 1.0 || px < 1.5 || px > g.legend.z - 1.5) {
         c = vec3<f32>(1.0);
     }
     return vec4<f32>(c, 1.0);

@@ -2,12 +2,16 @@
 //! drape: an interactive cloth viewer. A flag hangs on a pole; the solver is Jeong, Kim, Baek
 //! and Ryu (2005): Kang's approximate implicit step, force distribution, Provot's deformation
 //! constraints and angle smoothing.
+//!
+//! Layers, each importing only those below it: `app` (winit) → `ui` (egui) and `render`
+//! (wgpu), side by side → `model` (the viewer's state, GPU-free) → `sim` (the solver).
+//! `bench`, `quality` and `plot` measure and draw on top of `model`, `render` and `sim`.
 
 pub mod app;
 pub mod bench;
+pub mod model;
 pub mod plot;
 pub mod quality;
 pub mod render;
-pub mod scenario;
 pub mod sim;
 pub mod ui;

@@ -3,9 +3,9 @@
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 use drape::bench::{self, Figure};
+use drape::model::scenario::{Player, Scenario};
+use drape::model::{FrameOptions, SceneView, ViewMode};
 use drape::render::headless::{self, Headless};
-use drape::render::{FrameOptions, ViewMode};
-use drape::scenario::{Player, Scenario};
 use drape::sim::{Params, Simulation};
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
@@ -317,7 +317,7 @@ fn run_render_bench(args: &BenchArgs) -> Result<()> {
             UsageError("--plot draws Figure 4 only; use it with fig4a or fig4b".into()).into(),
         );
     }
-    let report = headless::bench_render(args.frames as usize, 1280, 720)?;
+    let report = drape::bench::bench_render(args.frames as usize, 1280, 720)?;
     if args.json {
         println!("{}", serde_json::to_string(&report)?);
     } else {
@@ -515,7 +515,7 @@ fn run_render(args: &RenderArgs) -> Result<()> {
             sink.row(&drape::quality::FrameRow::after_step(&sim, &last, ms))?;
         }
         if let Some(dir) = &args.frames_dir {
-            let image = renderer.render(&sim, &options)?;
+            let image = renderer.render(&SceneView::of(&sim), &options)?;
             save_png(&image, &dir.join(format!("frame_{f:04}.png")))?;
         }
         if let Some(bar) = &bar {
@@ -530,7 +530,7 @@ fn run_render(args: &RenderArgs) -> Result<()> {
     }
     if let Some(out) = &args.out {
         let image = if args.ui {
-            let mut viewer = drape::app::Viewer::new(sim.params().clone())
+            let mut viewer = drape::model::Viewer::new(sim.params().clone())
                 .map_err(|e| UsageError(e.to_string()))?;
             viewer.sim = sim.clone();
             viewer.camera = options.camera;
@@ -539,9 +539,9 @@ fn run_render(args: &RenderArgs) -> Result<()> {
             viewer.stats.report = last;
             viewer.stats.metrics = sim.metrics();
             let mut panel = drape::ui::PanelState::default();
-            drape::ui::offscreen::render_with_panel(&mut renderer, &mut viewer, &mut panel)?
+            drape::app::offscreen::render_with_panel(&mut renderer, &mut viewer, &mut panel)?
         } else {
-            renderer.render(&sim, &options)?
+            renderer.render(&SceneView::of(&sim), &options)?
         };
         save_png(&image, out)?;
     }

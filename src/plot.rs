@@ -5,8 +5,6 @@ use crate::bench::{Figure, Report};
 use plotters::prelude::*;
 use std::path::Path;
 
-/// Bundled DejaVu Sans, so plots render the same on every machine.
-static FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
 
 /// Errors from drawing or writing a plot.
 #[derive(Debug, thiserror::Error)]
@@ -31,12 +29,14 @@ fn colour(method: &str) -> RGBColor {
 
 /// Make the bundled font plotters' "sans-serif" (harmless to repeat: same bytes).
 pub fn register_bundled_font() -> Result<(), PlotError> {
-    plotters::style::register_font("sans-serif", FontStyle::Normal, FONT).map_err(|_| {
-        PlotError::Draw {
+    if crate::render::legend::register_bundled_font() {
+        Ok(())
+    } else {
+        Err(PlotError::Draw {
             path: String::new(),
             message: "the bundled font is invalid".into(),
-        }
-    })
+        })
+    }
 }
 
 /// One line of a frames/s chart: its label, colour and points.

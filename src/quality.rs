@@ -1,7 +1,7 @@
 //! Quality against time: the three scenes `drape bench quality` runs (hang, wave, fall), the
 //! per-frame metrics row `drape run --metrics` writes, and the measures both share.
 
-use crate::scenario::{Player, Scenario};
+use crate::model::scenario::{Player, Scenario};
 use crate::sim::{Method, ParamError, Params, Simulation, StepReport};
 use serde::Serialize;
 use std::time::Instant;

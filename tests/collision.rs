@@ -337,14 +337,15 @@ fn an_edge_swept_across_the_pole_is_held_on_its_side() {
 
 fn sim_positions(threads: u32) -> Vec<Vec3> {
     let scenario =
-        drape::scenario::Scenario::load(std::path::Path::new("assets/scenarios/fold.ron")).unwrap();
+        drape::model::scenario::Scenario::load(std::path::Path::new("assets/scenarios/fold.ron"))
+            .unwrap();
     let mut p = Params::default();
     scenario.apply_initial(&mut p).unwrap();
     p.self_collision = true;
     p.solid_pole = true;
     p.threads = threads;
     let mut sim = drape::sim::Simulation::new(p).unwrap();
-    let mut player = drape::scenario::Player::new(scenario);
+    let mut player = drape::model::scenario::Player::new(scenario);
     // Through the grab's first frames (from frame 40), when the layers meet.
     for _ in 0..42 {
         player.step(&mut sim).unwrap();
@@ -364,12 +365,13 @@ fn self_collision_is_deterministic_across_thread_counts() {
 #[test]
 fn release_lets_the_flag_fall_to_the_ground() {
     let scenario =
-        drape::scenario::Scenario::load(std::path::Path::new("assets/scenarios/drop.ron")).unwrap();
+        drape::model::scenario::Scenario::load(std::path::Path::new("assets/scenarios/drop.ron"))
+            .unwrap();
     let mut p = Params::default();
     scenario.apply_initial(&mut p).unwrap();
     let mut sim = drape::sim::Simulation::new(p).unwrap();
     let top = sim.grid().attached[0] as usize;
-    let mut player = drape::scenario::Player::new(scenario);
+    let mut player = drape::model::scenario::Player::new(scenario);
     for _ in 0..19 {
         player.step(&mut sim).unwrap();
     }

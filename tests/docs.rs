@@ -117,3 +117,68 @@ fn only_the_mesh_group_rebuilds() {
         );
     }
 }
+
+/// The layers, bottom up: a module may name only modules of a lower rank (or itself).
+const LAYERS: [(&str, u32); 8] = [
+    ("sim", 0),
+    ("model", 1),
+    ("render", 2),
+    ("ui", 2),
+    ("quality", 3),
+    ("bench", 3),
+    ("plot", 4),
+    ("app", 5),
+];
+
+fn rust_files(dir: &std::path::Path, out: &mut Vec<PathBuf>) {
+    for entry in std::fs::read_dir(dir).expect("src is readable") {
+        let path = entry.expect("a directory entry").path();
+        if path.is_dir() {
+            rust_files(&path, out);
+        } else if path.extension().is_some_and(|e| e == "rs") {
+            out.push(path);
+        }
+    }
+}
+
+#[test]
+fn no_module_imports_one_above_it() {
+    let src = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("src");
+    let rank = |name: &str| LAYERS.iter().find(|(n, _)| *n == name).map(|&(_, r)| r);
+    let mut files = Vec::new();
+    rust_files(&src, &mut files);
+    let mut checked = 0;
+    let mut wrong = Vec::new();
+    for path in files {
+        let relative = path.strip_prefix(&src).unwrap();
+        let top = relative.iter().next().unwrap().to_string_lossy();
+        let module = top.trim_end_matches(".rs");
+        let Some(own) = rank(module) else {
+            continue; // lib.rs and main.rs sit above every layer.
+        };
+        let text = std::fs::read_to_string(&path).unwrap();
+        for (line_no, line) in text.lines().enumerate() {
+            for (at, _) in line.match_indices("crate::") {
+                let named: String = line[at + 7..]
+                    .chars()
+                    .take_while(|c| c.is_alphanumeric() || *c == '_')
+                    .collect();
+                checked += 1;
+                match rank(&named) {
+                    Some(r) if named == module || r < own => {}
+                    _ => wrong.push(format!(
+                        "{}:{}: {module} names crate::{named}",
+                        relative.display(),
+                        line_no + 1
+                    )),
+                }
+            }
+        }
+    }
+    assert!(checked > 50, "the scan found the imports ({checked})");
+    assert!(
+        wrong.is_empty(),
+        "imports against the layers:\n{}",
+        wrong.join("\n")
+    );
+}

@@ -1,10 +1,10 @@
 //! Screenshot tests on whatever adapter wgpu finds (lavapipe in CI): goldens compared with a
 //! perceptual tolerance, and checks that need no golden.
 
+use drape::model::scenario::{Player, Scenario};
+use drape::model::{FrameOptions, OrbitCamera, SceneView, ViewMode};
 use drape::render::compare::compare;
 use drape::render::headless::{default_flag, Headless};
-use drape::render::{FrameOptions, OrbitCamera, ViewMode};
-use drape::scenario::{Player, Scenario};
 use drape::sim::{Params, Simulation};
 use glam::Vec2;
 use std::path::PathBuf;
@@ -89,7 +89,9 @@ fn snapshots_of_hang_wave_and_yank_strain() {
         ("yank", ViewMode::Strain),
     ] {
         let (sim, camera) = play(name, None);
-        let image = h.render(&sim, &options(camera, view)).unwrap();
+        let image = h
+            .render(&SceneView::of(&sim), &options(camera, view))
+            .unwrap();
         let snapshot = if view == ViewMode::Strain {
             format!("{name}_strain")
         } else {
@@ -118,14 +120,18 @@ fn mask_stats(image: &image::RgbaImage) -> (f32, Vec2) {
 fn flag_covers_a_plausible_share_and_corner_is_sky() {
     let mut h = headless();
     let (sim, camera) = play("hang", None);
-    let mask = h.render(&sim, &options(camera, ViewMode::Mask)).unwrap();
+    let mask = h
+        .render(&SceneView::of(&sim), &options(camera, ViewMode::Mask))
+        .unwrap();
     let (share, _) = mask_stats(&mask);
     assert!(
         (0.03..0.5).contains(&share),
         "flag covers {:.1} % of the image",
         share * 100.0
     );
-    let shaded = h.render(&sim, &options(camera, ViewMode::Shaded)).unwrap();
+    let shaded = h
+        .render(&SceneView::of(&sim), &options(camera, ViewMode::Shaded))
+        .unwrap();
     let corner = shaded.get_pixel(0, 0);
     assert!(
         corner[2] > 150 && corner[2] > corner[0] + 20,
@@ -143,7 +149,9 @@ fn in_wave_the_flag_follows_the_pole_on_screen() {
     let mut poles = Vec::new();
     for frames in [37, 52] {
         let (sim, camera) = play("wave", Some(frames));
-        let mask = h.render(&sim, &options(camera, ViewMode::Mask)).unwrap();
+        let mask = h
+            .render(&SceneView::of(&sim), &options(camera, ViewMode::Mask))
+            .unwrap();
         centroids.push(mask_stats(&mask).1);
         let top = sim.pole_capsule().foot + glam::Vec3::Y * 2.0;
         poles.push(camera.project(top, Vec2::new(W as f32, H as f32)).unwrap());
@@ -163,8 +171,12 @@ fn in_wave_the_flag_follows_the_pole_on_screen() {
 /// Share of strongly super-elastic (red, ≥ about 1.7 τc) pixels within `radius` px of S.
 fn hot_share_near_s(h: &mut Headless, name: &str) -> f32 {
     let (sim, camera) = play(name, None);
-    let image = h.render(&sim, &options(camera, ViewMode::Strain)).unwrap();
-    let mask = h.render(&sim, &options(camera, ViewMode::Mask)).unwrap();
+    let image = h
+        .render(&SceneView::of(&sim), &options(camera, ViewMode::Strain))
+        .unwrap();
+    let mask = h
+        .render(&SceneView::of(&sim), &options(camera, ViewMode::Mask))
+        .unwrap();
     let size = Vec2::new(W as f32, H as f32);
     let s: Vec<Vec2> = sim
         .grid()
@@ -205,12 +217,12 @@ fn strain_view_is_hot_near_s_in_yank_and_not_in_hang() {
 fn snapshot_of_the_whole_window_layout() {
     let mut h = Headless::new(960, 600, &default_flag()).unwrap_or_else(|e| panic!("{e}"));
     let (sim, camera) = play("hang", None);
-    let mut viewer = drape::app::Viewer::new(sim.params().clone()).unwrap();
+    let mut viewer = drape::model::Viewer::new(sim.params().clone()).unwrap();
     viewer.sim = sim;
     viewer.camera = camera;
     viewer.stats.metrics = viewer.sim.metrics();
     let mut panel = drape::ui::PanelState::default();
-    let image = drape::ui::offscreen::render_with_panel(&mut h, &mut viewer, &mut panel).unwrap();
+    let image = drape::app::offscreen::render_with_panel(&mut h, &mut viewer, &mut panel).unwrap();
     check_snapshot("window_ui", &image);
 }
 

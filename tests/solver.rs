@@ -813,7 +813,7 @@ fn drape_falls_like_cloth_where_the_paper_falls_in_slow_motion() {
 
 #[test]
 fn drape_and_xpbd_are_deterministic_on_any_thread_count() {
-    use drape::scenario::{Player, Scenario};
+    use drape::model::scenario::{Player, Scenario};
     for method in [Method::Drape, Method::Xpbd] {
         let run = |threads: u32| {
             let mut p = Params::preset(method);

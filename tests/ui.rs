@@ -1,7 +1,7 @@
 //! The side panel with egui_kittest: its widgets change the solver's parameters; a snapshot
 //! of the panel.
 
-use drape::app::viewer::Viewer;
+use drape::model::viewer::Viewer;
 use drape::sim::Params;
 use drape::ui::{panel_contents, PanelState};
 use egui_kittest::kittest::Queryable;

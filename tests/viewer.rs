@@ -1,8 +1,8 @@
 //! The viewer's input mapping without a window: synthetic press, move and release events in
 //! screen coordinates move the pole, grab the cloth and orbit the camera.
 
-use drape::app::viewer::{Button, Command, DragMode, InputEvent, Key, Viewer};
-use drape::render::ViewMode;
+use drape::model::viewer::{Button, Command, DragMode, InputEvent, Key, Viewer};
+use drape::model::ViewMode;
 use drape::sim::{Params, PoleDrive};
 use glam::{Vec2, Vec3};
 
@@ -90,7 +90,7 @@ fn force_mode_with(method: drape::sim::Method) {
     .unwrap();
     v.viewport = Vec2::new(800.0, 600.0);
     v.drag_mode = DragMode::Force;
-    assert_eq!(v.force_gain, drape::app::viewer::DEFAULT_FORCE_GAIN);
+    assert_eq!(v.force_gain, drape::model::viewer::DEFAULT_FORCE_GAIN);
 
     let start = pole_on_screen(&v, 1.2);
     press(&mut v, start, false);
@@ -295,7 +295,7 @@ fn fixed_step_is_independent_of_display_rate_and_catch_up_is_capped() {
     let mut v = viewer();
     let steps = v.advance(0.2);
     assert!(
-        steps <= drape::app::viewer::MAX_CATCH_UP_STEPS,
+        steps <= drape::model::viewer::MAX_CATCH_UP_STEPS,
         "one long frame catches up at most a few steps: {steps}"
     );
     assert!(v.slow_motion);
@@ -303,7 +303,7 @@ fn fixed_step_is_independent_of_display_rate_and_catch_up_is_capped() {
 
 #[test]
 fn settings_round_trip_and_a_corrupt_file_is_kept_as_bak_with_defaults_used() {
-    use drape::app::settings::{load, save, Settings};
+    use drape::model::settings::{load, save, Settings};
     let dir = std::env::temp_dir().join(format!("drape-settings-test-{}", std::process::id()));
     let path = dir.join("settings.ron");
     let s = Settings {
@@ -355,8 +355,9 @@ fn slider_extremes_never_crash_or_go_non_finite() {
         }),
     ];
     for (name, set) in extremes {
-        set(&mut v.params);
-        v.apply_params().unwrap_or_else(|e| panic!("{name}: {e}"));
+        let mut p = v.sim.params().clone();
+        set(&mut p);
+        v.set_params(p).unwrap_or_else(|e| panic!("{name}: {e}"));
         let start = pole_on_screen(&v, 1.0);
         press(&mut v, start, false);
         v.handle(InputEvent::Move {
@@ -380,7 +381,7 @@ fn slider_extremes_never_crash_or_go_non_finite() {
 
 #[test]
 fn a_played_scenarios_parameter_changes_reach_the_panel() {
-    let scenario = drape::scenario::Scenario::parse(
+    let scenario = drape::model::scenario::Scenario::parse(
         r#"Scenario(frames: 10, events: [Event(start: 2, action: Set("alpha", "0.4"))])"#,
         "inline",
     )
@@ -389,7 +390,6 @@ fn a_played_scenarios_parameter_changes_reach_the_panel() {
     v.play(scenario).unwrap();
     run_frames(&mut v, 3);
     assert_eq!(v.sim.params().alpha, 0.4);
-    assert_eq!(v.params.alpha, 0.4, "the panel shows what the scenario set");
 }
 
 #[test]
@@ -428,7 +428,7 @@ fn the_display_interpolates_between_solver_states_at_any_rate() {
         assert_ne!(w[0], w[1], "every displayed frame moves");
     }
     // The pole is drawn interpolated too: while the wave swings it, between two steps.
-    v.play(drape::scenario::Scenario::parse(drape::quality::WAVE_SCENARIO, "wave").unwrap())
+    v.play(drape::model::scenario::Scenario::parse(drape::quality::WAVE_SCENARIO, "wave").unwrap())
         .unwrap();
     v.advance(h + 1e-9);
     let before = v.sim.pole_capsule().foot;

@@ -1,9 +1,8 @@
-//! The interactive viewer: the winit event loop (`window`), the input mapping and state it
-//! drives (`viewer`, testable without a window), and persisted settings.
+//! The interactive viewer's window: the winit event loop (`window`), and the same layout
+//! drawn offscreen for the screenshot tests (`offscreen`). The state it drives lives in
+//! [`crate::model`], the panel in [`crate::ui`].
 
-pub mod settings;
-pub mod viewer;
+pub mod offscreen;
 pub mod window;
 
-pub use viewer::Viewer;
 pub use window::{run, AppError, ViewerOptions};

@@ -1,11 +1,11 @@
 //! The window: winit's event loop, the wgpu surface, egui, and the translation of winit's
 //! events into the viewer's input events.
 
-use super::settings::{self, Settings};
-use super::viewer::{Button, Command, InputEvent, Key, Viewer};
+use crate::model::scenario::Scenario;
+use crate::model::settings::{self, Settings};
+use crate::model::viewer::{Button, Command, InputEvent, Key, Viewer};
 use crate::render::headless::{default_flag, load_texture};
 use crate::render::{Gpu, RenderError, Renderer, DEPTH_FORMAT};
-use crate::scenario::Scenario;
 use crate::ui::{overlay, side_panel, PanelState};
 use glam::Vec2;
 use std::path::PathBuf;
@@ -206,7 +206,7 @@ impl App {
             }
         }
         self.settings.panel_open = self.panel.open;
-        self.settings.params = self.viewer.params.clone();
+        self.settings.params = self.viewer.sim.params().clone();
         self.settings.camera = self.viewer.camera;
         self.settings.view = self.viewer.view;
         self.settings.wireframe = self.viewer.wireframe;
@@ -275,7 +275,7 @@ impl App {
         }
 
         let options = self.viewer.frame_options();
-        g.renderer.prepare_scene(
+        g.renderer.prepare(
             &g.gpu,
             &self.viewer.display_scene(),
             &options,

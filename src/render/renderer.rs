@@ -1,13 +1,11 @@
 //! Draws the scene (sky, ground, the flag's shadow, pole, flag, overlays) into any colour
 //! target: the window's surface or an offscreen texture.
 
-use super::camera::OrbitCamera;
 use super::gpu::Gpu;
 use super::mesh::{self, ClothVertex, SolidMesh, SolidVertex};
-use super::{ViewMode, DEPTH_FORMAT};
-use crate::sim::cloth::{ClothGrid, POLE_LENGTH};
-use crate::sim::contact::PoleCapsule;
-use crate::sim::Simulation;
+use super::DEPTH_FORMAT;
+use crate::model::{FrameOptions, LegendLayout, SceneView, ViewMode};
+use crate::sim::cloth::POLE_LENGTH;
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Vec3, Vec4};
 use wgpu::util::DeviceExt;
@@ -30,6 +28,8 @@ struct Globals {
     light_dir: [f32; 4],
     params: [f32; 4],
     viewport: [f32; 4],
+    mode: [u32; 4],
+    legend: [f32; 4],
 }
 
 #[repr(C)]
@@ -37,58 +37,6 @@ struct Globals {
 struct Instance {
     model: [[f32; 4]; 4],
     colour: [f32; 4],
-}
-
-/// What one drawn frame shows of the simulation: the cloth's points, its grid, the pole.
-#[derive(Debug, Clone, Copy)]
-pub struct SceneState<'a> {
-    /// The grid's structure (triangles, UVs, S).
-    pub grid: &'a ClothGrid,
-    /// Every point's position, m.
-    pub positions: &'a [Vec3],
-    /// The pole's capsule.
-    pub pole: PoleCapsule,
-    /// τc, for the strain view's colours.
-    pub tau_c: f32,
-    /// The ground's height, m.
-    pub ground_height: f32,
-}
-
-impl<'a> SceneState<'a> {
-    /// The solver's current state.
-    pub fn of(sim: &'a Simulation) -> SceneState<'a> {
-        SceneState {
-            grid: sim.grid(),
-            positions: sim.positions(),
-            pole: sim.pole_capsule(),
-            tau_c: sim.params().tau_c,
-            ground_height: sim.params().ground_height,
-        }
-    }
-}
-
-/// What to draw this frame, besides the cloth itself.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FrameOptions {
-    /// The camera.
-    pub camera: OrbitCamera,
-    /// Shaded, strain heat-map or mask.
-    pub view: ViewMode,
-    /// Draw the grid lines over the cloth.
-    pub wireframe: bool,
-    /// Mark the points of S.
-    pub show_attachments: bool,
-}
-
-impl Default for FrameOptions {
-    fn default() -> Self {
-        FrameOptions {
-            camera: OrbitCamera::default(),
-            view: ViewMode::Shaded,
-            wireframe: false,
-            show_attachments: true,
-        }
-    }
 }
 
 struct GpuMesh {
@@ -510,24 +458,13 @@ impl Renderer {
         self.texture_group = Self::texture_group(gpu, &self.texture_layout, &self.sampler, image);
     }
 
-    /// Upload this frame's cloth, pole and uniforms for a `width × height` target.
+    /// Upload this frame's cloth, pole and uniforms for a `width × height` target. The scene
+    /// need not be the solver's own state (the viewer draws one interpolated between the
+    /// last two solver steps).
     pub fn prepare(
         &mut self,
         gpu: &Gpu,
-        sim: &Simulation,
-        options: &FrameOptions,
-        width: u32,
-        height: u32,
-    ) {
-        self.prepare_scene(gpu, &SceneState::of(sim), options, width, height);
-    }
-
-    /// As [`Renderer::prepare`], for a state that need not be the solver's own (the viewer
-    /// draws one interpolated between the last two solver steps).
-    pub fn prepare_scene(
-        &mut self,
-        gpu: &Gpu,
-        scene: &SceneState<'_>,
+        scene: &SceneView<'_>,
         options: &FrameOptions,
         width: u32,
         height: u32,
@@ -624,6 +561,7 @@ impl Renderer {
             Vec4::new(l.x / l.y * h, h, l.z / l.y * h, 1.0),
         );
         self.legend_visible = options.view == ViewMode::Strain;
+        let legend = LegendLayout::for_viewport(width as f32, height as f32);
         self.wireframe = options.wireframe;
         let globals = Globals {
             view_proj: view_proj.to_cols_array_2d(),
@@ -631,13 +569,10 @@ impl Renderer {
             shadow: shadow.to_cols_array_2d(),
             eye: options.camera.eye().extend(1.0).to_array(),
             light_dir: l.extend(0.0).to_array(),
-            params: [
-                options.view.shader_code(),
-                scene.tau_c,
-                scene.ground_height,
-                0.0,
-            ],
+            params: [scene.tau_c, scene.ground_height, 0.0, 0.0],
             viewport: [width as f32, height as f32, 0.0, 0.0],
+            mode: [view_code(options.view), 0, 0, 0],
+            legend: [legend.x, legend.y, legend.width, legend.height],
         };
         gpu.queue
             .write_buffer(&self.globals, 0, bytemuck::bytes_of(&globals));
@@ -737,5 +672,14 @@ impl Renderer {
             pass.set_pipeline(&self.legend);
             pass.draw(0..6, 0..1);
         }
+    }
+}
+
+/// The view mode as the shader's `mode.x` reads it.
+fn view_code(view: ViewMode) -> u32 {
+    match view {
+        ViewMode::Shaded => 0,
+        ViewMode::Strain => 1,
+        ViewMode::Mask => 2,
     }
 }

@@ -1,6 +1,5 @@
 //! The egui side panel and the on-screen overlays (controls help, force arrow, slow motion).
 
-pub mod offscreen;
 pub mod overlay;
 pub mod panel;
 

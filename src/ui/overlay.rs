@@ -1,7 +1,7 @@
 //! Drawn over the scene: the controls help (H or ?), the force arrow of force mode with its
 //! value (the paper's Fig. 3), and a slow-motion badge when the solver cannot keep up.
 
-use crate::app::viewer::Viewer;
+use crate::model::viewer::Viewer;
 use egui::{Align2, Color32, FontId, Id, LayerId, Order, Pos2, Stroke};
 
 /// The controls, as listed in the overlay and the README.
@@ -42,7 +42,7 @@ pub fn overlays(ctx: &egui::Context, viewer: &Viewer, ppp: f32) {
             colour,
         );
     }
-    if viewer.view == crate::render::ViewMode::Strain {
+    if viewer.view == crate::model::ViewMode::Strain {
         // Labels for the colour bar the shader draws: 40 % of the scene's width, 16 px from
         // its right edge, 28 px from the bottom.
         let (w, h) = (viewer.viewport.x, viewer.viewport.y);

@@ -1,8 +1,8 @@
 //! The side panel: method and stage switches, every parameter as a live control with a
 //! tooltip saying what it does to the cloth, statistics with plots, and the buttons.
 
-use crate::app::viewer::{DragMode, Viewer};
-use crate::render::ViewMode;
+use crate::model::viewer::{DragMode, Viewer};
+use crate::model::ViewMode;
 use crate::sim::param_table::{FieldMut, Widget};
 use crate::sim::params::{self, range};
 use crate::sim::{Attachment, Integrator, Method, Params};
@@ -92,7 +92,7 @@ fn slider<'a, T: egui::emath::Numeric>(
 
 /// The panel's contents, for the window and for tests (egui_kittest).
 pub fn panel_contents(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) {
-    let mut p = viewer.params.clone();
+    let mut p = viewer.sim.params().clone();
     let mut changed = false;
 
     ui.heading("drape");
@@ -281,8 +281,7 @@ pub fn panel_contents(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) 
     });
 
     if changed {
-        viewer.params = p;
-        if let Err(e) = viewer.apply_params() {
+        if let Err(e) = viewer.set_params(p) {
             viewer.message = Some(e.to_string());
         }
     }
@@ -297,7 +296,7 @@ pub fn panel_contents(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) 
     ui.horizontal(|ui| {
         if ui.button("Save preset").clicked() {
             viewer.message = Some(
-                match save_preset(&viewer.params, &PathBuf::from(&state.preset_path)) {
+                match save_preset(viewer.sim.params(), &PathBuf::from(&state.preset_path)) {
                     Ok(()) => format!("saved {}", state.preset_path),
                     Err(e) => e,
                 },
@@ -306,8 +305,7 @@ pub fn panel_contents(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) 
         if ui.button("Load preset").clicked() {
             match load_preset(&PathBuf::from(&state.preset_path)) {
                 Ok(params) => {
-                    viewer.params = params;
-                    viewer.message = Some(match viewer.apply_params() {
+                    viewer.message = Some(match viewer.set_params(params) {
                         Ok(()) => format!("loaded {}", state.preset_path),
                         Err(e) => e.to_string(),
                     });
@@ -364,7 +362,7 @@ pub const OVER_TAU_WARNING: f32 = 0.01;
 pub fn status_line(ui: &mut Ui, viewer: &Viewer) {
     let s = &viewer.stats;
     let over = s.metrics.superelastic_fraction;
-    let method = viewer.params.method().map_or("custom", Method::name);
+    let method = viewer.sim.params().method().map_or("custom", Method::name);
     ui.horizontal_wrapped(|ui| {
         ui.label(format!("{:.0} fps", s.fps))
             .on_hover_text("Display frames per second");
@@ -484,7 +482,7 @@ pub fn load_preset(path: &std::path::Path) -> Result<Params, String> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| format!("cannot load preset {}: {e}", path.display()))?;
     let params: Params =
-        ron::from_str(&text).map_err(|e| crate::app::settings::ron_error(path, &e))?;
+        ron::from_str(&text).map_err(|e| crate::model::settings::ron_error(path, &e))?;
     params
         .validate()
         .map_err(|e| format!("{}: {e}", path.display()))?;

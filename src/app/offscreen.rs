@@ -1,10 +1,10 @@
 //! The whole window layout drawn offscreen (`drape render --ui`): the scene left of the
 //! side panel, the panel and overlays drawn by egui-wgpu into the same image.
 
-use super::{install_fonts, overlay, side_panel, PanelState};
-use crate::app::viewer::Viewer;
+use crate::model::{SceneView, Viewer};
 use crate::render::headless::Headless;
 use crate::render::RenderError;
+use crate::ui::{draw_egui, install_fonts, overlay, side_panel, PanelState};
 
 /// Render `viewer`'s scene with the panel over it, as the window would show it.
 pub fn render_with_panel(
@@ -37,21 +37,29 @@ pub fn render_with_panel(
     let jobs = ctx.tessellate(output.shapes, output.pixels_per_point);
     let scene_width = viewer.viewport.x.max(1.0) as u32;
     let options = viewer.frame_options();
-    let sim = &viewer.sim;
-    headless.render_with(sim, &options, scene_width, |gpu, encoder, view, format| {
-        let mut renderer =
-            egui_wgpu::Renderer::new(&gpu.device, format, egui_wgpu::RendererOptions::default());
-        for (id, deltas) in &textures.set {
-            for delta in deltas {
-                renderer.update_texture(&gpu.device, &gpu.queue, *id, delta);
+    let scene = SceneView::of(&viewer.sim);
+    headless.render_with(
+        &scene,
+        &options,
+        scene_width,
+        |gpu, encoder, view, format| {
+            let mut renderer = egui_wgpu::Renderer::new(
+                &gpu.device,
+                format,
+                egui_wgpu::RendererOptions::default(),
+            );
+            for (id, deltas) in &textures.set {
+                for delta in deltas {
+                    renderer.update_texture(&gpu.device, &gpu.queue, *id, delta);
+                }
             }
-        }
-        let screen = egui_wgpu::ScreenDescriptor {
-            size_in_pixels: [w, h],
-            pixels_per_point: output.pixels_per_point,
-        };
-        let extra = renderer.update_buffers(&gpu.device, &gpu.queue, encoder, &jobs, &screen);
-        gpu.queue.submit(extra);
-        super::draw_egui(&renderer, encoder, view, &jobs, &screen);
-    })
+            let screen = egui_wgpu::ScreenDescriptor {
+                size_in_pixels: [w, h],
+                pixels_per_point: output.pixels_per_point,
+            };
+            let extra = renderer.update_buffers(&gpu.device, &gpu.queue, encoder, &jobs, &screen);
+            gpu.queue.submit(extra);
+            draw_egui(&renderer, encoder, view, &jobs, &screen);
+        },
+    )
 }

@@ -1,7 +1,7 @@
 //! Scenario files (RON): what happens over time in a headless render or a viewer session:
 //! pole drags, waves and forces over frame ranges, grabs, parameter changes, and the camera.
 
-use crate::render::camera::OrbitCamera;
+use crate::model::camera::OrbitCamera;
 use crate::sim::{FrameInput, Grab, ParamError, Params, PoleDrive, Simulation};
 use glam::Vec3;
 use serde::Deserialize;

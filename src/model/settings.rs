@@ -2,7 +2,7 @@
 //! the user's config directory. A corrupt file is reported, kept as `.bak`, and defaults used.
 
 use super::viewer::DragMode;
-use crate::render::{OrbitCamera, ViewMode};
+use super::{OrbitCamera, ViewMode};
 use crate::sim::Params;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -39,7 +39,7 @@ impl Default for Settings {
             view: ViewMode::Shaded,
             wireframe: false,
             drag_mode: DragMode::Follow,
-            force_gain: crate::app::viewer::DEFAULT_FORCE_GAIN,
+            force_gain: crate::model::viewer::DEFAULT_FORCE_GAIN,
         }
     }
 }

@@ -2,9 +2,9 @@
 //! events in, pole drags, cloth grabs, camera moves and commands out. The window feeds it
 //! winit's events; tests feed it synthetic ones.
 
-use crate::render::camera::{pick_cylinder, pick_triangle, OrbitCamera, Ray};
-use crate::render::{FrameOptions, SceneState, ViewMode};
-use crate::scenario::{Player, Scenario};
+use super::view::{FrameOptions, SceneView, ViewMode};
+use crate::model::camera::{pick_cylinder, pick_triangle, OrbitCamera, Ray};
+use crate::model::scenario::{Player, Scenario};
 use crate::sim::cloth::POLE_LENGTH;
 use crate::sim::{
     FrameInput, Grab, Metrics, ParamError, Params, PoleDrive, Simulation, StepReport,
@@ -163,10 +163,9 @@ pub struct Stats {
 
 /// The viewer: simulation, camera, view options and the state of the current drag.
 pub struct Viewer {
-    /// The simulation.
+    /// The simulation, whose parameters are the only ones: the panel edits a copy and
+    /// hands it to [`Viewer::set_params`].
     pub sim: Simulation,
-    /// The parameters as the panel edits them; applied with [`Viewer::apply_params`].
-    pub params: Params,
     /// The camera.
     pub camera: OrbitCamera,
     /// How the cloth is coloured.
@@ -211,18 +210,17 @@ pub struct Viewer {
 impl Viewer {
     /// A viewer of a new simulation with `params`.
     pub fn new(params: Params) -> Result<Viewer, ParamError> {
-        let mut sim = Simulation::new(params.clone())?;
+        let mut sim = Simulation::new(params)?;
         // The panel shows each stage's share of the solver's time.
         sim.set_stage_timing(true);
         Ok(Viewer {
             sim,
-            params,
             camera: OrbitCamera::default(),
             view: ViewMode::Shaded,
             wireframe: false,
             paused: false,
             drag_mode: DragMode::Follow,
-            force_gain: crate::app::viewer::DEFAULT_FORCE_GAIN,
+            force_gain: crate::model::viewer::DEFAULT_FORCE_GAIN,
             show_help: false,
             viewport: Vec2::new(1280.0, 720.0),
             message: None,
@@ -257,7 +255,7 @@ impl Viewer {
     /// What to draw now: the cloth and pole interpolated between the last two solver states
     /// at [`Viewer::interpolation`], so any display rate shows smooth motion on the fixed
     /// solver step (the usual fixed step with interpolation).
-    pub fn display_scene(&mut self) -> SceneState<'_> {
+    pub fn display_scene(&mut self) -> SceneView<'_> {
         let t = self.interpolation();
         let current = self.sim.positions();
         self.display.clear();
@@ -271,7 +269,7 @@ impl Viewer {
                     .map(|(a, b)| a.lerp(*b, t)),
             );
         }
-        let mut scene = SceneState::of(&self.sim);
+        let mut scene = SceneView::of(&self.sim);
         let offset = self.sim.pole().offset;
         let pole_offset = if t >= 1.0 {
             offset
@@ -285,43 +283,34 @@ impl Viewer {
 
     /// Play `scenario` from its first frame (its `set` list applied first).
     pub fn play(&mut self, scenario: Scenario) -> Result<(), ParamError> {
-        let mut params = self.params.clone();
+        let mut params = self.sim.params().clone();
         scenario.apply_initial(&mut params)?;
         if let Some(camera) = scenario.camera {
             self.camera = camera;
         }
-        self.params = params;
-        self.apply_params()?;
+        self.set_params(params)?;
         self.sim.reset();
         self.player = Some(Player::new(scenario));
         Ok(())
     }
 
-    /// Apply the edited parameters to the simulation (no jump; a new mesh size rebuilds).
-    pub fn apply_params(&mut self) -> Result<(), ParamError> {
-        let rebuild = self.sim.params().needs_rebuild(&self.params);
+    /// Give the simulation new parameters (no jump; a new mesh size rebuilds). On error
+    /// nothing changes.
+    pub fn set_params(&mut self, params: Params) -> Result<(), ParamError> {
+        let rebuild = self.sim.params().needs_rebuild(&params);
+        self.sim.set_params(params)?;
         if rebuild {
             self.counts_due = 0;
+            self.previous.clear();
         }
-        match self.sim.set_params(self.params.clone()) {
-            Ok(()) => {
-                if rebuild {
-                    self.previous.clear();
-                }
-                if self
-                    .grab
-                    .is_some_and(|g| g.point as usize >= self.sim.positions().len())
-                {
-                    self.grab = None;
-                    self.drag = Drag::None;
-                }
-                Ok(())
-            }
-            Err(e) => {
-                self.params = self.sim.params().clone();
-                Err(e)
-            }
+        if self
+            .grab
+            .is_some_and(|g| g.point as usize >= self.sim.positions().len())
+        {
+            self.grab = None;
+            self.drag = Drag::None;
         }
+        Ok(())
     }
 
     /// Put the cloth back at rest and end any drag.
@@ -574,11 +563,7 @@ impl Viewer {
         let report = match &mut self.player {
             Some(p) if p.frame() <= p.scenario().frames && self.drag == Drag::None => {
                 match p.step(&mut self.sim) {
-                    Ok(r) => {
-                        // A scenario's Set events change parameters behind the panel.
-                        self.params.clone_from(self.sim.params());
-                        r
-                    }
+                    Ok(r) => r,
                     Err(e) => {
                         self.message = Some(format!("scenario stopped: {e}"));
                         self.player = None;

@@ -5,7 +5,6 @@ use crate::bench::{Figure, Report};
 use plotters::prelude::*;
 use std::path::Path;
 
-
 /// Errors from drawing or writing a plot.
 #[derive(Debug, thiserror::Error)]
 pub enum PlotError {

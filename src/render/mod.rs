@@ -4,10 +4,13 @@
 pub mod compare;
 pub mod gpu;
 pub mod headless;
+pub mod layout;
 pub mod legend;
 pub mod mesh;
 pub mod offscreen;
+mod pipelines;
 pub mod renderer;
+pub mod textures;
 
 pub use gpu::{Gpu, RenderError};
 pub use renderer::Renderer;

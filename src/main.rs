@@ -371,10 +371,13 @@ fn prepare_run(
     frames: Option<u32>,
 ) -> Result<(Scenario, Params, u32)> {
     let scenario = match scenario {
-        Some(path) => Scenario::load(path)?,
+        Some(path) => Scenario::load(path).map_err(|e| UsageError(e.to_string()))?,
         None => Scenario::default(),
     };
     let mut params = render_params(&scenario, sets)?;
+    scenario
+        .check_grid((params.nx, params.ny))
+        .map_err(|e| UsageError(e.to_string()))?;
     if let Some(threads) = threads {
         params
             .set("threads", &threads.to_string())
@@ -555,7 +558,10 @@ fn run_render(args: &RenderArgs) -> Result<()> {
 }
 
 fn run_viewer(scenario: Option<&Path>) -> Result<()> {
-    let scenario = scenario.map(Scenario::load).transpose()?;
+    let scenario = scenario
+        .map(Scenario::load)
+        .transpose()
+        .map_err(|e| UsageError(e.to_string()))?;
     drape::app::run(drape::app::ViewerOptions { scenario })?;
     Ok(())
 }

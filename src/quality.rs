@@ -1,6 +1,7 @@
 //! Quality against time: the three scenes `drape bench quality` runs (hang, wave, fall), the
 //! per-frame metrics row `drape run --metrics` writes, and the measures both share.
 
+use crate::model::scenario::ScenarioError;
 use crate::model::scenario::{Player, Scenario};
 use crate::sim::{Method, ParamError, Params, Simulation, StepReport};
 use serde::Serialize;
@@ -207,11 +208,15 @@ pub struct SceneResult {
 }
 
 /// Run `scene` on `params` (its wind and motion applied on top) and measure it.
-pub fn run_scene(params: &Params, scene: Scene) -> Result<SceneResult, ParamError> {
+pub fn run_scene(params: &Params, scene: Scene) -> Result<SceneResult, ScenarioError> {
     let scenario = scene.scenario();
     let mut p = params.clone();
-    scenario.apply_initial(&mut p)?;
-    let mut sim = Simulation::new(p)?;
+    let param = |source: ParamError| ScenarioError::Param {
+        path: format!("the {scene:?} scene"),
+        source,
+    };
+    scenario.apply_initial(&mut p).map_err(param)?;
+    let mut sim = Simulation::new(p).map_err(param)?;
     let (frames, first) = scene.frames();
     let start_y = fly_edge_mean_y(&sim);
     let mut player = Player::new(scenario);
@@ -308,7 +313,7 @@ pub struct QualityReport {
 pub fn run_quality(
     base: &Params,
     mut progress: impl FnMut(&QualityRow),
-) -> Result<QualityReport, ParamError> {
+) -> Result<QualityReport, ScenarioError> {
     // Warm the caches, the allocator and the clock before the first timed row.
     let _ = run_scene(&Params::preset(Method::Paper), Scene::Fall)?;
     let mut rows = Vec::new();

@@ -189,12 +189,66 @@ fn render_writes_png_frames_and_reports_bad_files() {
         "--scenario",
         bad.to_str().unwrap(),
     ]);
-    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "a corrupt scenario is a usage error"
+    );
     let err = stderr(&o);
     assert!(
         err.contains("bad.ron:3:") && err.contains("Wobble") && err.contains("expected one of"),
         "{err}"
     );
+    // Events that cannot mean anything name the file, the line, the value and the range.
+    let cases = [
+        (
+            "Event(start: 20, end: 10, action: Follow(to: (0.0, 0.1, 0.0)))",
+            &["backwards.ron:5:", "ends at frame 10", "starts at frame 20"][..],
+        ),
+        (
+            "Event(start: 1, end: 5, action: Grab(point: (50, 3), to: (0.5, 1.5, 0.0)))",
+            &[
+                "backwards.ron:5:",
+                "(50, 3)",
+                "50 x 50 grid",
+                "columns 0 ..= 49",
+            ][..],
+        ),
+    ];
+    let scenario = dir.join("backwards.ron");
+    for (event, expected) in cases {
+        let text = format!(
+            "Scenario(\n  frames: 3,\n  events: [\n    Event(start: 1, action: Set(\"alpha\", \"0.8\")),\n    {event},\n  ],\n)\n"
+        );
+        std::fs::write(&scenario, text).unwrap();
+        let o = drape(&[
+            "run",
+            "--scenario",
+            scenario.to_str().unwrap(),
+            "--metrics",
+            "-",
+        ]);
+        assert_eq!(o.status.code(), Some(2), "{event}: {}", stderr(&o));
+        let err = stderr(&o);
+        assert_eq!(err.lines().count(), 1, "one line: {err}");
+        for e in expected {
+            assert!(err.contains(e), "{event}: '{e}' in {err}");
+        }
+    }
+    let missing = dir.join("missing.ron");
+    let o = drape(&[
+        "run",
+        "--scenario",
+        missing.to_str().unwrap(),
+        "--metrics",
+        "-",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "a missing scenario is a usage error"
+    );
+    assert!(stderr(&o).contains("missing.ron"), "{}", stderr(&o));
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -319,4 +373,30 @@ fn run_writes_one_metrics_row_per_frame_and_rejects_bad_input() {
         }
     }
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn without_a_display_the_viewer_says_so_in_one_line_and_names_the_ways_on() {
+    let home = temp("no-display");
+    let o = Command::new(env!("CARGO_BIN_EXE_drape"))
+        .env("RUST_LOG", "off")
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .env_remove("WAYLAND_SOCKET")
+        // A fresh config directory: the saved settings are not this test's business.
+        .env("XDG_CONFIG_HOME", &home)
+        .env("HOME", &home)
+        .output()
+        .expect("drape runs");
+    assert!(!o.status.success());
+    let err = stderr(&o);
+    assert_eq!(err.lines().count(), 1, "one line: {err}");
+    assert!(
+        err.contains("no display")
+            && err.contains("xvfb-run")
+            && err.contains("drape render --out"),
+        "{err}"
+    );
+    assert!(!err.contains(".rs"), "no source paths: {err}");
+    let _ = std::fs::remove_dir_all(&home);
 }

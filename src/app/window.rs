@@ -23,6 +23,12 @@ pub enum AppError {
     /// The window system failed.
     #[error("window system: {0}")]
     Window(String),
+    /// There is no display to open a window on.
+    #[error(
+        "cannot open a window: {0}; run drape under xvfb-run, or render without a window: \
+         drape render --out flag.png"
+    )]
+    NoDisplay(String),
     /// The GPU failed.
     #[error(transparent)]
     Render(#[from] RenderError),
@@ -529,7 +535,7 @@ pub fn run(options: ViewerOptions) -> Result<(), AppError> {
     panel.open = settings.panel_open;
     let egui_ctx = egui::Context::default();
     crate::ui::install_fonts(&egui_ctx);
-    let event_loop = EventLoop::new().map_err(|e| AppError::Window(e.to_string()))?;
+    let event_loop = open_event_loop()?;
     event_loop.set_control_flow(ControlFlow::Poll);
     let mut app = App {
         viewer,
@@ -552,4 +558,23 @@ pub fn run(options: ViewerOptions) -> Result<(), AppError> {
         Some(e) => Err(e),
         None => Ok(()),
     }
+}
+
+/// The event loop, or [`AppError::NoDisplay`] in one line when there is no display (winit's
+/// own error names its source files).
+fn open_event_loop() -> Result<EventLoop<()>, AppError> {
+    let set = |name: &str| std::env::var_os(name).is_some_and(|v| !v.is_empty());
+    if cfg!(all(unix, not(target_os = "macos")))
+        && !set("DISPLAY")
+        && !set("WAYLAND_DISPLAY")
+        && !set("WAYLAND_SOCKET")
+    {
+        return Err(AppError::NoDisplay(
+            "no display (neither DISPLAY nor WAYLAND_DISPLAY is set)".into(),
+        ));
+    }
+    EventLoop::new().map_err(|e| {
+        log::debug!("winit: {e:?}");
+        AppError::NoDisplay("the window system refused an event loop".into())
+    })
 }

@@ -38,6 +38,17 @@ pub enum ScenarioError {
         /// The parameter error.
         source: ParamError,
     },
+    /// An event that cannot mean anything: it ends before it starts, or grabs a point the
+    /// grid does not have.
+    #[error("{path}:{line}: {message}")]
+    Event {
+        /// The file.
+        path: String,
+        /// 1-based line of the event.
+        line: usize,
+        /// What is wrong, with the value and what is allowed.
+        message: String,
+    },
 }
 
 /// What an event does while it is active.
@@ -113,6 +124,19 @@ pub struct Scenario {
     /// The timeline.
     #[serde(default)]
     pub events: Vec<Event>,
+    /// The file it was read from and its text, for errors found later (empty when built in
+    /// code).
+    #[serde(skip)]
+    pub origin: Origin,
+}
+
+/// Where a scenario came from: the name errors give it and its text (for line numbers).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Origin {
+    /// The file's name as errors write it.
+    pub path: String,
+    /// The file's text.
+    pub text: String,
 }
 
 impl Default for Scenario {
@@ -122,6 +146,7 @@ impl Default for Scenario {
             set: Vec::new(),
             camera: None,
             events: Vec::new(),
+            origin: Origin::default(),
         }
     }
 }
@@ -129,12 +154,17 @@ impl Default for Scenario {
 impl Scenario {
     /// Parse scenario text; `path` names it in errors (file:line:column: what was expected).
     pub fn parse(text: &str, path: &str) -> Result<Scenario, ScenarioError> {
-        let scenario: Scenario = ron::from_str(text).map_err(|e| ScenarioError::Parse {
+        let mut scenario: Scenario = ron::from_str(text).map_err(|e| ScenarioError::Parse {
             path: path.to_string(),
             line: e.span.start.line,
             column: e.span.start.col,
             message: e.code.to_string(),
         })?;
+        scenario.origin = Origin {
+            path: path.to_string(),
+            text: text.to_string(),
+        };
+        scenario.check_frames()?;
         let mut probe = Params::default();
         for (name, value) in
             scenario
@@ -163,6 +193,45 @@ impl Scenario {
             message: e.to_string(),
         })?;
         Scenario::parse(&text, &path.display().to_string())
+    }
+
+    /// Each event's frames in order: `end` at or after `start` (but for `Set` and `Release`,
+    /// which act at `start` alone).
+    fn check_frames(&self) -> Result<(), ScenarioError> {
+        let Origin { path, text } = &self.origin;
+        for (i, e) in self.events.iter().enumerate() {
+            let instant = matches!(e.action, Action::Set(..) | Action::Release);
+            if !instant && e.end < e.start {
+                return Err(ScenarioError::Event {
+                    path: path.to_string(),
+                    line: event_line(text, i),
+                    message: format!(
+                        "the event ends at frame {} before it starts at frame {}; end must be \
+                         at least start",
+                        e.end, e.start
+                    ),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Check the scenario against the cloth it will drive: every `Grab` names a point of an
+    /// `nx × ny` grid.
+    pub fn check_grid(&self, (nx, ny): (usize, usize)) -> Result<(), ScenarioError> {
+        let Origin { path, text } = &self.origin;
+        for (i, e) in self.events.iter().enumerate() {
+            if let Action::Grab { point, .. } = e.action {
+                if point.0 as usize >= nx || point.1 as usize >= ny {
+                    return Err(ScenarioError::Event {
+                        path: path.to_string(),
+                        line: event_line(text, i),
+                        message: grab_outside(point, (nx, ny)),
+                    });
+                }
+            }
+        }
+        Ok(())
     }
 
     /// Apply the scenario's initial `set` list to `params`.
@@ -204,7 +273,11 @@ impl Player {
     }
 
     /// Step `sim` one frame as the scenario says, then advance.
-    pub fn step(&mut self, sim: &mut Simulation) -> Result<crate::sim::StepReport, ParamError> {
+    pub fn step(&mut self, sim: &mut Simulation) -> Result<crate::sim::StepReport, ScenarioError> {
+        let param = |source| ScenarioError::Param {
+            path: "scenario".into(),
+            source,
+        };
         let f = self.frame;
         let mut input = FrameInput::default();
         let mut params = sim.params().clone();
@@ -212,7 +285,7 @@ impl Player {
         for (i, e) in self.scenario.events.iter().enumerate() {
             if let Action::Set(name, value) = &e.action {
                 if e.start == f {
-                    params.set(name, value)?;
+                    params.set(name, value).map_err(param)?;
                     changed = true;
                 }
                 continue;
@@ -251,10 +324,15 @@ impl Player {
                 Action::Force(force) => input.pole = PoleDrive::Force(Vec3::from(*force)),
                 Action::Grab { point, to } => {
                     let g = sim.grid();
-                    let (c, r) = (
-                        (point.0 as usize).min(g.nx - 1),
-                        (point.1 as usize).min(g.ny - 1),
-                    );
+                    let (c, r) = (point.0 as usize, point.1 as usize);
+                    if c >= g.nx || r >= g.ny {
+                        // The mesh was changed under a playing scenario.
+                        return Err(ScenarioError::Event {
+                            path: "scenario".into(),
+                            line: 0,
+                            message: grab_outside(*point, (g.nx, g.ny)),
+                        });
+                    }
                     input.grab = Some(Grab {
                         point: g.index(c, r) as u32,
                         target: Vec3::from(*to),
@@ -264,9 +342,31 @@ impl Player {
             }
         }
         if changed {
-            sim.set_params(params)?;
+            sim.set_params(params).map_err(param)?;
         }
         self.frame += 1;
         Ok(sim.step(&input))
     }
+}
+
+/// The 1-based line where event `i` starts: its `Event(`, or the line of `events` when the
+/// file writes events another way.
+fn event_line(text: &str, i: usize) -> usize {
+    let at = text
+        .match_indices("Event(")
+        .nth(i)
+        .map(|(at, _)| at)
+        .or_else(|| text.find("events"))
+        .unwrap_or(0);
+    text[..at].lines().count().max(1) + usize::from(text[..at].ends_with('\n'))
+}
+
+fn grab_outside(point: (u32, u32), (nx, ny): (usize, usize)) -> String {
+    format!(
+        "Grab point ({}, {}) is outside the {nx} x {ny} grid; columns 0 ..= {}, rows 0 ..= {}",
+        point.0,
+        point.1,
+        nx - 1,
+        ny - 1
+    )
 }

@@ -4,7 +4,7 @@
 
 use super::view::{FrameOptions, SceneView, ViewMode};
 use crate::model::camera::{pick_cylinder, pick_triangle, OrbitCamera, Ray};
-use crate::model::scenario::{Player, Scenario};
+use crate::model::scenario::{Player, Scenario, ScenarioError};
 use crate::sim::cloth::POLE_LENGTH;
 use crate::sim::{
     FrameInput, Grab, Metrics, ParamError, Params, PoleDrive, Simulation, StepReport,
@@ -281,14 +281,20 @@ impl Viewer {
         scene
     }
 
-    /// Play `scenario` from its first frame (its `set` list applied first).
-    pub fn play(&mut self, scenario: Scenario) -> Result<(), ParamError> {
+    /// Play `scenario` from its first frame (its `set` list applied first). A scenario that
+    /// does not fit the cloth (a grab outside the grid) is an error and changes nothing.
+    pub fn play(&mut self, scenario: Scenario) -> Result<(), ScenarioError> {
         let mut params = self.sim.params().clone();
-        scenario.apply_initial(&mut params)?;
+        let param = |source| ScenarioError::Param {
+            path: scenario.origin.path.clone(),
+            source,
+        };
+        scenario.apply_initial(&mut params).map_err(param)?;
+        scenario.check_grid((params.nx, params.ny))?;
         if let Some(camera) = scenario.camera {
             self.camera = camera;
         }
-        self.set_params(params)?;
+        self.set_params(params).map_err(param)?;
         self.sim.reset();
         self.player = Some(Player::new(scenario));
         Ok(())

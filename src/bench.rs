@@ -622,3 +622,38 @@ pub fn bench_render(
         rows,
     })
 }
+
+/// Constraint iterations over 30 frames of `drive` (after 60 still frames) on a 30 x 30
+/// `provot` flag in still air with the iteration cap at 1000, with force distribution on or
+/// off: what distribution saves the pass (paper §3.1).
+pub fn distribution_iterations(
+    distribution: bool,
+    aero: f32,
+    gravity: f32,
+    drive: impl Fn(usize) -> PoleDrive,
+) -> u32 {
+    let mut p = Params {
+        nx: 30,
+        ny: 30,
+        wind_speed: 0.0,
+        gravity,
+        ..Params::default()
+    };
+    p.apply_method(Method::Provot);
+    p.max_iterations = 1000;
+    p.distribution = distribution;
+    p.aero = aero;
+    let mut sim = Simulation::new(p).expect("valid parameters");
+    for _ in 0..60 {
+        sim.step(&FrameInput::default());
+    }
+    (0..30)
+        .map(|f| {
+            sim.step(&FrameInput {
+                pole: drive(f),
+                grab: None,
+            })
+            .constraint_iterations
+        })
+        .sum()
+}

@@ -1,5 +1,6 @@
 //! Behaviour of the solver's stages and of whole frames.
 
+use drape::bench::distribution_iterations;
 use drape::sim::cloth::{ClothGrid, Springs};
 use drape::sim::constraints::{strain_limit, ConstraintScratch, STRAIN_TOLERANCE};
 use drape::sim::context::StepContext;
@@ -364,35 +365,49 @@ fn smoothing_identity_at_alpha_one_and_reduces_zigzag() {
 }
 
 #[test]
-fn smoothing_leaves_held_points_and_ignores_visiting_order() {
-    let (grid, x) = zigzag_grid(10);
-    let mut held = vec![false; x.len()];
-    held[0] = true;
-    held[55] = true;
-    let alpha = 0.3;
-    let mut smoothed = x.clone();
-    smooth(&grid, &mut smoothed, &held, alpha);
-    assert_eq!(smoothed[0], x[0]);
-    assert_eq!(smoothed[55], x[55]);
-    // Reference: eq. 7 evaluated point by point in reverse order from the unchanged copy.
-    let n = grid.nx;
-    let mut reference = x.clone();
-    for p in (0..x.len()).rev() {
-        let (i, j) = (p % n, p / n);
-        if held[p] {
-            continue;
-        }
-        let row = i > 0 && i + 1 < n;
-        let col = j > 0 && j + 1 < grid.ny;
-        let mid = match (row, col) {
-            (true, true) => (x[p - 1] + x[p + 1] + x[p - n] + x[p + n]) * 0.25,
-            (true, false) => (x[p - 1] + x[p + 1]) * 0.5,
-            (false, true) => (x[p - n] + x[p + n]) * 0.5,
-            (false, false) => continue,
-        };
-        reference[p] = x[p] * alpha + mid * (1.0 - alpha);
+fn smoothing_a_3_by_3_sheet_matches_a_hand_computation() {
+    // A flat 3 x 3 sheet at z = 0, points (i, −j); p = 3j + i. Lifted: the corner 0
+    // (z 0.3), the top edge's middle 1 (z 0.4) and the centre 4 (z 1); the bottom middle 7
+    // (z 0.8) is held. α = 0.5, every new position from the old ones (eq. 7):
+    // - corners and held points stay;
+    // - 1 (a row edge): mid of 0 and 2 = (1, 0, 0.15) → (1, 0, 0.275);
+    // - 3 (a column edge): mid of 0 and 6 = (0, −1, 0.15) → (0, −1, 0.075);
+    // - 5: mid of 2 and 8 = (2, −1, 0) → stays;
+    // - 4: mean of 3, 5, 1 and 7 as they were = (1, −1, 0.3) → (1, −1, 0.65); with 1 as
+    //   already smoothed it would be 0.634375, so the copy matters.
+    let grid = ClothGrid::new(&Params {
+        nx: 3,
+        ny: 3,
+        width: 2.0,
+        ..Params::default()
+    });
+    let lifted = [(0, 0.3), (1, 0.4), (4, 1.0), (7, 0.8)];
+    let mut x: Vec<Vec3> = (0..9)
+        .map(|p| Vec3::new((p % 3) as f32, -((p / 3) as f32), 0.0))
+        .collect();
+    for (p, z) in lifted {
+        x[p].z = z;
     }
-    assert_eq!(smoothed, reference);
+    let mut held = vec![false; 9];
+    held[7] = true;
+    let before = x.clone();
+    smooth(&grid, &mut x, &held, 0.5);
+    let expected_z = [0.3, 0.275, 0.0, 0.075, 0.65, 0.0, 0.0, 0.8, 0.0];
+    for p in 0..9 {
+        assert_eq!(
+            x[p].truncate(),
+            before[p].truncate(),
+            "point {p} stays in its plane"
+        );
+        assert!(
+            (x[p].z - expected_z[p]).abs() < 1e-6,
+            "point {p}: z {} against {}",
+            x[p].z,
+            expected_z[p]
+        );
+    }
+    assert_eq!(x[0], before[0], "a corner stays exactly");
+    assert_eq!(x[7], before[7], "a held point stays exactly");
 }
 
 #[test]
@@ -556,33 +571,6 @@ fn non_finite_input_and_blow_up_are_recovered() {
 }
 
 /// Constraint iterations over 30 frames of a 30 x 30 flag driven by `drive(frame)`.
-fn iterations_under(
-    distribution: bool,
-    aero: f32,
-    gravity: f32,
-    drive: impl Fn(usize) -> PoleDrive,
-) -> u32 {
-    let mut p = still_params(30);
-    p.gravity = gravity;
-    p.apply_method(Method::Provot);
-    p.max_iterations = 1000;
-    p.distribution = distribution;
-    p.aero = aero;
-    let mut sim = Simulation::new(p).unwrap();
-    for _ in 0..60 {
-        sim.step(&FrameInput::default());
-    }
-    (0..30)
-        .map(|f| {
-            sim.step(&FrameInput {
-                pole: drive(f),
-                grab: None,
-            })
-            .constraint_iterations
-        })
-        .sum()
-}
-
 #[test]
 fn distribution_cuts_constraint_iterations_under_a_strong_force() {
     // The paper's claim at test size, in its own setting (Fig. 4a): a strong force on S,
@@ -591,46 +579,14 @@ fn distribution_cuts_constraint_iterations_under_a_strong_force() {
     let force =
         |f: usize| PoleDrive::Force(Vec3::Z * if (f / 5) % 2 == 0 { 0.024 } else { -0.024 });
     let (with, without) = (
-        iterations_under(true, 0.6, 0.0, force),
-        iterations_under(false, 0.6, 0.0, force),
+        distribution_iterations(true, 0.6, 0.0, force),
+        distribution_iterations(false, 0.6, 0.0, force),
     );
     eprintln!("force mode: constraint iterations with distribution {with}, without {without}");
     assert!(
         with < without,
         "iterations with distribution {with} < without {without}"
     );
-}
-
-#[test]
-#[ignore = "measurement for the README, not an assertion"]
-fn report_distribution_iterations_by_mode() {
-    let follow = |f: usize| {
-        PoleDrive::Follow(Vec3::new(
-            0.0,
-            0.0,
-            if (f / 5) % 2 == 0 { 0.6 } else { -0.6 },
-        ))
-    };
-    let force =
-        |f: usize| PoleDrive::Force(Vec3::Z * if (f / 5) % 2 == 0 { 0.024 } else { -0.024 });
-    for gravity in [0.0, 9.81] {
-        for aero in [0.0, 0.6] {
-            let (w, wo) = (
-                iterations_under(true, aero, gravity, follow),
-                iterations_under(false, aero, gravity, follow),
-            );
-            eprintln!(
-                "follow mode, gravity {gravity}, aero {aero}: with distribution {w}, without {wo}"
-            );
-            let (w, wo) = (
-                iterations_under(true, aero, gravity, force),
-                iterations_under(false, aero, gravity, force),
-            );
-            eprintln!(
-                "force mode, gravity {gravity}, aero {aero}: with distribution {w}, without {wo}"
-            );
-        }
-    }
 }
 
 #[test]

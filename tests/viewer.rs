@@ -272,26 +272,32 @@ fn keys_pause_step_reset_toggle_views_and_quit() {
 
 #[test]
 fn fixed_step_is_independent_of_display_rate_and_catch_up_is_capped() {
+    // Each display rate runs until the solver has taken 60 steps (2 s of simulated time):
+    // that takes 2 s of display frames at any rate, and gives the same cloth.
     let run = |fps: f64| {
         let mut v = viewer();
-        let frames = (fps * 2.0) as usize;
-        for _ in 0..frames {
+        let mut frames = 0usize;
+        while v.sim.frame() < 60 {
             v.advance(1.0 / fps);
+            frames += 1;
+            assert!(
+                frames < (fps * 4.0) as usize,
+                "{fps} fps: the solver keeps up"
+            );
         }
-        (v.sim.frame(), v.sim.positions().to_vec())
+        assert_eq!(v.sim.frame(), 60, "{fps} fps: no step beyond the 60th");
+        (frames, v.sim.positions().to_vec())
     };
-    let (steps30, pos30) = run(30.0);
-    let (steps144, pos144) = run(144.0);
+    let (frames30, pos30) = run(30.0);
+    let (frames144, pos144) = run(144.0);
     assert!(
-        (steps30 as i64 - 60).abs() <= 1 && (steps144 as i64 - 60).abs() <= 1,
-        "{steps30} and {steps144} steps for 2 s"
+        (frames30 as i64 - 60).abs() <= 1 && (frames144 as i64 - 288).abs() <= 1,
+        "{frames30} frames at 30 fps and {frames144} at 144 fps for 2 s"
     );
-    if steps30 == steps144 {
-        assert_eq!(
-            pos30, pos144,
-            "the same steps give the same cloth at any display rate"
-        );
-    }
+    assert_eq!(
+        pos30, pos144,
+        "the same steps give the same cloth at any display rate"
+    );
     let mut v = viewer();
     let steps = v.advance(0.2);
     assert!(
@@ -446,4 +452,29 @@ fn the_display_interpolates_between_solver_states_at_any_rate() {
     // A reset shows the new state at once, not a blend with the old one.
     v.reset();
     assert_eq!(v.interpolation(), 1.0);
+}
+
+#[test]
+fn a_scenario_that_does_not_fit_the_cloth_is_refused_and_changes_nothing() {
+    use drape::model::scenario::{Scenario, ScenarioError};
+    let mut v = viewer();
+    let before = v.sim.params().clone();
+    let text = "Scenario(\n  set: [(\"alpha\", \"0.5\")],\n  events: [\n    Event(start: 1, end: 9, action: Grab(point: (10, 70), to: (0.5, 1.0, 0.0))),\n  ],\n)\n";
+    let scenario = Scenario::parse(text, "tall.ron").expect("well formed");
+    match v.play(scenario) {
+        Err(ScenarioError::Event {
+            path,
+            line,
+            message,
+        }) => {
+            assert_eq!((path.as_str(), line), ("tall.ron", 4));
+            assert!(
+                message.contains("(10, 70)") && message.contains("rows 0 ..= "),
+                "{message}"
+            );
+        }
+        other => panic!("a grab outside the grid is an error: {other:?}"),
+    }
+    assert_eq!(v.sim.params(), &before, "nothing changed");
+    assert!(v.player.is_none());
 }

@@ -205,21 +205,18 @@ fn run_bench(args: &BenchArgs) -> Result<()> {
         print!("{}", bench::table(&report));
     }
     if let Some(path) = &args.plot {
-        drape::plot::plot(&report, path).with_context(|| "writing the benchmark plot")?;
-        if !args.json {
-            println!("plot written to {}", path.display());
-        }
+        write_plot(path, args.json, "writing the benchmark plot", |p| {
+            drape::plot::plot(&report, p)
+        })?;
     }
     Ok(())
 }
 
 fn run_scale_bench(args: &BenchArgs) -> Result<()> {
-    if args.tethers {
-        return Err(UsageError(
-            "--tethers goes with fig4a or fig4b; scale runs the paper's method as is".into(),
-        )
-        .into());
-    }
+    refuse_tethers(
+        args,
+        "--tethers goes with fig4a or fig4b; scale runs the paper's method as is",
+    )?;
     // With --plot, one run per thread count (one, and the machine's cores), for the figure.
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get()) as u32;
     let mut counts = vec![args.threads];
@@ -256,21 +253,18 @@ fn run_scale_bench(args: &BenchArgs) -> Result<()> {
         }
     }
     if let Some(path) = &args.plot {
-        drape::plot::scale_plot(&reports, path).with_context(|| "writing the scale plot")?;
-        if !args.json {
-            println!("plot written to {}", path.display());
-        }
+        write_plot(path, args.json, "writing the scale plot", |p| {
+            drape::plot::scale_plot(&reports, p)
+        })?;
     }
     Ok(())
 }
 
 fn run_quality_bench(args: &BenchArgs) -> Result<()> {
-    if args.tethers {
-        return Err(UsageError(
-            "--tethers goes with fig4a or fig4b; each quality method sets its own".into(),
-        )
-        .into());
-    }
+    refuse_tethers(
+        args,
+        "--tethers goes with fig4a or fig4b; each quality method sets its own",
+    )?;
     let base = Params {
         nx: args.mesh as usize,
         ny: args.mesh as usize,
@@ -303,10 +297,9 @@ fn run_quality_bench(args: &BenchArgs) -> Result<()> {
         print!("{}", drape::quality::quality_table(&report));
     }
     if let Some(path) = &args.plot {
-        drape::plot::quality_plot(&report, path).with_context(|| "writing the quality plot")?;
-        if !args.json {
-            println!("plot written to {}", path.display());
-        }
+        write_plot(path, args.json, "writing the quality plot", |p| {
+            drape::plot::quality_plot(&report, p)
+        })?;
     }
     Ok(())
 }
@@ -582,4 +575,26 @@ fn main() -> ExitCode {
             ExitCode::from(if e.is::<UsageError>() { 2 } else { 1 })
         }
     }
+}
+
+/// `--tethers` belongs to the Figure 4 benchmarks: elsewhere it is a usage error saying why.
+fn refuse_tethers(args: &BenchArgs, why: &str) -> Result<()> {
+    if args.tethers {
+        return Err(UsageError(why.into()).into());
+    }
+    Ok(())
+}
+
+/// Draw a benchmark's plot into `path` and say where (unless the output is JSON).
+fn write_plot(
+    path: &Path,
+    json: bool,
+    what: &str,
+    draw: impl FnOnce(&Path) -> Result<(), drape::plot::PlotError>,
+) -> Result<()> {
+    draw(path).with_context(|| what.to_string())?;
+    if !json {
+        println!("plot written to {}", path.display());
+    }
+    Ok(())
 }

@@ -58,7 +58,12 @@ impl Headless {
         options: &FrameOptions,
     ) -> Result<image::RgbaImage, RenderError> {
         let width = self.size().0;
-        self.render_with(scene, options, width, |_, _, _, _| {})
+        let mut image = self.render_with(scene, options, width, |_, _, _, _| {})?;
+        if options.view == ViewMode::Strain {
+            // With no UI over the picture, the legend's labels are written here.
+            label_legend(&mut image, width, scene.tau_c);
+        }
+        Ok(image)
     }
 
     /// Draw `scene` and wait for the GPU, without reading the picture back (what the render
@@ -83,7 +88,8 @@ impl Headless {
 
     /// Draw the scene into the left `scene_width` pixels, then let `overlay` record more into
     /// the same encoder on a view of the whole image (linear where the adapter allows; its
-    /// format is passed along), for the UI panel, and read it back.
+    /// format is passed along), for the UI panel and overlays (which label the strain legend
+    /// themselves), and read it back.
     pub fn render_with(
         &mut self,
         scene: &SceneView<'_>,
@@ -104,10 +110,6 @@ impl Headless {
         overlay(&self.gpu, &mut encoder, &ui_view, ui_format);
         self.target.copy_out(&mut encoder);
         self.gpu.queue.submit([encoder.finish()]);
-        let mut image = self.target.read(&self.gpu)?;
-        if options.view == ViewMode::Strain {
-            label_legend(&mut image, scene_width, scene.tau_c);
-        }
-        Ok(image)
+        self.target.read(&self.gpu)
     }
 }

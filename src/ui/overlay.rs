@@ -1,6 +1,7 @@
 //! Drawn over the scene: the controls help (H or ?), the force arrow of force mode with its
 //! value (the paper's Fig. 3), and a slow-motion badge when the solver cannot keep up.
 
+use crate::model::view::{LabelAnchor, LegendLayout, ViewMode};
 use crate::model::viewer::Viewer;
 use egui::{Align2, Color32, FontId, Id, LayerId, Order, Pos2, Stroke};
 
@@ -42,44 +43,27 @@ pub fn overlays(ctx: &egui::Context, viewer: &Viewer, ppp: f32) {
             colour,
         );
     }
-    if viewer.view == crate::model::ViewMode::Strain {
-        // Labels for the colour bar the shader draws: 40 % of the scene's width, 16 px from
-        // its right edge, 28 px from the bottom.
-        let (w, h) = (viewer.viewport.x, viewer.viewport.y);
-        let bar = w * 0.4;
-        let x0 = w - 16.0 - bar;
-        let tau = viewer.sim.params().tau_c;
+    if viewer.view == ViewMode::Strain {
+        // Labels for the colour bar the shader draws, at the layout both share.
+        let layout = LegendLayout::for_viewport(viewer.viewport.x, viewer.viewport.y);
         let font = FontId::proportional(13.0);
         let white = Color32::WHITE;
         let at = |x: f32, y: f32| Pos2::new(x / ppp, y / ppp);
         painter.text(
-            at(x0, h - 42.0),
+            at(layout.x, layout.title_bottom),
             Align2::LEFT_BOTTOM,
-            "strain",
+            LegendLayout::TITLE,
             font.clone(),
             white,
         );
-        painter.text(
-            at(x0, h - 14.0),
-            Align2::LEFT_CENTER,
-            "0",
-            font.clone(),
-            white,
-        );
-        painter.text(
-            at(x0 + bar * 0.5, h - 14.0),
-            Align2::CENTER_CENTER,
-            format!("τc {:.0} %", tau * 100.0),
-            font.clone(),
-            white,
-        );
-        painter.text(
-            at(x0 + bar, h - 14.0),
-            Align2::RIGHT_CENTER,
-            "2τc+",
-            font,
-            white,
-        );
+        for (x, anchor, text) in layout.ticks(viewer.sim.params().tau_c) {
+            let align = match anchor {
+                LabelAnchor::Left => Align2::LEFT_CENTER,
+                LabelAnchor::Centre => Align2::CENTER_CENTER,
+                LabelAnchor::Right => Align2::RIGHT_CENTER,
+            };
+            painter.text(at(x, layout.label_y), align, text, font.clone(), white);
+        }
     }
     if viewer.slow_motion {
         painter.text(

@@ -7,7 +7,7 @@ struct Globals {
     shadow: mat4x4<f32>,     // projects world points onto the ground along the light
     eye: vec4<f32>,
     light_dir: vec4<f32>,    // unit vector toward the sun
-    // x: tau_c, y: ground height
+    // x: tau_c, y: the height the ground is drawn at (just below the real one)
     params: vec4<f32>,
     // x, y: viewport size in pixels
     viewport: vec4<f32>,

@@ -26,9 +26,17 @@ fn scenario_path(name: &str) -> PathBuf {
 
 /// Play scenario `name` for `frames` frames (its own count when `None`).
 fn play(name: &str, frames: Option<u32>) -> (Simulation, OrbitCamera) {
+    play_with(name, frames, &[])
+}
+
+/// [`play`] with parameters `sets` on top of the scenario's own.
+fn play_with(name: &str, frames: Option<u32>, sets: &[(&str, &str)]) -> (Simulation, OrbitCamera) {
     let scenario = Scenario::load(&scenario_path(name)).unwrap();
     let mut params = Params::default();
     scenario.apply_initial(&mut params).unwrap();
+    for (n, v) in sets {
+        params.set(n, v).unwrap();
+    }
     let frames = frames.unwrap_or(scenario.frames);
     let camera = scenario.camera.unwrap_or_default();
     let mut sim = Simulation::new(params).unwrap();
@@ -248,4 +256,83 @@ fn the_readme_scenario_example_parses_and_plays() {
     }
     assert_eq!(sim.params().alpha, 0.5, "the Set event at frame 90 applied");
     assert!(sim.positions().iter().all(|x| x.is_finite()));
+}
+
+fn g_len(sim: &Simulation) -> f32 {
+    sim.positions().len() as f32
+}
+
+/// The collision stages on, as the issue-9 scenes are meant to run.
+const SOLID: [(&str, &str); 2] = [("self_collision", "true"), ("solid_pole", "true")];
+
+#[test]
+fn snapshots_and_checks_of_fold_wrap_and_drop() {
+    let mut h = headless();
+    // fold, as the drape preset runs it (the stages off: at 0.1-0.2 s a frame once the
+    // corner is dragged, the stages would dominate the suite): the grabbed corner is held at
+    // its target on the event's last frame (149).
+    let (sim, camera) = play("fold", Some(149));
+    let g = sim.grid();
+    let corner = sim.positions()[g.index(g.nx - 1, g.ny - 1)];
+    assert!(
+        corner.distance(glam::Vec3::new(0.05, 2.35, 0.03)) < 1e-4,
+        "fold: the corner is where it is pulled: {corner}"
+    );
+    let image = h
+        .render(&SceneView::of(&sim), &options(camera, ViewMode::Shaded))
+        .unwrap();
+    check_snapshot("fold", &image);
+
+    // wrap with the stages: after the circles and 8 s of 6 m/s wind the flag has unwound,
+    // its fly edge as far from the pole as a flag streaming out (within 10 % of its width).
+    let (sim, camera) = play_with("wrap", None, &SOLID);
+    let g = sim.grid();
+    let axis = sim.pole_capsule().foot;
+    let reach = (0..g.ny)
+        .map(|j| {
+            let p = sim.positions()[g.index(g.nx - 1, j)] - axis;
+            (p.x * p.x + p.z * p.z).sqrt()
+        })
+        .sum::<f32>()
+        / g.ny as f32;
+    let width = sim.params().width;
+    assert!(reach > 0.9 * width, "wrap: unwound, fly edge {reach} m out");
+    assert_eq!(sim.recoveries(), 0);
+    assert!(sim.pole().offset.length() < 1e-6, "the pole is home");
+    let image = h
+        .render(&SceneView::of(&sim), &options(camera, ViewMode::Shaded))
+        .unwrap();
+    check_snapshot("wrap", &image);
+
+    // drop, as the drape preset runs it (with the stages the pile by the pole tangles and
+    // costs 0.1-0.2 s a frame: README, "Self-collision"): let go at frame 20, the flag lies
+    // on the ground by frame 120, nowhere below it.
+    let (sim, camera) = play("drop", None);
+    assert!(sim.released());
+    let ground = sim.params().ground_height;
+    let (low, high) = sim
+        .positions()
+        .iter()
+        .fold((f32::MAX, f32::MIN), |(l, h), p| (l.min(p.y), h.max(p.y)));
+    assert!(
+        low >= ground - 1e-4,
+        "drop: nothing under the ground ({low})"
+    );
+    assert!(
+        high < ground + 0.5,
+        "drop: the flag has come down ({high} m)"
+    );
+    // It piles where it fell: smoothing, which once sent it skating metres away, keeps a
+    // free cloth's momentum.
+    let centroid = sim.positions().iter().copied().sum::<glam::Vec3>() / g_len(&sim);
+    let d = centroid - sim.pole_capsule().foot;
+    let off = Vec2::new(d.x, d.z).length();
+    assert!(
+        off < 0.5,
+        "drop: it lies by the pole, its centre {off} m away ({centroid})"
+    );
+    let image = h
+        .render(&SceneView::of(&sim), &options(camera, ViewMode::Shaded))
+        .unwrap();
+    check_snapshot("drop", &image);
 }

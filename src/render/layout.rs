@@ -22,8 +22,12 @@ pub const FINIAL_SIZE: f32 = 2.4;
 pub const FINIAL_LIFT: f32 = 1.6;
 /// A marker's diameter, in pole radii.
 pub const MARKER_SIZE: f32 = 1.9;
-/// How far the shadow floats over the ground, m (against z-fighting).
-pub const SHADOW_LIFT: f32 = 0.002;
+/// How far below the ground's height the ground is drawn, m: cloth lying on the ground
+/// stays in front of it (at the same depth the huge ground quad would win pixels).
+pub const GROUND_DRAWN_BELOW: f32 = 0.002;
+/// How far below the ground's height the shadow is drawn, m: between the drawn ground and
+/// cloth lying on it, so the flag's shadow never covers the flag.
+pub const SHADOW_BELOW: f32 = 0.001;
 /// Segments around the pole's cylinder.
 pub const CYLINDER_SEGMENTS: u32 = 24;
 /// Segments of the finial's and markers' spheres.
@@ -53,10 +57,11 @@ pub fn marker(position: Vec3, radius: f32) -> (Mat4, [f32; 4]) {
     )
 }
 
-/// Projects world points along the light onto the ground at `ground_height` (just above it).
+/// Projects world points along the light onto the ground at `ground_height` (drawn just
+/// below it, over the drawn ground).
 pub fn shadow_projection(ground_height: f32) -> Mat4 {
     let l = light_direction();
-    let h = ground_height + SHADOW_LIFT;
+    let h = ground_height - SHADOW_BELOW;
     Mat4::from_cols(
         Vec4::X,
         Vec4::new(-l.x / l.y, 0.0, -l.z / l.y, 0.0),

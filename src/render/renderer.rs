@@ -158,7 +158,12 @@ impl Renderer {
             shadow: shadow.to_cols_array_2d(),
             eye: options.camera.eye().extend(1.0).to_array(),
             light_dir: l.extend(0.0).to_array(),
-            params: [scene.tau_c, scene.ground_height, 0.0, 0.0],
+            params: [
+                scene.tau_c,
+                scene.ground_height - layout::GROUND_DRAWN_BELOW,
+                0.0,
+                0.0,
+            ],
             viewport: [width as f32, height as f32, 0.0, 0.0],
             mode: [view_code(options.view), 0, 0, 0],
             legend: [legend.x, legend.y, legend.width, legend.height],

@@ -286,6 +286,12 @@ declare_params! {
         /// Angle smoothing (paper eq. 7) on or off.
         [Solver] smoothing: bool = true,
             widget Widget::new("smoothing", "Angle smoothing against zigzags (paper eq. 7)");
+        /// Smoothing keeps a free cloth's momentum: once nothing holds the cloth (released,
+        /// no grab), the mean of smoothing's displacements is taken out of the velocity it
+        /// makes, so it cannot push the whole cloth. Off (the paper's), smoothing every
+        /// sub-step sends a dropped flag skating metres across the ground.
+        [Solver] smoothing_keeps_momentum: bool = false,
+            widget Widget::new("smoothing keeps momentum", "Smoothing damps zigzags without pushing the whole cloth along (off: a dropped flag skates across the ground)");
         /// Eq. 7's α: the weight a point keeps of itself. 1 is no smoothing; smaller is
         /// smoother.
         [Solver] alpha: f32 = 0.9, range range::ALPHA,
@@ -486,6 +492,7 @@ impl Params {
         self.mu = 20.0;
         self.self_collision = false;
         self.solid_pole = false;
+        self.smoothing_keeps_momentum = false;
         match method {
             Method::Paper => {
                 self.integrator = Integrator::Kang;
@@ -520,6 +527,7 @@ impl Params {
                 self.pass_margin = DRAPE_PASS_MARGIN;
                 self.outward = DRAPE_OUTWARD;
                 self.wind_every = DRAPE_WIND_EVERY;
+                self.smoothing_keeps_momentum = true;
             }
             Method::Xpbd => {
                 self.integrator = Integrator::Xpbd;

@@ -99,3 +99,30 @@ pub fn smooth_angles(
         }
     });
 }
+
+/// Take smoothing's net push out of the velocities it makes: shift every free point's
+/// sub-step start by the mean of the free points' smoothing displacements (`after −
+/// before`). Smoothing then keeps the cloth's momentum (`smoothing_keeps_momentum`, for a
+/// cloth nothing holds) and cannot move it along, while its pull on zigzags still damps them.
+pub fn keep_momentum(start: &mut Points, after: &Points, before: &Points, weights: &[f32]) {
+    let (mut sum, mut free) = ([0.0f64; 3], 0usize);
+    for (i, &w) in weights.iter().enumerate() {
+        if w > 0.0 {
+            sum[0] += f64::from(after.x[i] - before.x[i]);
+            sum[1] += f64::from(after.y[i] - before.y[i]);
+            sum[2] += f64::from(after.z[i] - before.z[i]);
+            free += 1;
+        }
+    }
+    if free == 0 {
+        return;
+    }
+    let mean = sum.map(|s| (s / free as f64) as f32);
+    for (i, &w) in weights.iter().enumerate() {
+        if w > 0.0 {
+            start.x[i] += mean[0];
+            start.y[i] += mean[1];
+            start.z[i] += mean[2];
+        }
+    }
+}

@@ -556,6 +556,13 @@ impl Simulation {
         let alpha = self.params.alpha;
         let (x, w, scratch) = (&mut ws.x, &ws.weights, &mut ws.smooth);
         super::smoothing::smooth_angles(&self.exec, &self.grid, x, w, alpha, scratch);
+        // A held point anchors the cloth (the pole takes up any push); a free cloth has
+        // nothing to take it up.
+        let free = ws.weights.iter().all(|&w| w > 0.0);
+        if self.params.smoothing_keeps_momentum && alpha < 1.0 && free {
+            let (start, after, before) = (&mut ws.substep_start, &ws.x, &ws.smooth);
+            super::smoothing::keep_momentum(start, after, before, &ws.weights);
+        }
     }
 
     /// Self-collision (with `self_collision`).

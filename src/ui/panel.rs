@@ -170,6 +170,7 @@ pub fn panel_contents(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) 
             "pass_last",
             "outward",
             "mesh_scaling",
+            "smoothing_keeps_momentum",
         ] {
             changed |= control(ui, &mut p, name);
         }

@@ -186,6 +186,10 @@ impl FrameRow {
     }
 }
 
+/// Measured frames between the exact intersection counts of a quality scene (they cost a
+/// few ms at 50 x 50, so not every frame).
+pub const COUNT_EVERY: u32 = 10;
+
 /// What one scene measured.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct SceneResult {
@@ -198,6 +202,11 @@ pub struct SceneResult {
     pub max_strain: f32,
     /// Mean zigzag score over the measured frames, radians.
     pub zigzag: f32,
+    /// Most edge–triangle pairs of the cloth through itself in the counted frames (every
+    /// [`COUNT_EVERY`]-th measured frame and the last, outside the timing).
+    pub self_intersections: u32,
+    /// Most cloth edges through the pole in the counted frames.
+    pub pole_crossings: u32,
     /// The fly edge's mean drop after [`FALL_FRAMES`] frames over ½ g t² (1 = free fall);
     /// measured in the fall scene only (NaN elsewhere).
     pub fall_ratio: f32,
@@ -223,6 +232,7 @@ pub fn run_scene(params: &Params, scene: Scene) -> Result<SceneResult, ScenarioE
     let (mut times, mut measured, mut iterations) = (Vec::new(), 0u32, 0u64);
     let (mut superelastic, mut zigzag, mut max_strain) = (0.0f64, 0.0f64, f32::NEG_INFINITY);
     let mut fall_ratio = f32::NAN;
+    let (mut self_intersections, mut pole_crossings) = (0u32, 0u32);
     for f in 1..=frames {
         let t = Instant::now();
         let report = player.step(&mut sim)?;
@@ -234,7 +244,14 @@ pub fn run_scene(params: &Params, scene: Scene) -> Result<SceneResult, ScenarioE
             fall_ratio = (f64::from(start_y - fly_edge_mean_y(&sim)) / free.max(1e-12)) as f32;
         }
         if f >= first {
-            let m = sim.strain_metrics();
+            let counted = (f - first) % COUNT_EVERY == 0 || f == frames;
+            let m = if counted {
+                sim.metrics()
+            } else {
+                sim.strain_metrics()
+            };
+            self_intersections = self_intersections.max(m.self_intersections);
+            pole_crossings = pole_crossings.max(m.pole_crossings);
             superelastic += f64::from(m.superelastic_fraction);
             zigzag += f64::from(m.zigzag);
             max_strain = max_strain.max(m.max_strain);
@@ -248,6 +265,8 @@ pub fn run_scene(params: &Params, scene: Scene) -> Result<SceneResult, ScenarioE
         superelastic_fraction: (superelastic / n) as f32,
         max_strain,
         zigzag: (zigzag / n) as f32,
+        self_intersections,
+        pole_crossings,
         fall_ratio,
         iterations_mean: iterations as f64 / f64::from(frames),
         recoveries: sim.recoveries(),
@@ -293,6 +312,10 @@ pub struct QualityRow {
     pub zigzag: f32,
     /// The fall scene's fall ratio (NaN, written as null, elsewhere).
     pub fall_ratio: f32,
+    /// Most edge–triangle pairs through the cloth in the counted frames.
+    pub self_intersections: u32,
+    /// Most cloth edges through the pole in the counted frames.
+    pub pole_crossings: u32,
 }
 
 /// What `drape bench quality` measured, with the scene it ran on.
@@ -335,6 +358,8 @@ pub fn run_quality(
                     max_strain: r.max_strain,
                     zigzag: r.zigzag,
                     fall_ratio: r.fall_ratio,
+                    self_intersections: r.self_intersections,
+                    pole_crossings: r.pole_crossings,
                 };
                 progress(&row);
                 rows.push(row);
@@ -352,7 +377,7 @@ pub fn run_quality(
 /// The quality report as an aligned text table.
 pub fn quality_table(report: &QualityReport) -> String {
     let mut out = format!(
-        "{:<7} {:>8} {:>5} {:<5} {:>9} {:>8} {:>10} {:>7} {:>6}\n",
+        "{:<7} {:>8} {:>5} {:<5} {:>9} {:>8} {:>10} {:>7} {:>6} {:>6} {:>5}\n",
         "method",
         "substeps",
         "iter",
@@ -361,7 +386,9 @@ pub fn quality_table(report: &QualityReport) -> String {
         "superel",
         "max_strain",
         "zigzag",
-        "fall"
+        "fall",
+        "self",
+        "pole"
     );
     for r in &report.rows {
         let fall = if r.fall_ratio.is_nan() {
@@ -370,7 +397,7 @@ pub fn quality_table(report: &QualityReport) -> String {
             format!("{:.2}", r.fall_ratio)
         };
         out += &format!(
-            "{:<7} {:>8} {:>5} {:<5} {:>9.3} {:>7.2}% {:>10.3} {:>7.3} {:>6}\n",
+            "{:<7} {:>8} {:>5} {:<5} {:>9.3} {:>7.2}% {:>10.3} {:>7.3} {:>6} {:>6} {:>5}\n",
             r.method,
             r.substeps,
             r.iterations,
@@ -379,7 +406,9 @@ pub fn quality_table(report: &QualityReport) -> String {
             r.superelastic_fraction * 100.0,
             r.max_strain,
             r.zigzag,
-            fall
+            fall,
+            r.self_intersections,
+            r.pole_crossings
         );
     }
     out

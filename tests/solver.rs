@@ -765,6 +765,10 @@ fn drape_falls_like_cloth_where_the_paper_falls_in_slow_motion() {
     );
     let xpbd = run_scene(&Params::preset(Method::Xpbd), Scene::Fall).unwrap();
     assert!(xpbd.fall_ratio >= 0.8, "xpbd falls at {}", xpbd.fall_ratio);
+    // The rows carry the exact counts: the paper's one slow step a frame folds the falling
+    // flag through itself; drape's small steps do not.
+    assert!(paper.self_intersections > 0, "paper folds through itself");
+    assert_eq!((drape.self_intersections, drape.pole_crossings), (0, 0));
 }
 
 #[test]

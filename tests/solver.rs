@@ -830,3 +830,46 @@ fn the_workspace_drops_at_any_time_and_stage_timing_is_off_unless_asked() {
     let timed = dropped.step(&FrameInput::default()).times;
     assert!(timed.forces > 0.0 && timed.integration > 0.0 && timed.constraints > 0.0);
 }
+
+#[test]
+fn smoothing_keeps_a_free_cloths_momentum_so_a_dropped_flag_stays_where_it_falls() {
+    use drape::sim::smoothing::keep_momentum;
+    // By hand: two free points moved by (0.3, 0, 0) and (0.1, 0.2, 0), one held point by
+    // (1, 1, 1). The free points' starts move by the free mean (0.2, 0.1, 0), the held one's
+    // not at all.
+    let before = points(&[Vec3::ZERO, Vec3::ZERO, Vec3::ZERO]);
+    let after = points(&[
+        Vec3::new(0.3, 0.0, 0.0),
+        Vec3::new(0.1, 0.2, 0.0),
+        Vec3::ONE,
+    ]);
+    let mut start = points(&[Vec3::ZERO, Vec3::X, Vec3::ZERO]);
+    keep_momentum(&mut start, &after, &before, &[1.0, 1.0, 0.0]);
+    let start = start.to_vec3();
+    for (got, want) in start.iter().zip([
+        Vec3::new(0.2, 0.1, 0.0),
+        Vec3::new(1.2, 0.1, 0.0),
+        Vec3::ZERO,
+    ]) {
+        assert!((*got - want).length() < 1e-6, "{got} against {want}");
+    }
+    // A 20 x 20 flag let go in still air lands by its pole; smoothing's push used to send
+    // it skating metres away across the ground.
+    let drift = |keep: bool| {
+        let mut p = still_params(20);
+        p.smoothing_keeps_momentum = keep;
+        let mut sim = Simulation::new(p).unwrap();
+        sim.release();
+        for _ in 0..100 {
+            sim.step(&FrameInput::default());
+        }
+        let c = sim.positions().iter().copied().sum::<Vec3>() / sim.positions().len() as f32;
+        glam::Vec2::new(c.x, c.z).length()
+    };
+    let (kept, pushed) = (drift(true), drift(false));
+    assert!(kept < 1.0, "kept: the flag lies {kept} m from the pole");
+    assert!(
+        pushed > 4.0 * kept,
+        "without it the flag skates: {pushed} m against {kept} m"
+    );
+}

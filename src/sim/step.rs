@@ -297,7 +297,7 @@ impl Simulation {
             Driven => self.stage_driven_forces(h, sub, report),
             Integrate => self.stage_integrate(h, sub),
             Constraints => self.stage_constraints(h, sub.drive, report),
-            Smoothing => self.stage_smoothing(),
+            Smoothing => self.stage_smoothing(sub.grab.is_none()),
             SelfCollision => self.stage_self_collision(report),
             Contacts => self.stage_contacts(),
             Velocities => self.stage_velocities(h, sub.grab),
@@ -547,8 +547,8 @@ impl Simulation {
         }
     }
 
-    /// Angle smoothing (eq. 7).
-    fn stage_smoothing(&mut self) {
+    /// Angle smoothing (eq. 7); `ungrabbed` when no point is pulled this sub-step.
+    fn stage_smoothing(&mut self, ungrabbed: bool) {
         if !self.params.smoothing {
             return;
         }
@@ -556,9 +556,9 @@ impl Simulation {
         let alpha = self.params.alpha;
         let (x, w, scratch) = (&mut ws.x, &ws.weights, &mut ws.smooth);
         super::smoothing::smooth_angles(&self.exec, &self.grid, x, w, alpha, scratch);
-        // A held point anchors the cloth (the pole takes up any push); a free cloth has
-        // nothing to take it up.
-        let free = ws.weights.iter().all(|&w| w > 0.0);
+        // A held point anchors the cloth (the pole takes up any push); a free cloth, let go
+        // of the pole and not grabbed, has nothing to take it up.
+        let free = self.released && ungrabbed;
         if self.params.smoothing_keeps_momentum && alpha < 1.0 && free {
             let (start, after, before) = (&mut ws.substep_start, &ws.x, &ws.smooth);
             super::smoothing::keep_momentum(start, after, before, &ws.weights);

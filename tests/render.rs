@@ -258,10 +258,6 @@ fn the_readme_scenario_example_parses_and_plays() {
     assert!(sim.positions().iter().all(|x| x.is_finite()));
 }
 
-fn g_len(sim: &Simulation) -> f32 {
-    sim.positions().len() as f32
-}
-
 /// The collision stages on, as the issue-9 scenes are meant to run.
 const SOLID: [(&str, &str); 2] = [("self_collision", "true"), ("solid_pole", "true")];
 
@@ -324,7 +320,8 @@ fn snapshots_and_checks_of_fold_wrap_and_drop() {
     );
     // It piles where it fell: smoothing, which once sent it skating metres away, keeps a
     // free cloth's momentum.
-    let centroid = sim.positions().iter().copied().sum::<glam::Vec3>() / g_len(&sim);
+    let centroid =
+        sim.positions().iter().copied().sum::<glam::Vec3>() / sim.positions().len() as f32;
     let d = centroid - sim.pole_capsule().foot;
     let off = Vec2::new(d.x, d.z).length();
     assert!(

@@ -478,3 +478,24 @@ fn a_scenario_that_does_not_fit_the_cloth_is_refused_and_changes_nothing() {
     assert_eq!(v.sim.params(), &before, "nothing changed");
     assert!(v.player.is_none());
 }
+
+#[test]
+fn a_mesh_shrunk_under_a_playing_grab_stops_the_scenario_naming_its_line() {
+    use drape::model::scenario::Scenario;
+    let mut v = viewer();
+    let text = "Scenario(\n  events: [\n    Event(start: 1, end: 9, action: Grab(point: (40, 40), to: (0.5, 1.0, 0.0))),\n  ],\n)\n";
+    v.play(Scenario::parse(text, "grab.ron").unwrap()).unwrap();
+    let mut p = v.sim.params().clone();
+    p.nx = 20;
+    p.ny = 20;
+    v.set_params(p).unwrap();
+    v.step_now();
+    let message = v.message.clone().unwrap_or_default();
+    assert!(
+        message.contains("grab.ron:3:")
+            && message.contains("(40, 40)")
+            && message.contains("20 x 20"),
+        "{message}"
+    );
+    assert!(v.player.is_none(), "the scenario stopped");
+}

@@ -274,8 +274,14 @@ impl Player {
 
     /// Step `sim` one frame as the scenario says, then advance.
     pub fn step(&mut self, sim: &mut Simulation) -> Result<crate::sim::StepReport, ScenarioError> {
+        let origin = &self.scenario.origin;
+        let path = if origin.path.is_empty() {
+            "the scenario".to_string()
+        } else {
+            origin.path.clone()
+        };
         let param = |source| ScenarioError::Param {
-            path: "scenario".into(),
+            path: path.clone(),
             source,
         };
         let f = self.frame;
@@ -328,8 +334,8 @@ impl Player {
                     if c >= g.nx || r >= g.ny {
                         // The mesh was changed under a playing scenario.
                         return Err(ScenarioError::Event {
-                            path: "scenario".into(),
-                            line: 0,
+                            path,
+                            line: event_line(&origin.text, i),
                             message: grab_outside(*point, (g.nx, g.ny)),
                         });
                     }

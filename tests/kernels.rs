@@ -347,3 +347,22 @@ fn frames_are_bit_identical_whatever_the_thread_count() {
         }
     }
 }
+
+#[test]
+fn transpose_puts_each_value_at_its_column_major_place() {
+    use drape::sim::constraints::transpose_plane;
+    for (rows, cols) in [(1, 1), (8, 8), (13, 9), (50, 50), (9, 17), (16, 3), (3, 24)] {
+        let from: Vec<f32> = (0..rows * cols).map(|k| k as f32).collect();
+        let mut to = vec![-1.0; rows * cols];
+        transpose_plane(&from, &mut to, rows, cols);
+        for j in 0..rows {
+            for i in 0..cols {
+                assert_eq!(
+                    to[i * rows + j],
+                    from[j * cols + i],
+                    "{rows} x {cols} at ({i}, {j})"
+                );
+            }
+        }
+    }
+}

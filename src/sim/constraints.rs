@@ -383,11 +383,7 @@ fn project_outward(
             t.resize(nx * ny);
             tw.resize(nx * ny, 0.0);
             transpose(band.as_ref(), t.all_mut(), ny, nx);
-            for j in 0..ny {
-                for i in 0..nx {
-                    tw[i * ny + j] = w[first + j * nx + i];
-                }
-            }
+            transpose_plane(&w[first..first + nx * ny], tw, ny, nx);
             let mut found = false;
             for i in 0..nx - 1 {
                 let (lo, hi) = t.all_mut().split_at((i + 1) * ny);
@@ -418,12 +414,27 @@ struct ColumnScratch {
 
 /// Copy `from`, `rows` rows of `cols` points, into `to` column by column.
 fn transpose(from: Xyz<'_>, to: XyzMut<'_>, rows: usize, cols: usize) {
+    transpose_plane(from.x, to.x, rows, cols);
+    transpose_plane(from.y, to.y, rows, cols);
+    transpose_plane(from.z, to.z, rows, cols);
+}
+
+/// `to[i · rows + j] = from[j · cols + i]`: one coordinate (or the weights) of a band, column
+/// by column; eight by eight in AVX2 registers where the processor has them.
+pub fn transpose_plane(from: &[f32], to: &mut [f32], rows: usize, cols: usize) {
+    assert!(from.len() >= rows * cols && to.len() >= rows * cols);
+    let mut done = (0, 0);
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: AVX2 is present, checked just above; both slices hold `rows · cols`.
+        done = unsafe { avx2::transpose_tiles(from, to, rows, cols) };
+    }
+    let (tile_rows, tile_cols) = done;
     for j in 0..rows {
-        for i in 0..cols {
-            let (src, dst) = (j * cols + i, i * rows + j);
-            to.x[dst] = from.x[src];
-            to.y[dst] = from.y[src];
-            to.z[dst] = from.z[src];
+        // Tiled rows are done up to `tile_cols`.
+        let first = if j < tile_rows { tile_cols } else { 0 };
+        for i in first..cols {
+            to[i * rows + j] = from[j * cols + i];
         }
     }
 }
@@ -692,6 +703,56 @@ mod avx2 {
     use super::Limit;
     use crate::sim::lanes::XyzMut;
     use std::arch::x86_64::*;
+
+    /// The whole eight-by-eight tiles of [`super::transpose_plane`]; returns the rows and
+    /// columns they cover (multiples of eight), for the caller to finish the edges.
+    #[target_feature(enable = "avx2")]
+    pub unsafe fn transpose_tiles(
+        from: &[f32],
+        to: &mut [f32],
+        rows: usize,
+        cols: usize,
+    ) -> (usize, usize) {
+        let (r8, c8) = (rows / 8 * 8, cols / 8 * 8);
+        let (src, dst) = (from.as_ptr(), to.as_mut_ptr());
+        for j0 in (0..r8).step_by(8) {
+            for i0 in (0..c8).step_by(8) {
+                let s = src.add(j0 * cols + i0);
+                let r: [__m256; 8] = std::array::from_fn(|k| _mm256_loadu_ps(s.add(k * cols)));
+                let t0 = _mm256_unpacklo_ps(r[0], r[1]);
+                let t1 = _mm256_unpackhi_ps(r[0], r[1]);
+                let t2 = _mm256_unpacklo_ps(r[2], r[3]);
+                let t3 = _mm256_unpackhi_ps(r[2], r[3]);
+                let t4 = _mm256_unpacklo_ps(r[4], r[5]);
+                let t5 = _mm256_unpackhi_ps(r[4], r[5]);
+                let t6 = _mm256_unpacklo_ps(r[6], r[7]);
+                let t7 = _mm256_unpackhi_ps(r[6], r[7]);
+                // Columns k and k + 4 of rows 0..4 (u0..u3) and of rows 4..8 (u4..u7).
+                let u0 = _mm256_shuffle_ps::<0x44>(t0, t2);
+                let u1 = _mm256_shuffle_ps::<0xEE>(t0, t2);
+                let u2 = _mm256_shuffle_ps::<0x44>(t1, t3);
+                let u3 = _mm256_shuffle_ps::<0xEE>(t1, t3);
+                let u4 = _mm256_shuffle_ps::<0x44>(t4, t6);
+                let u5 = _mm256_shuffle_ps::<0xEE>(t4, t6);
+                let u6 = _mm256_shuffle_ps::<0x44>(t5, t7);
+                let u7 = _mm256_shuffle_ps::<0xEE>(t5, t7);
+                let out = [
+                    _mm256_permute2f128_ps::<0x20>(u0, u4),
+                    _mm256_permute2f128_ps::<0x20>(u1, u5),
+                    _mm256_permute2f128_ps::<0x20>(u2, u6),
+                    _mm256_permute2f128_ps::<0x20>(u3, u7),
+                    _mm256_permute2f128_ps::<0x31>(u0, u4),
+                    _mm256_permute2f128_ps::<0x31>(u1, u5),
+                    _mm256_permute2f128_ps::<0x31>(u2, u6),
+                    _mm256_permute2f128_ps::<0x31>(u3, u7),
+                ];
+                for (k, v) in out.into_iter().enumerate() {
+                    _mm256_storeu_ps(dst.add((i0 + k) * rows + j0), v);
+                }
+            }
+        }
+        (r8, c8)
+    }
 
     #[inline(always)]
     unsafe fn rsqrt(x: __m256) -> __m256 {

@@ -105,6 +105,7 @@ struct Reach {
 }
 
 simd_kernel! {
+    wide
     /// Flag the free points that are below the ground, or whose path since the step's start
     /// has a bounding box overlapping the pole's: only those need the exact test.
     fn contact_candidates(x: Xyz<'_>, x0: Xyz<'_>, w: &[f32], reach: Reach, flags: &mut [u32]) {
@@ -125,6 +126,7 @@ simd_kernel! {
 }
 
 simd_kernel! {
+    wide
     /// `v = (x − x0) / h` for the free points, so velocities match the corrected positions.
     pub fn velocity_from_positions(v: XyzMut<'_>, x: Xyz<'_>, x0: Xyz<'_>, w: &[f32], inv_h: f32) {
         let n = v.x.len();
@@ -202,6 +204,7 @@ pub struct SolidContact {
 }
 
 simd_kernel! {
+    wide
     /// Flag the points whose path this sub-step comes within `reach` of the pole's axis
     /// (horizontally, by bounding box).
     fn near_axis(x: Xyz<'_>, x0: Xyz<'_>, foot: Vec3, reach: f32, flags: &mut [u32]) {

@@ -2,7 +2,7 @@
 //! air drag and an aerodynamic wind force per triangle.
 
 use super::context::StepContext;
-use super::lanes::{simd_kernel, Band, Exec, Points, Xyz, XyzMut, ANTI_DIAGONAL, SPRING_ORDER};
+use super::lanes::{simd_kernel, Band, Exec, Points, Xyz, XyzMut, FAMILIES, SPRING_ORDER};
 use super::params::Params;
 use glam::Vec3;
 
@@ -47,9 +47,11 @@ pub const SKIN_FRICTION: f32 = 0.1;
 #[derive(Debug, Clone, Default)]
 pub struct ForceScratch {
     bands: Vec<BandScratch>,
+    springs: Vec<SpringBlock>,
 }
 
 simd_kernel! {
+    wide
     /// Hooke plus damping along each spring of a row: `out = dir (k (len − rest) + c v·dir)`,
     /// from the ends' positions and velocities and the springs' `[k, rest, c]`.
     fn spring_force_row(
@@ -82,34 +84,7 @@ simd_kernel! {
 }
 
 simd_kernel! {
-    /// `dst += src`.
-    pub(crate) fn add_row(dst: XyzMut<'_>, src: Xyz<'_>) {
-        let n = dst.x.len();
-        let (sx, sy, sz) = (&src.x[..n], &src.y[..n], &src.z[..n]);
-        let (dx, dy, dz) = (&mut dst.x[..n], &mut dst.y[..n], &mut dst.z[..n]);
-        for i in 0..n {
-            dx[i] += sx[i];
-            dy[i] += sy[i];
-            dz[i] += sz[i];
-        }
-    }
-}
-
-simd_kernel! {
-    /// `dst -= src`.
-    pub(crate) fn sub_row(dst: XyzMut<'_>, src: Xyz<'_>) {
-        let n = dst.x.len();
-        let (sx, sy, sz) = (&src.x[..n], &src.y[..n], &src.z[..n]);
-        let (dx, dy, dz) = (&mut dst.x[..n], &mut dst.y[..n], &mut dst.z[..n]);
-        for i in 0..n {
-            dx[i] -= sx[i];
-            dy[i] -= sy[i];
-            dz[i] -= sz[i];
-        }
-    }
-}
-
-simd_kernel! {
+    wide
     /// `dst += src` where the point is free (`w > 0`).
     fn add_row_free(dst: XyzMut<'_>, src: Xyz<'_>, w: &[f32]) {
         let n = dst.x.len();
@@ -125,6 +100,7 @@ simd_kernel! {
 }
 
 simd_kernel! {
+    wide
     /// Gravity and linear drag on the free points of a band.
     fn gravity_drag_row(f: XyzMut<'_>, v: Xyz<'_>, w: &[f32], weight: f32, drag: f32) {
         let n = f.x.len();
@@ -146,6 +122,7 @@ struct TriangleRow<'a> {
 }
 
 simd_kernel! {
+    wide
     /// Quadratic drag with skin friction on each triangle of a row, capped at `cap` per corner.
     fn triangle_force_row(t: TriangleRow<'_>, out: XyzMut<'_>, wind: Vec3, aero: f32, cap: f32) {
         let n = out.x.len();
@@ -222,11 +199,160 @@ fn zero_phantoms(
     }
 }
 
+/// The spring forces of one block of rows, per family, keyed by first end: the block's key
+/// rows and the two above it (zero where the grid has no spring).
+#[derive(Debug, Clone, Default)]
+struct SpringBlock {
+    families: [Points; 6],
+}
+
+simd_kernel! {
+    wide
+    /// Each point's spring forces in [`SPRING_ORDER`]: `f += Σ ±s`, second ends subtracted.
+    fn gather_spring_row(out: XyzMut<'_>, s: [Xyz<'_>; 12]) {
+        let n = out.x.len();
+        macro_rules! axis {
+            ($o:expr, $a:ident) => {{
+                let o = &mut $o[..n];
+                let [s0, s1, s2, s3, s4, s5, s6, s7, s8, s9, s10, s11] =
+                    s.map(|t| &t.$a[..n]);
+                for i in 0..n {
+                    let mut f = o[i];
+                    f -= s0[i];
+                    f += s1[i];
+                    f -= s2[i];
+                    f += s3[i];
+                    f -= s4[i];
+                    f -= s5[i];
+                    f += s6[i];
+                    f += s7[i];
+                    f -= s8[i];
+                    f += s9[i];
+                    f -= s10[i];
+                    f += s11[i];
+                    o[i] = f;
+                }
+            }};
+        }
+        axis!(out.x, x);
+        axis!(out.y, y);
+        axis!(out.z, z);
+    }
+}
+
+// The gather's signs follow the order: a second end (true) subtracts.
+const _: () = {
+    let signs = [
+        true, false, true, false, true, true, false, false, true, false, true, false,
+    ];
+    let mut k = 0;
+    while k < 12 {
+        assert!(SPRING_ORDER[k].1 == signs[k]);
+        k += 1;
+    }
+};
+
+/// Index in [`FAMILIES`] of each entry of [`SPRING_ORDER`].
+const ORDER_FAMILY: [usize; 12] = [0, 0, 1, 1, 2, 3, 3, 2, 4, 4, 5, 5];
+
+const _: () = {
+    let mut k = 0;
+    while k < 12 {
+        let (a, b) = (SPRING_ORDER[k].0, FAMILIES[ORDER_FAMILY[k]]);
+        assert!(a.di == b.di && a.dj == b.dj);
+        k += 1;
+    }
+};
+
+/// Rows per block of the spring pass: the block's six families stay in the L1 cache.
+fn spring_block_rows(nx: usize) -> usize {
+    (512 / nx.max(1)).clamp(4, 64)
+}
+
+/// Zero the entries of `buf` (at `to_local` of their global index) whose column is outside
+/// `cols`, within the global `span`: the phantom springs from one row's end to the next.
+fn zero_block_phantoms(
+    buf: &mut Points,
+    to_local: &impl Fn(usize) -> usize,
+    nx: usize,
+    span: &std::ops::Range<usize>,
+    cols: &std::ops::Range<usize>,
+) {
+    if cols.start == 0 && cols.end == nx {
+        return;
+    }
+    for row in span.start / nx..span.end.div_ceil(nx) {
+        for c in (0..cols.start).chain(cols.end..nx) {
+            let p = row * nx + c;
+            if span.contains(&p) {
+                let l = to_local(p);
+                buf.x[l] = 0.0;
+                buf.y[l] = 0.0;
+                buf.z[l] = 0.0;
+            }
+        }
+    }
+}
+
+impl SpringBlock {
+    /// The springs keyed in rows `q0 − 2 .. q1` (local row 0 is global row `q0 − 2`).
+    fn compute(&mut self, ctx: &StepContext, q0: usize, q1: usize, x: &Points, v: &Points) {
+        let (grid, nx, ny) = (ctx.grid, ctx.grid.nx, ctx.grid.ny);
+        let (stiffness, damping) = (ctx.stiffness(), ctx.damping());
+        let len = (q1 - q0 + 2) * nx;
+        // Local index = global + 2 nx − q0 nx.
+        let to_local = |g: usize| g + 2 * nx - q0 * nx;
+        for (buf, family) in self.families.iter_mut().zip(FAMILIES) {
+            buf.resize(len);
+            let (cols, fam_rows) = (family.columns(nx), family.rows(ny));
+            let lo = q0.saturating_sub(2).max(fam_rows.start);
+            let hi = q1.min(fam_rows.end);
+            let span = if lo < hi && !cols.is_empty() {
+                lo * nx + cols.start..(hi - 1) * nx + cols.end
+            } else {
+                q0 * nx..q0 * nx
+            };
+            let local = to_local(span.start)..to_local(span.end);
+            for a in [&mut buf.x, &mut buf.y, &mut buf.z] {
+                a[..local.start].fill(0.0);
+                a[local.end..].fill(0.0);
+            }
+            if span.is_empty() {
+                continue;
+            }
+            let off = family.offset(nx);
+            let far = span.start + off..span.end + off;
+            spring_force_row(
+                [x.slice(span.clone()), x.slice(far.clone())],
+                [v.slice(span.clone()), v.slice(far)],
+                buf.slice_mut(local),
+                [
+                    stiffness[family.kind as usize],
+                    family.rest(grid.cell),
+                    damping,
+                ],
+            );
+            zero_block_phantoms(buf, &to_local, nx, &span, &cols);
+        }
+    }
+
+    /// The twelve sources of the block's target rows in [`SPRING_ORDER`]: a second end reads
+    /// the spring keyed `offset` back, a first end its own key.
+    fn sources(&self, nx: usize, targets: usize) -> [Xyz<'_>; 12] {
+        std::array::from_fn(|k| {
+            let (family, second) = SPRING_ORDER[k];
+            let start = 2 * nx - if second { family.offset(nx) } else { 0 };
+            self.families[ORDER_FAMILY[k]].slice(start..start + targets)
+        })
+    }
+}
+
 /// Spring forces (Hooke's law plus damping along the spring) added into `forces`.
 ///
-/// The grid is cut into bands of rows; each band computes the forces of the springs that
-/// reach it (recomputing the few above it) and adds them to its points in the reference's
-/// order, so bands are independent (one parallel region) and the sums agree bit for bit with
+/// The grid is cut into bands of rows and each band into blocks small enough for the cache.
+/// A block computes each family's springs that reach it (recomputing the two rows above),
+/// then each point gathers its springs' forces in the reference's order in one pass, so bands
+/// are independent (one parallel region) and the sums agree bit for bit with
 /// [`super::reference::add_spring_forces`].
 pub fn add_spring_forces(
     ctx: &StepContext,
@@ -236,56 +362,23 @@ pub fn add_spring_forces(
     scratch: &mut ForceScratch,
 ) {
     let (exec, grid) = (ctx.exec, ctx.grid);
-    let (stiffness, damping) = (ctx.stiffness(), ctx.damping());
     let (nx, ny) = (grid.nx, grid.ny);
     let rows = force_band_rows(exec, nx, ny);
+    let block = spring_block_rows(nx);
     scratch
-        .bands
-        .resize_with(ny.div_ceil(rows), BandScratch::default);
+        .springs
+        .resize_with(ny.div_ceil(rows), SpringBlock::default);
     exec.any_band_with(
         forces.all_mut(),
         rows * nx,
-        &mut scratch.bands,
+        &mut scratch.springs,
         |b, mut part, s| {
             let band = Band::new(b, rows, part.x.len(), nx);
-            s.first.resize((band.r1 - band.base) * nx);
-            s.second.resize((band.r1 - band.base) * nx);
-            for (family, second_end) in SPRING_ORDER {
-                let buf = if family == ANTI_DIAGONAL {
-                    &mut s.second
-                } else {
-                    &mut s.first
-                };
-                let (cols, fam_rows, off) =
-                    (family.columns(nx), family.rows(ny), family.offset(nx));
-                if second_end {
-                    // The first time the band meets this family: every spring reaching the band.
-                    let lo = band.r0.saturating_sub(family.dj).max(fam_rows.start);
-                    let span = band.span(&(lo..band.r1.min(fam_rows.end).max(lo)), &cols);
-                    if !span.is_empty() {
-                        let k = stiffness[family.kind as usize];
-                        let far = span.start + off..span.end + off;
-                        spring_force_row(
-                            [positions.slice(span.clone()), positions.slice(far.clone())],
-                            [velocities.slice(span.clone()), velocities.slice(far)],
-                            buf.slice_mut(band.local(&span)),
-                            [k, family.rest(grid.cell), damping],
-                        );
-                        zero_phantoms(buf, &band, &span, &cols);
-                    }
-                }
-                let (dj, target_off) = if second_end { (family.dj, off) } else { (0, 0) };
-                let keys = band.span(&band.keys(&fam_rows, dj), &cols);
-                if keys.is_empty() {
-                    continue;
-                }
-                let dst = part.sub(band.target(&keys, target_off));
-                let src = buf.slice(band.local(&keys));
-                if second_end {
-                    sub_row(dst, src);
-                } else {
-                    add_row(dst, src);
-                }
+            for q0 in (band.r0..band.r1).step_by(block) {
+                let q1 = (q0 + block).min(band.r1);
+                s.compute(ctx, q0, q1, positions, velocities);
+                let local = (q0 - band.r0) * nx..(q1 - band.r0) * nx;
+                gather_spring_row(part.sub(local), s.sources(nx, (q1 - q0) * nx));
             }
             false
         },
@@ -404,6 +497,7 @@ fn gather_triangle_forces(
 }
 
 simd_kernel! {
+    wide
     /// `dst += src · s`.
     pub(crate) fn add_scaled(dst: XyzMut<'_>, src: Xyz<'_>, s: f32) {
         let n = dst.x.len();

@@ -23,36 +23,17 @@ pub struct Prescribed {
 /// those change.
 #[derive(Debug, Clone, Default)]
 pub struct KangScratch {
+    /// Each point's own estimate, on the grid padded by two zero rows and columns each side,
+    /// so a neighbour outside the grid reads zero.
     dv_star: Points,
+    dv_star_for: (usize, usize),
     neighbour_sum: Points,
     denominator: Vec<f32>,
     denominator_key: Option<(usize, [u32; 6])>,
-    /// Per family, 1 for the keys of real springs and 0 for the phantoms across the rows'
-    /// ends, for the grid `masks_for`.
-    masks: Vec<Vec<f32>>,
-    masks_for: (usize, usize),
 }
 
 simd_kernel! {
-    /// `dst += src · w` where `mask > 0`.
-    fn add_scaled_masked(dst: XyzMut<'_>, src: Xyz<'_>, mask: &[f32], w: f32) {
-        let n = dst.x.len();
-        let mask = &mask[..n];
-        macro_rules! axis {
-            ($d:expr, $s:expr) => {{
-                let (d, s) = (&mut $d[..n], &$s[..n]);
-                for i in 0..n {
-                    d[i] = if mask[i] > 0.0 { d[i] + s[i] * w } else { d[i] };
-                }
-            }};
-        }
-        axis!(dst.x, src.x);
-        axis!(dst.y, src.y);
-        axis!(dst.z, src.z);
-    }
-}
-
-simd_kernel! {
+    wide
     /// Each point's own estimate `Δv* = F h / denominator`.
     fn own_estimate_row(out: XyzMut<'_>, f: Xyz<'_>, denom: &[f32], h: f32) {
         let n = out.x.len();
@@ -68,6 +49,7 @@ simd_kernel! {
 }
 
 simd_kernel! {
+    wide
     /// `v += (F h + Σ) / denominator`.
     fn velocity_row(v: XyzMut<'_>, f: Xyz<'_>, sum: Xyz<'_>, denom: &[f32], h: f32) {
         let n = v.x.len();
@@ -83,6 +65,7 @@ simd_kernel! {
 }
 
 simd_kernel! {
+    wide
     /// `v += (F h + Σ) / denominator + E · scale`: Kang's step on the springs' forces `F`, and
     /// the external forces `E` added explicitly.
     fn velocity_row_split(
@@ -108,6 +91,7 @@ simd_kernel! {
 }
 
 simd_kernel! {
+    wide
     /// `v += F · scale` (symplectic Euler's velocity update).
     fn explicit_velocity_row(v: XyzMut<'_>, f: Xyz<'_>, scale: f32) {
         let n = v.x.len();
@@ -157,65 +141,82 @@ pub fn kang_step_split(
 ) {
     let (exec, grid, point_mass, h) = (ctx.exec, ctx.grid, ctx.point_mass, ctx.h);
     let (nx, ny) = (grid.nx, grid.ny);
-    let n = grid.len();
     cached_denominators(ctx, scratch);
-    cached_masks(nx, ny, scratch);
     let denom = &scratch.denominator;
-    scratch.dv_star.resize(n);
-    banded_points(exec, nx, ny, &mut scratch.dv_star, |part, r| {
-        own_estimate_row(part, forces.slice(r.clone()), &denom[r], h)
-    });
+    if scratch.dv_star_for != (nx, ny) {
+        scratch.dv_star = Points::zeros(padded_len(nx, ny));
+        scratch.dv_star_for = (nx, ny);
+    }
+    let w = nx + 2 * PAD;
+    for r in 0..ny {
+        let (row, out) = (r * nx..(r + 1) * nx, padded(nx, r, 0));
+        let out = scratch.dv_star.slice_mut(out..out + nx);
+        own_estimate_row(out, forces.slice(row.clone()), &denom[row], h);
+    }
     for p in prescribed {
         let i = p.point as usize;
-        scratch.dv_star.set(i, p.velocity - velocities.get(i));
+        let (r, c) = (i / nx, i % nx);
+        scratch
+            .dv_star
+            .set(padded(nx, r, c), p.velocity - velocities.get(i));
     }
-    scratch.neighbour_sum.resize(n);
-    let (dv_star, masks) = (&scratch.dv_star, &scratch.masks);
+    let dv_star = &scratch.dv_star;
+    let weights = neighbour_weights(ctx);
     // One region: each band sums its points' neighbour estimates, then updates v and x.
     let rows = force_band_rows(exec, nx, ny);
-    let mut state: Vec<(XyzMut<'_>, XyzMut<'_>)> = velocities
+    scratch.neighbour_sum.resize(ny.div_ceil(rows) * rows * w);
+    let mut state: Vec<((XyzMut<'_>, XyzMut<'_>), XyzMut<'_>)> = velocities
         .all_mut()
         .chunks(rows * nx)
         .into_iter()
         .zip(positions.all_mut().chunks(rows * nx))
+        .zip(scratch.neighbour_sum.all_mut().chunks(rows * w))
         .collect();
-    exec.any_band_with(
-        scratch.neighbour_sum.all_mut(),
-        rows * nx,
-        &mut state,
-        |b, mut sum, (v, x)| {
-            let band = Band::new(b, rows, sum.x.len(), nx);
-            sum_neighbour_estimates(ctx, &band, &mut sum, dv_star, masks);
-            let all = band.r0 * nx..band.r1 * nx;
+    exec.each_with(&mut state, |b, ((v, x), sum)| {
+        let band = Band::new(b, rows, v.x.len(), nx);
+        let targets = padded(nx, band.r0, 0) - PAD..padded(nx, band.r1, 0) - PAD;
+        sum_neighbour_estimates(sum, dv_star, targets, nx, &weights);
+        for r in band.r0..band.r1 {
+            let row = (r - band.r0) * nx..(r - band.r0 + 1) * nx;
+            let all = r * nx..(r + 1) * nx;
+            let s = (r - band.r0) * w + PAD;
+            let sum = sum.as_ref().sub(s..s + nx);
             match external {
-                None => velocity_row(
-                    v.sub(0..all.len()),
-                    forces.slice(all.clone()),
-                    sum.as_ref(),
-                    &denom[all.clone()],
-                    h,
-                ),
+                None => velocity_row(v.sub(row), forces.slice(all.clone()), sum, &denom[all], h),
                 Some(e) => velocity_row_split(
-                    v.sub(0..all.len()),
+                    v.sub(row),
                     forces.slice(all.clone()),
-                    sum.as_ref(),
+                    sum,
                     &denom[all.clone()],
                     h,
-                    e.slice(all.clone()),
+                    e.slice(all),
                     h / point_mass,
                 ),
             }
-            for p in prescribed
-                .iter()
-                .filter(|p| all.contains(&(p.point as usize)))
-            {
-                let i = p.point as usize - all.start;
-                (v.x[i], v.y[i], v.z[i]) = (p.velocity.x, p.velocity.y, p.velocity.z);
-            }
-            add_scaled(x.sub(0..all.len()), v.as_ref(), h);
-            false
-        },
-    );
+        }
+        let all = band.r0 * nx..band.r1 * nx;
+        for p in prescribed
+            .iter()
+            .filter(|p| all.contains(&(p.point as usize)))
+        {
+            let i = p.point as usize - all.start;
+            (v.x[i], v.y[i], v.z[i]) = (p.velocity.x, p.velocity.y, p.velocity.z);
+        }
+        add_scaled(x.sub(0..all.len()), v.as_ref(), h);
+    });
+}
+
+/// Zero rows and columns each side of the padded grid of [`KangScratch`].
+const PAD: usize = 2;
+
+/// Points in the padded grid.
+fn padded_len(nx: usize, ny: usize) -> usize {
+    (nx + 2 * PAD) * (ny + 2 * PAD)
+}
+
+/// Index of grid point `(c, r)` in the padded grid.
+fn padded(nx: usize, r: usize, c: usize) -> usize {
+    (r + PAD) * (nx + 2 * PAD) + c + PAD
 }
 
 /// Each point's `m + h C + h² K`, recomputed only when the mesh or a knob changed.
@@ -250,60 +251,65 @@ fn cached_denominators(ctx: &StepContext, scratch: &mut KangScratch) {
     }
 }
 
-/// Per spring family, 1 on the columns where its springs start, for the masked kernels.
-fn cached_masks(nx: usize, ny: usize, scratch: &mut KangScratch) {
-    let n = nx * ny;
-    if scratch.masks_for != (nx, ny) || scratch.masks.len() != SPRING_ORDER.len() {
-        scratch.masks = SPRING_ORDER
-            .iter()
-            .map(|&(family, _)| {
-                let cols = family.columns(nx);
-                (0..n)
-                    .map(|k| if cols.contains(&(k % nx)) { 1.0 } else { 0.0 })
-                    .collect()
-            })
-            .collect();
-        scratch.masks_for = (nx, ny);
+/// Each entry of [`SPRING_ORDER`]'s spring weight `h c + h² k`.
+fn neighbour_weights(ctx: &StepContext) -> [f32; 12] {
+    let (stiffness, damping, h) = (ctx.stiffness(), ctx.damping(), ctx.h);
+    let h2 = h * h;
+    SPRING_ORDER.map(|(family, _)| h * damping + h2 * stiffness[family.kind as usize])
+}
+
+simd_kernel! {
+    wide
+    /// `sum = Σ_k s_k · w_k` in [`SPRING_ORDER`], from zero.
+    fn neighbour_sum_row(sum: XyzMut<'_>, s: [Xyz<'_>; 12], w: [f32; 12]) {
+        let n = sum.x.len();
+        macro_rules! axis {
+            ($o:expr, $a:ident) => {{
+                let o = &mut $o[..n];
+                let [s0, s1, s2, s3, s4, s5, s6, s7, s8, s9, s10, s11] = s.map(|t| &t.$a[..n]);
+                for i in 0..n {
+                    let mut f = 0.0;
+                    f += s0[i] * w[0];
+                    f += s1[i] * w[1];
+                    f += s2[i] * w[2];
+                    f += s3[i] * w[3];
+                    f += s4[i] * w[4];
+                    f += s5[i] * w[5];
+                    f += s6[i] * w[6];
+                    f += s7[i] * w[7];
+                    f += s8[i] * w[8];
+                    f += s9[i] * w[9];
+                    f += s10[i] * w[10];
+                    f += s11[i] * w[11];
+                    o[i] = f;
+                }
+            }};
+        }
+        axis!(sum.x, x);
+        axis!(sum.y, y);
+        axis!(sum.z, z);
     }
 }
 
-/// Into `sum`, each of the band's points' neighbour estimates weighted by their springs'
-/// `h c + h² k`.
+/// Into `sum`, over padded indices `targets` (the pad columns too, whose values nobody
+/// reads), each point's neighbour estimates weighted by their springs' `h c + h² k`, in
+/// [`SPRING_ORDER`]: a second end receives the first end's estimate, and the first the
+/// second's; a neighbour outside the grid reads the padding's zero.
 fn sum_neighbour_estimates(
-    ctx: &StepContext,
-    band: &Band,
     sum: &mut XyzMut<'_>,
     dv_star: &Points,
-    masks: &[Vec<f32>],
+    targets: std::ops::Range<usize>,
+    nx: usize,
+    weights: &[f32; 12],
 ) {
-    let (nx, ny, h) = (ctx.grid.nx, ctx.grid.ny, ctx.h);
-    let (stiffness, damping) = (ctx.stiffness(), ctx.damping());
-    let h2 = h * h;
-    sum.x.fill(0.0);
-    sum.y.fill(0.0);
-    sum.z.fill(0.0);
-    for (pass, &(family, second)) in SPRING_ORDER.iter().enumerate() {
-        let w = h * damping + h2 * stiffness[family.kind as usize];
-        let off = family.offset(nx);
-        let (cols, fam_rows) = (family.columns(nx), family.rows(ny));
-        // The second end receives the first end's estimate, and the first the second's.
-        let (dj, target_off, source_off) = if second {
-            (family.dj, off, 0)
-        } else {
-            (0, 0, off)
-        };
-        let keys = band.span(&band.keys(&fam_rows, dj), &cols);
-        if keys.is_empty() {
-            continue;
-        }
-        let dst = sum.sub(band.target(&keys, target_off));
-        let src = dv_star.slice(keys.start + source_off..keys.end + source_off);
-        if family.di == 0 {
-            add_scaled(dst, src, w);
-        } else {
-            add_scaled_masked(dst, src, &masks[pass][keys], w);
-        }
-    }
+    let w = (nx + 2 * PAD) as isize;
+    let sources = SPRING_ORDER.map(|(family, second)| {
+        let off = family.dj as isize * w + family.di;
+        let shift = if second { -off } else { off };
+        let start = (targets.start as isize + shift) as usize;
+        dv_star.slice(start..start + targets.len())
+    });
+    neighbour_sum_row(sum.sub(0..targets.len()), sources, *weights);
 }
 
 /// One symplectic Euler step: `v += F h / m`, then `x += h·v`.

@@ -13,8 +13,32 @@ use std::sync::Arc;
 
 /// Define a kernel once and compile it twice: for the baseline target and for AVX2, chosen
 /// at run time. The body must be branch-free straight-line loops for the AVX2 copy to pay.
-/// No FMA is enabled, so both copies round identically.
+/// No FMA is enabled, so both copies round identically. A kernel marked `wide` gets an
+/// AVX-512 copy too, for the loops that measured faster with sixteen lanes.
 macro_rules! simd_kernel {
+    (wide $(#[$m:meta])* $vis:vis fn $name:ident($($arg:ident : $ty:ty),* $(,)?) $(-> $ret:ty)? $body:block) => {
+        $(#[$m])*
+        $vis fn $name($($arg: $ty),*) $(-> $ret)? {
+            #[inline(always)]
+            fn body($($arg: $ty),*) $(-> $ret)? $body
+            #[cfg(target_arch = "x86_64")]
+            {
+                #[target_feature(enable = "avx512f")]
+                unsafe fn avx512($($arg: $ty),*) $(-> $ret)? { body($($arg),*) }
+                if std::arch::is_x86_feature_detected!("avx512f") {
+                    // SAFETY: the processor supports AVX-512F, checked just above.
+                    return unsafe { avx512($($arg),*) };
+                }
+                #[target_feature(enable = "avx2")]
+                unsafe fn avx2($($arg: $ty),*) $(-> $ret)? { body($($arg),*) }
+                if std::arch::is_x86_feature_detected!("avx2") {
+                    // SAFETY: the processor supports AVX2, checked just above.
+                    return unsafe { avx2($($arg),*) };
+                }
+            }
+            body($($arg),*)
+        }
+    };
     ($(#[$m:meta])* $vis:vis fn $name:ident($($arg:ident : $ty:ty),* $(,)?) $(-> $ret:ty)? $body:block) => {
         $(#[$m])*
         $vis fn $name($($arg: $ty),*) $(-> $ret)? {
@@ -573,6 +597,18 @@ impl Exec {
                         .map(|(b, (c, s))| f(b, c, s))
                         .reduce(|| false, |a, b| a | b)
                 })
+            }
+        }
+    }
+
+    /// Run `f(band, state)` on each band's own state (already cut into bands), in parallel
+    /// when there is a pool, else in order.
+    pub fn each_with<S: Send>(&self, states: &mut [S], f: impl Fn(usize, &mut S) + Sync + Send) {
+        match &self.pool {
+            None => states.iter_mut().enumerate().for_each(|(b, s)| f(b, s)),
+            Some(pool) => {
+                use rayon::prelude::*;
+                pool.install(|| states.par_iter_mut().enumerate().for_each(|(b, s)| f(b, s)))
             }
         }
     }

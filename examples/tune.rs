@@ -21,9 +21,10 @@ fn main() {
     for scene in Scene::ALL {
         let r = run_scene(&p, scene).expect("valid");
         line += &format!(
-            "{}: {:.3} ms over {:5.2}% max {:.3} zz {:.3}{} | ",
+            "{}: {:.3} ms it {:.0} over {:5.2}% max {:.3} zz {:.3}{} | ",
             scene.name(),
             r.ms_per_frame,
+            r.iterations_mean,
             r.superelastic_fraction * 100.0,
             r.max_strain,
             r.zigzag,

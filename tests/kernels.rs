@@ -366,3 +366,51 @@ fn transpose_puts_each_value_at_its_column_major_place() {
         }
     }
 }
+
+#[test]
+fn extra_sweeps_run_only_while_a_spring_is_past_the_hold_strain() {
+    use drape::sim::constraints::{strain_limit_budget, Budget, RowOrder};
+    let c = case(40, 37);
+    let (w, serial) = (weights(&c.held), Exec::serial());
+    let ctx = StepContext::new(&serial, &c.grid, &c.params, 1.0 / 30.0, &w);
+    let run = |positions: &[Vec3], hold: f32, extra: u32| {
+        let mut x = points(positions);
+        let budget = Budget {
+            iterations: 1,
+            extra,
+            hold,
+        };
+        let order = RowOrder::Outward;
+        let r = strain_limit_budget(
+            &ctx,
+            &mut x,
+            0.05,
+            budget,
+            &mut ConstraintScratch::default(),
+            order,
+        );
+        (r, x.to_vec3())
+    };
+    // The case's cloth is stretched far past 10 %: the extra sweeps all run and hold it
+    // tighter than one sweep does.
+    let (one, x1) = run(&c.x, 0.1, 0);
+    let (more, x4) = run(&c.x, 0.1, 3);
+    assert_eq!(one.iterations, 1);
+    assert_eq!(
+        more.iterations, 4,
+        "past the hold strain, every extra sweep runs"
+    );
+    assert_eq!(more.sweeps, 4, "no checking sweep with extra sweeps");
+    assert!(!more.converged, "still past 10 % after four sweeps");
+    let (s1, s4) = (
+        worst_strain(&c.grid, &x1, &c.held),
+        worst_strain(&c.grid, &x4, &c.held),
+    );
+    assert!(s4 < s1, "more sweeps, less strain: {s4} against {s1}");
+    // Once that pass has left nothing past a hold of 100 %, the next pass stops after its
+    // one sweep and reports it converged.
+    let hold = worst_strain(&c.grid, &x4, &c.held) + 0.5;
+    let (calm, _) = run(&x4, hold, 3);
+    assert_eq!((calm.iterations, calm.sweeps), (1, 1));
+    assert!(calm.converged);
+}

@@ -5,7 +5,7 @@ use drape::model::camera::{pick_triangle, OrbitCamera};
 use drape::render::mesh::cloth_vertices;
 use drape::sim::cloth::ClothGrid;
 use drape::sim::constraints::tether;
-use drape::sim::contact::{resolve_contacts, PoleCapsule};
+use drape::sim::contact::{resolve_contacts, resolve_contacts_gripping, PoleCapsule};
 use drape::sim::forces::wind_at;
 use drape::sim::lanes::Points;
 use drape::sim::{Attachment, Params};
@@ -279,4 +279,35 @@ fn a_point_swept_across_the_pole_in_one_step_stops_on_its_side() {
     assert_eq!(x[0].y, 1.0, "height kept");
     assert_eq!(x[1], end[1], "a held point is not moved");
     assert_eq!(x[2], end[2], "a path beside the pole is not touched");
+}
+
+#[test]
+fn ground_friction_cuts_a_slide_by_friction_times_depth() {
+    let pole = PoleCapsule {
+        foot: Vec3::new(5.0, 0.0, 5.0),
+        length: 2.0,
+        radius: 0.01,
+    };
+    // A point that slid 4 cm along the ground and sank 1 cm into it this sub-step.
+    let start = [Vec3::new(0.0, 0.0, 0.0), Vec3::new(0.0, 0.0, 0.0)];
+    let end = [Vec3::new(0.04, -0.01, 0.0), Vec3::new(0.001, -0.01, 0.0)];
+    let mut paper = points(&end);
+    resolve_contacts(&mut paper, &points(&start), &[1.0, 1.0], 0.0, &pole);
+    let paper = paper.to_vec3();
+    assert_eq!(
+        paper[0],
+        Vec3::new(0.04, 0.0, 0.0),
+        "the paper's ground is frictionless"
+    );
+    let mut gripped = points(&end);
+    resolve_contacts_gripping(&mut gripped, &points(&start), &[1.0, 1.0], 0.0, 0.5, &pole);
+    let gripped = gripped.to_vec3();
+    // μ · depth = 0.5 cm off the 4 cm slide; a 1 mm slide stops.
+    assert!((gripped[0].x - 0.035).abs() < 1e-6, "{}", gripped[0]);
+    assert_eq!(gripped[0].y, 0.0);
+    assert_eq!(
+        gripped[1],
+        Vec3::ZERO,
+        "static friction holds a small slide"
+    );
 }

@@ -27,27 +27,43 @@ pub struct ConstraintReport {
     pub sweeps: u32,
 }
 
-/// The limits of one family: `(1 + τc)·l0` and the squared length past which it is corrected.
+/// The limits of one family: `(1 + τc)·l0`, the squared length past which it is corrected,
+/// and the squared length past which a sweep reports the spring as past the hold limit.
 #[derive(Debug, Clone, Copy)]
 struct Limit {
     target: f32,
     trigger2: f32,
+    hold2: f32,
+}
+
+/// What a sweep (or one kernel of it) found: bits [`OVER`] and [`PAST_HOLD`].
+type Found = u8;
+/// Some spring was over its trigger, and was corrected.
+const OVER: Found = 1;
+/// Some spring was past the hold limit (τc) before it was corrected.
+const PAST_HOLD: Found = 2;
+
+/// The [`Found`] bits of one spring.
+#[inline(always)]
+fn found_bits(over: bool, past_hold: bool) -> Found {
+    over as Found | (past_hold as Found) << 1
 }
 
 simd_kernel! {
     /// Project each spring `a[i]–b[i]` back to `target` where it is longer than the trigger;
     /// `wa`, `wb` are the ends' inverse-mass weights (0 = held). True if any was over.
-    fn project_rows_portable(a: XyzMut<'_>, b: XyzMut<'_>, wa: &[f32], wb: &[f32], lim: Limit) -> bool {
+    fn project_rows_portable(a: XyzMut<'_>, b: XyzMut<'_>, wa: &[f32], wb: &[f32], lim: Limit) -> Found {
         let n = a.x.len();
         let (ax, ay, az) = (&mut a.x[..n], &mut a.y[..n], &mut a.z[..n]);
         let (bx, by, bz) = (&mut b.x[..n], &mut b.y[..n], &mut b.z[..n]);
         let (wa, wb) = (&wa[..n], &wb[..n]);
-        let mut found = false;
+        let mut found: Found = 0;
         for i in 0..n {
             let (dx, dy, dz) = (bx[i] - ax[i], by[i] - ay[i], bz[i] - az[i]);
             let len2 = dx * dx + dy * dy + dz * dz;
             let wsum = wa[i] + wb[i];
             let over = len2 > lim.trigger2 && wsum > 0.0;
+            let past = len2 > lim.hold2 && wsum > 0.0;
             let len = len2.sqrt();
             // Unconditional stores with a zero correction: masked stores are far slower.
             let s = if over { (len - lim.target) / (len * wsum) } else { 0.0 };
@@ -58,7 +74,7 @@ simd_kernel! {
             bx[i] -= cx * wb[i];
             by[i] -= cy * wb[i];
             bz[i] -= cz * wb[i];
-            found |= over;
+            found |= found_bits(over, past);
         }
         found
     }
@@ -68,23 +84,24 @@ simd_kernel! {
     /// The corrections `c[k] = d s` of the row springs `(k, k + 1)` of one colour, where
     /// `scale[k]` is `1 / (w_k + w_(k+1))` for the colour's springs and 0 for the others and
     /// for the phantom spring across a row's end; true if any was over.
-    fn row_corrections_portable(a: Xyz<'_>, b: Xyz<'_>, scale: &[f32], lim: Limit, c: XyzMut<'_>) -> bool {
+    fn row_corrections_portable(a: Xyz<'_>, b: Xyz<'_>, scale: &[f32], lim: Limit, c: XyzMut<'_>) -> Found {
         let n = c.x.len();
         let (ax, ay, az) = (&a.x[..n], &a.y[..n], &a.z[..n]);
         let (bx, by, bz) = (&b.x[..n], &b.y[..n], &b.z[..n]);
         let scale = &scale[..n];
         let (cx, cy, cz) = (&mut c.x[..n], &mut c.y[..n], &mut c.z[..n]);
-        let mut found = false;
+        let mut found: Found = 0;
         for i in 0..n {
             let (dx, dy, dz) = (bx[i] - ax[i], by[i] - ay[i], bz[i] - az[i]);
             let len2 = dx * dx + dy * dy + dz * dz;
             let over = len2 > lim.trigger2 && scale[i] > 0.0;
+            let past = len2 > lim.hold2 && scale[i] > 0.0;
             let len = len2.sqrt();
             let s = if over { (len - lim.target) / len * scale[i] } else { 0.0 };
             cx[i] = dx * s;
             cy[i] = dy * s;
             cz[i] = dz * s;
-            found |= over;
+            found |= found_bits(over, past);
         }
         found
     }
@@ -112,15 +129,16 @@ simd_kernel! {
 
 simd_kernel! {
     /// [`project_rows_portable`] where every end is free: each moves half the excess.
-    fn project_rows_free_portable(a: XyzMut<'_>, b: XyzMut<'_>, lim: Limit) -> bool {
+    fn project_rows_free_portable(a: XyzMut<'_>, b: XyzMut<'_>, lim: Limit) -> Found {
         let n = a.x.len();
         let (ax, ay, az) = (&mut a.x[..n], &mut a.y[..n], &mut a.z[..n]);
         let (bx, by, bz) = (&mut b.x[..n], &mut b.y[..n], &mut b.z[..n]);
-        let mut found = false;
+        let mut found: Found = 0;
         for i in 0..n {
             let (dx, dy, dz) = (bx[i] - ax[i], by[i] - ay[i], bz[i] - az[i]);
             let len2 = dx * dx + dy * dy + dz * dz;
             let over = len2 > lim.trigger2;
+            let past = len2 > lim.hold2;
             let len = len2.sqrt();
             let s = if over { (len - lim.target) / (len * 2.0) } else { 0.0 };
             let (cx, cy, cz) = (dx * s, dy * s, dz * s);
@@ -130,7 +148,7 @@ simd_kernel! {
             bx[i] -= cx;
             by[i] -= cy;
             bz[i] -= cz;
-            found |= over;
+            found |= found_bits(over, past);
         }
         found
     }
@@ -156,12 +174,14 @@ simd_kernel! {
 /// The constrained families, in the order a pass visits them.
 const CONSTRAINED: [Family; 4] = [HORIZONTAL, VERTICAL, DIAGONAL, ANTI_DIAGONAL];
 
-fn limit(family: Family, cell: f32, tau_c: f32) -> Limit {
+fn limit(family: Family, cell: f32, tau_c: f32, hold: f32) -> Limit {
     let rest = family.rest(cell);
     let trigger = (1.0 + tau_c) * (1.0 + STRAIN_TOLERANCE) * rest;
+    let past = (1.0 + hold) * (1.0 + STRAIN_TOLERANCE) * rest;
     Limit {
         target: (1.0 + tau_c) * rest,
         trigger2: trigger * trigger,
+        hold2: past * past,
     }
 }
 
@@ -173,6 +193,8 @@ pub struct ConstraintScratch {
     corrections: Vec<Points>,
     /// Each band's points column by column (for [`RowOrder::Outward`]).
     columns: Vec<ColumnScratch>,
+    /// Rows with no held point.
+    free_rows: Vec<bool>,
 }
 
 impl ConstraintScratch {
@@ -201,13 +223,13 @@ fn project_horizontal(
     scratch: &mut ConstraintScratch,
     parity: usize,
     lim: Limit,
-) -> bool {
+) -> Found {
     let nx = grid.nx;
     let band = exec.band_rows(grid.ny) * nx;
     #[cfg(target_arch = "x86_64")]
     if has_avx2() {
         return exec.any_band(x.all_mut(), band, |b, mut chunk| {
-            let mut found = false;
+            let mut found: Found = 0;
             for row in 0..chunk.x.len() / nx {
                 let start = b * band + row * nx + parity;
                 let part = chunk.sub(row * nx + parity..(row + 1) * nx);
@@ -228,7 +250,7 @@ fn project_horizontal(
         band,
         &mut scratch.corrections,
         |b, mut chunk, c| {
-            let mut found = false;
+            let mut found: Found = 0;
             let mut start_in_band = 0;
             while start_in_band < chunk.x.len() {
                 let len = block.min(chunk.x.len() - start_in_band);
@@ -278,6 +300,8 @@ struct Pass<'a> {
     /// Rows with no held point (they take the kernels without weights).
     free_rows: &'a [bool],
     tau_c: f32,
+    /// The strain a sweep reports springs past (see [`Budget`]).
+    hold: f32,
 }
 
 /// One colour of a family joining row `j` to row `j + 1`: the springs of rows `j` with the
@@ -288,17 +312,17 @@ fn project_between_rows(
     x: &mut Points,
     parity: usize,
     lim: Limit,
-) -> bool {
+) -> Found {
     let (exec, grid, w, free_rows) = (pass.exec, pass.grid, pass.weights, pass.free_rows);
     let (nx, ny) = (grid.nx, grid.ny);
     if ny <= parity + 1 {
-        return false;
+        return 0;
     }
     let band = exec.band_rows(ny) * nx;
     let (_, rest) = x.all_mut().split_at(parity * nx);
     exec.any_band(rest, band, |b, mut chunk| {
         let rows = chunk.x.len() / nx;
-        let mut found = false;
+        let mut found: Found = 0;
         for l in (0..rows.saturating_sub(1)).step_by(2) {
             let j = parity + b * band / nx + l;
             let rows = chunk.sub(l * nx..(l + 2) * nx);
@@ -317,7 +341,7 @@ fn project_spring_row(
     w: &[f32],
     free_rows: &[bool],
     nx: usize,
-) -> bool {
+) -> Found {
     let cols = family.columns(nx);
     let b_local = (cols.start as isize + family.di) as usize;
     let a = j * nx + cols.start..j * nx + cols.end;
@@ -338,7 +362,7 @@ fn project_spring_row(
 fn any_super_elastic(grid: &ClothGrid, x: &Points, w: &[f32], tau_c: f32) -> bool {
     let (nx, ny) = (grid.nx, grid.ny);
     CONSTRAINED.iter().any(|&family| {
-        let lim = limit(family, grid.cell, tau_c);
+        let lim = limit(family, grid.cell, tau_c, tau_c);
         let cols = family.columns(nx);
         let off = family.offset(nx);
         family.rows(ny).any(|j| {
@@ -366,7 +390,7 @@ fn project_outward(
     w: &[f32],
     scratch: &mut ConstraintScratch,
     lim: Limit,
-) -> bool {
+) -> Found {
     let nx = grid.nx;
     let rows = exec.band_rows(grid.ny);
     scratch
@@ -384,7 +408,7 @@ fn project_outward(
             tw.resize(nx * ny, 0.0);
             transpose(band.as_ref(), t.all_mut(), ny, nx);
             transpose_plane(&w[first..first + nx * ny], tw, ny, nx);
-            let mut found = false;
+            let mut found: Found = 0;
             for i in 0..nx - 1 {
                 let (lo, hi) = t.all_mut().split_at((i + 1) * ny);
                 let a = lo.into_sub(i * ny..(i + 1) * ny);
@@ -397,7 +421,7 @@ fn project_outward(
                     lim,
                 );
             }
-            if found {
+            if found & OVER != 0 {
                 transpose(t.slice(0..nx * ny), band.sub(0..nx * ny), nx, ny);
             }
             found
@@ -468,17 +492,17 @@ pub fn band_height(ny: usize) -> usize {
 
 /// The springs of `families` between rows, spring row by spring row from the top, in bands of
 /// [`band_height`]: even bands, then odd bands (which share no point with each other).
-fn project_banded(pass: &Pass, families: &[Family], x: &mut Points) -> bool {
+fn project_banded(pass: &Pass, families: &[Family], x: &mut Points) -> Found {
     let (exec, grid, w, free_rows) = (pass.exec, pass.grid, pass.weights, pass.free_rows);
-    let tau_c = pass.tau_c;
+    let (tau_c, hold) = (pass.tau_c, pass.hold);
     let (nx, ny) = (grid.nx, grid.ny);
     let spring_rows = ny.saturating_sub(1);
     let bh = band_height(ny);
     let lims: Vec<Limit> = families
         .iter()
-        .map(|&f| limit(f, grid.cell, tau_c))
+        .map(|&f| limit(f, grid.cell, tau_c, hold))
         .collect();
-    let mut found = false;
+    let mut found: Found = 0;
     for colour in 0..2 {
         let first = colour * bh;
         if first >= spring_rows {
@@ -488,7 +512,7 @@ fn project_banded(pass: &Pass, families: &[Family], x: &mut Points) -> bool {
         found |= exec.any_band(rest, 2 * bh * nx, |b, mut window| {
             let top = first + 2 * b * bh;
             let rows_here = window.x.len() / nx;
-            let mut found = false;
+            let mut found: Found = 0;
             for l in 0..bh.min(rows_here.saturating_sub(1)) {
                 let j = top + l;
                 if j >= spring_rows {
@@ -507,9 +531,9 @@ fn project_banded(pass: &Pass, families: &[Family], x: &mut Points) -> bool {
 
 /// One Gauss–Seidel sweep: row springs in two colours, then columns, then both diagonals
 /// (in `order`); true if any spring was corrected.
-fn sweep(pass: &Pass, x: &mut Points, scratch: &mut ConstraintScratch, order: RowOrder) -> bool {
+fn sweep(pass: &Pass, x: &mut Points, scratch: &mut ConstraintScratch, order: RowOrder) -> Found {
     let (exec, grid, w, tau_c) = (pass.exec, pass.grid, pass.weights, pass.tau_c);
-    let lim = limit(HORIZONTAL, grid.cell, tau_c);
+    let lim = limit(HORIZONTAL, grid.cell, tau_c, pass.hold);
     let mut found = if order == RowOrder::Outward {
         project_outward(exec, grid, x, w, scratch, lim)
     } else {
@@ -523,7 +547,7 @@ fn sweep(pass: &Pass, x: &mut Points, scratch: &mut ConstraintScratch, order: Ro
         }
         RowOrder::RedBlack => {
             for family in [VERTICAL, DIAGONAL, ANTI_DIAGONAL] {
-                let lim = limit(family, grid.cell, tau_c);
+                let lim = limit(family, grid.cell, tau_c, pass.hold);
                 for parity in 0..2 {
                     found |= project_between_rows(pass, family, x, parity, lim);
                 }
@@ -566,34 +590,81 @@ pub fn strain_limit_ordered(
     scratch: &mut ConstraintScratch,
     order: RowOrder,
 ) -> ConstraintReport {
+    let budget = Budget {
+        iterations: max_iterations,
+        extra: 0,
+        hold: tau_c,
+    };
+    strain_limit_budget(ctx, positions, tau_c, budget, scratch, order)
+}
+
+/// How many sweeps a constraint pass may take.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Budget {
+    /// Sweeps taken while any spring is over the pass's limit.
+    pub iterations: u32,
+    /// Sweeps more, taken only while the last sweep met a spring past `hold` (before
+    /// correcting it): the pass works harder only while the cloth is torn at. With 0 the
+    /// pass checks for springs over its limit after the last sweep, as the paper's does.
+    pub extra: u32,
+    /// The strain that calls for the extra sweeps (τc).
+    pub hold: f32,
+}
+
+/// [`strain_limit_ordered`] with a budget of extra sweeps for a cloth torn past `hold`.
+/// Reports convergence as no spring past `hold` in the last sweep when `extra` > 0.
+pub fn strain_limit_budget(
+    ctx: &StepContext,
+    positions: &mut Points,
+    tau_c: f32,
+    budget: Budget,
+    scratch: &mut ConstraintScratch,
+    order: RowOrder,
+) -> ConstraintReport {
     let (exec, grid, weights) = (ctx.exec, ctx.grid, ctx.weights);
     if !has_avx2() {
         scratch.prepare(grid.nx, weights);
     }
     // Rows with no held point take the kernels without weights.
-    let free_rows: Vec<bool> = weights
-        .chunks(grid.nx)
-        .map(|r| r.iter().all(|&w| w == 1.0))
-        .collect();
-    let mut iterations = 0;
-    let mut sweeps = 0;
+    let mut free_rows = std::mem::take(&mut scratch.free_rows);
+    free_rows.clear();
+    free_rows.extend(
+        weights
+            .chunks(grid.nx)
+            .map(|r| r.iter().fold(true, |all, &w| all & (w == 1.0))),
+    );
+    let pass = Pass {
+        exec,
+        grid,
+        weights,
+        free_rows: &free_rows,
+        tau_c,
+        hold: budget.hold,
+    };
+    let (mut iterations, mut sweeps) = (0, 0);
+    let mut last: Found = PAST_HOLD;
     let converged = loop {
-        sweeps += 1;
-        if iterations == max_iterations {
-            break !any_super_elastic(grid, positions, weights, tau_c);
+        if budget.extra == 0 {
+            sweeps += 1;
+            if iterations == budget.iterations {
+                break !any_super_elastic(grid, positions, weights, tau_c);
+            }
+        } else {
+            if iterations >= budget.iterations && last & PAST_HOLD == 0 {
+                break true;
+            }
+            if iterations == budget.iterations + budget.extra {
+                break false;
+            }
+            sweeps += 1;
         }
-        let pass = Pass {
-            exec,
-            grid,
-            weights,
-            free_rows: &free_rows,
-            tau_c,
-        };
-        if !sweep(&pass, positions, scratch, order) {
+        last = sweep(&pass, positions, scratch, order);
+        if last & OVER == 0 {
             break true;
         }
         iterations += 1;
     };
+    scratch.free_rows = free_rows;
     ConstraintReport {
         iterations,
         converged,
@@ -674,7 +745,7 @@ fn has_avx2() -> bool {
 
 /// The projection of springs `a[i]–b[i]` between two rows with weights: AVX2 with a refined
 /// reciprocal square root where the processor has it, else the portable kernel.
-fn project_rows(a: XyzMut<'_>, b: XyzMut<'_>, wa: &[f32], wb: &[f32], lim: Limit) -> bool {
+fn project_rows(a: XyzMut<'_>, b: XyzMut<'_>, wa: &[f32], wb: &[f32], lim: Limit) -> Found {
     #[cfg(target_arch = "x86_64")]
     if has_avx2() {
         // SAFETY: AVX2 is present, checked just above.
@@ -684,7 +755,7 @@ fn project_rows(a: XyzMut<'_>, b: XyzMut<'_>, wa: &[f32], wb: &[f32], lim: Limit
 }
 
 /// [`project_rows`] where every end is free.
-fn project_rows_free(a: XyzMut<'_>, b: XyzMut<'_>, lim: Limit) -> bool {
+fn project_rows_free(a: XyzMut<'_>, b: XyzMut<'_>, lim: Limit) -> Found {
     #[cfg(target_arch = "x86_64")]
     if has_avx2() {
         // SAFETY: AVX2 is present, checked just above.
@@ -700,7 +771,7 @@ fn project_rows_free(a: XyzMut<'_>, b: XyzMut<'_>, lim: Limit) -> bool {
 /// kernels in the last bits, and are the same on every run and thread count.
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
-    use super::Limit;
+    use super::{Found, Limit};
     use crate::sim::lanes::XyzMut;
     use std::arch::x86_64::*;
 
@@ -807,7 +878,7 @@ mod avx2 {
         [wa, wb]: [*const f32; 2],
         i: usize,
         mask: Option<__m256i>,
-        [trigger2, target]: [__m256; 2],
+        [trigger2, target, hold2]: [__m256; 3],
     ) -> i32 {
         let one = _mm256_set1_ps(1.0);
         let [ax, ay, az] = a.map(|p| p.add(i));
@@ -821,15 +892,19 @@ mod avx2 {
         );
         let len2 = length2(dx, dy, dz);
         let mut over = _mm256_cmp_ps::<_CMP_GT_OQ>(len2, trigger2);
+        let mut past = _mm256_cmp_ps::<_CMP_GT_OQ>(len2, hold2);
         let (mut ka, mut kb, mut share) = (one, one, _mm256_set1_ps(0.5));
         if WEIGHTED {
             ka = load(wa.add(i), mask);
             kb = load(wb.add(i), mask);
             let wsum = _mm256_add_ps(ka, kb);
-            over = _mm256_and_ps(over, _mm256_cmp_ps::<_CMP_GT_OQ>(wsum, _mm256_setzero_ps()));
+            let moves = _mm256_cmp_ps::<_CMP_GT_OQ>(wsum, _mm256_setzero_ps());
+            over = _mm256_and_ps(over, moves);
+            past = _mm256_and_ps(past, moves);
             share = _mm256_div_ps(one, _mm256_max_ps(wsum, one));
         }
         let bits = _mm256_movemask_ps(over);
+        let past_bits = _mm256_movemask_ps(past);
         if bits != 0 {
             let inv = rsqrt(len2);
             let s = _mm256_mul_ps(_mm256_sub_ps(one, _mm256_mul_ps(target, inv)), share);
@@ -855,7 +930,13 @@ mod avx2 {
                 store(bz, _mm256_sub_ps(pbz, cz), mask);
             }
         }
-        bits
+        bits | past_bits << 8
+    }
+
+    /// The [`Found`] bits of lane bits `over | past << 8`.
+    #[inline(always)]
+    fn found_of(lanes: i32) -> Found {
+        super::found_bits(lanes & 0xff != 0, lanes >> 8 != 0)
     }
 
     #[inline(always)]
@@ -865,7 +946,7 @@ mod avx2 {
         wa: &[f32],
         wb: &[f32],
         lim: Limit,
-    ) -> bool {
+    ) -> Found {
         let n = a.x.len();
         assert!(b.x.len() >= n && b.y.len() >= n && b.z.len() >= n);
         assert!(a.y.len() >= n && a.z.len() >= n);
@@ -873,7 +954,11 @@ mod avx2 {
         let pa = [a.x.as_mut_ptr(), a.y.as_mut_ptr(), a.z.as_mut_ptr()];
         let pb = [b.x.as_mut_ptr(), b.y.as_mut_ptr(), b.z.as_mut_ptr()];
         let w = [wa.as_ptr(), wb.as_ptr()];
-        let lim = [_mm256_set1_ps(lim.trigger2), _mm256_set1_ps(lim.target)];
+        let lim = [
+            _mm256_set1_ps(lim.trigger2),
+            _mm256_set1_ps(lim.target),
+            _mm256_set1_ps(lim.hold2),
+        ];
         let mut any = 0;
         let mut i = 0;
         while i + 8 <= n {
@@ -884,7 +969,7 @@ mod avx2 {
             let mask = Some(first_lanes(n - i));
             any |= lane8::<WEIGHTED>(pa, pb, w, i, mask, lim);
         }
-        any != 0
+        found_of(any)
     }
 
     /// Project springs `a[i]–b[i]`, each end moving by its weight over the two weights' sum.
@@ -895,13 +980,13 @@ mod avx2 {
         wa: &[f32],
         wb: &[f32],
         lim: Limit,
-    ) -> bool {
+    ) -> Found {
         project_impl::<true>(a, b, wa, wb, lim)
     }
 
     /// Project springs `a[i]–b[i]` whose ends are all free: half each.
     #[target_feature(enable = "avx2")]
-    pub unsafe fn project_free(a: XyzMut<'_>, b: XyzMut<'_>, lim: Limit) -> bool {
+    pub unsafe fn project_free(a: XyzMut<'_>, b: XyzMut<'_>, lim: Limit) -> Found {
         project_impl::<false>(a, b, &[], &[], lim)
     }
 
@@ -910,11 +995,12 @@ mod avx2 {
     /// back. The last few pairs (fewer than eight, fixed by the row's length) use the
     /// portable formula.
     #[target_feature(enable = "avx2")]
-    pub unsafe fn project_pairs(row: XyzMut<'_>, w: &[f32], lim: Limit) -> bool {
+    pub unsafe fn project_pairs(row: XyzMut<'_>, w: &[f32], lim: Limit) -> Found {
         let n = row.x.len();
         assert!(row.y.len() >= n && row.z.len() >= n && w.len() >= n);
         let p = [row.x.as_mut_ptr(), row.y.as_mut_ptr(), row.z.as_mut_ptr()];
         let trigger2 = _mm256_set1_ps(lim.trigger2);
+        let hold2 = _mm256_set1_ps(lim.hold2);
         let target = _mm256_set1_ps(lim.target);
         let one = _mm256_set1_ps(1.0);
         let zero = _mm256_setzero_ps();
@@ -942,10 +1028,10 @@ mod avx2 {
             let d = [0, 1, 2].map(|k| _mm256_sub_ps(second[k], first[k]));
             let len2 = length2(d[0], d[1], d[2]);
             let wsum = _mm256_add_ps(ka, kb);
-            let over = _mm256_and_ps(
-                _mm256_cmp_ps::<_CMP_GT_OQ>(len2, trigger2),
-                _mm256_cmp_ps::<_CMP_GT_OQ>(wsum, zero),
-            );
+            let moves = _mm256_cmp_ps::<_CMP_GT_OQ>(wsum, zero);
+            let over = _mm256_and_ps(_mm256_cmp_ps::<_CMP_GT_OQ>(len2, trigger2), moves);
+            let past = _mm256_and_ps(_mm256_cmp_ps::<_CMP_GT_OQ>(len2, hold2), moves);
+            any |= _mm256_movemask_ps(past) << 8;
             let bits = _mm256_movemask_ps(over);
             if bits != 0 {
                 any |= bits;
@@ -963,7 +1049,7 @@ mod avx2 {
             }
             i += 16;
         }
-        let mut found = any != 0;
+        let mut found = found_of(any);
         let (x, y, z) = (p[0], p[1], p[2]);
         while i + 2 <= n {
             let (a, b) = (i, i + 1);
@@ -974,8 +1060,9 @@ mod avx2 {
             );
             let len2 = dx * dx + dy * dy + dz * dz;
             let wsum = w[a] + w[b];
+            found |= super::found_bits(false, len2 > lim.hold2 && wsum > 0.0);
             if len2 > lim.trigger2 && wsum > 0.0 {
-                found = true;
+                found |= super::OVER;
                 let len = len2.sqrt();
                 let s = (len - lim.target) / (len * wsum);
                 let (cx, cy, cz) = (dx * s, dy * s, dz * s);

@@ -27,6 +27,20 @@ pub fn resolve_contacts(
     ground: f32,
     pole: &PoleCapsule,
 ) -> usize {
+    resolve_contacts_gripping(positions, previous, weights, ground, 0.0, pole)
+}
+
+/// [`resolve_contacts`] with Coulomb friction `friction` on the ground: a point pushed back
+/// up by `depth` loses up to `friction · depth` of its slide along the ground this sub-step,
+/// so cloth lying on the ground grips it instead of sliding as on ice. 0 is the paper's.
+pub fn resolve_contacts_gripping(
+    positions: &mut Points,
+    previous: &Points,
+    weights: &[f32],
+    ground: f32,
+    friction: f32,
+    pole: &PoleCapsule,
+) -> usize {
     let top = pole.foot.y + pole.length;
     for_each_candidate(
         positions,
@@ -37,7 +51,13 @@ pub fn resolve_contacts(
         |positions, i| {
             let mut touched = false;
             if positions.y[i] < ground {
+                let depth = ground - positions.y[i];
                 positions.y[i] = ground;
+                if friction > 0.0 {
+                    let (x, x0) = (positions.get(i), previous.get(i));
+                    let slide = Vec3::new(x.x - x0.x, 0.0, x.z - x0.z);
+                    positions.set(i, x - friction_cut(slide, depth, friction));
+                }
                 touched = true;
             }
             let y = positions.y[i];

@@ -488,6 +488,10 @@ impl Band {
     }
 }
 
+/// What bands report and the executor combines: a flag (`bool`) or a set of them (`u8`), or'd.
+pub trait Flags: Copy + Default + Send + std::ops::BitOr<Output = Self> {}
+impl<T: Copy + Default + Send + std::ops::BitOr<Output = T>> Flags for T {}
+
 /// How a stage spreads its rows over threads. Bands are fixed by the mesh and the thread
 /// count alone, and every element is computed the same way in any band, so results do not
 /// depend on scheduling.
@@ -544,19 +548,19 @@ impl Exec {
 
     /// Run `f(band, window)` on consecutive windows of `chunk` points of `data`, in parallel
     /// when there is a pool, else in order; true if any call returned true.
-    pub fn any_band(
+    pub fn any_band<T: Flags>(
         &self,
         data: XyzMut<'_>,
         chunk: usize,
-        f: impl Fn(usize, XyzMut<'_>) -> bool + Sync + Send,
-    ) -> bool {
+        f: impl Fn(usize, XyzMut<'_>) -> T + Sync + Send,
+    ) -> T {
         match &self.pool {
             None if chunk >= data.x.len() => f(0, data),
             None => data
                 .chunks(chunk)
                 .into_iter()
                 .enumerate()
-                .fold(false, |acc, (b, c)| f(b, c) | acc),
+                .fold(T::default(), |acc, (b, c)| f(b, c) | acc),
             Some(pool) => {
                 use rayon::prelude::*;
                 let chunks = data.chunks(chunk);
@@ -565,7 +569,7 @@ impl Exec {
                         .into_par_iter()
                         .enumerate()
                         .map(|(b, c)| f(b, c))
-                        .reduce(|| false, |a, b| a | b)
+                        .reduce(T::default, |a, b| a | b)
                 })
             }
         }
@@ -573,20 +577,20 @@ impl Exec {
 
     /// [`Exec::any_band`] with one scratch value per band (`scratch` must have a value for
     /// every band).
-    pub fn any_band_with<S: Send>(
+    pub fn any_band_with<S: Send, T: Flags>(
         &self,
         data: XyzMut<'_>,
         chunk: usize,
         scratch: &mut [S],
-        f: impl Fn(usize, XyzMut<'_>, &mut S) -> bool + Sync + Send,
-    ) -> bool {
+        f: impl Fn(usize, XyzMut<'_>, &mut S) -> T + Sync + Send,
+    ) -> T {
         let chunks = data.chunks(chunk.max(1));
         match &self.pool {
             None => chunks
                 .into_iter()
                 .zip(scratch.iter_mut())
                 .enumerate()
-                .fold(false, |acc, (b, (c, s))| f(b, c, s) | acc),
+                .fold(T::default(), |acc, (b, (c, s))| f(b, c, s) | acc),
             Some(pool) => {
                 use rayon::prelude::*;
                 pool.install(|| {
@@ -595,7 +599,7 @@ impl Exec {
                         .zip(scratch.par_iter_mut())
                         .enumerate()
                         .map(|(b, (c, s))| f(b, c, s))
-                        .reduce(|| false, |a, b| a | b)
+                        .reduce(T::default, |a, b| a | b)
                 })
             }
         }

@@ -149,15 +149,19 @@ named_enum!(
 pub const DEFAULT_THICKNESS: f32 = 0.01;
 
 /// Sub-steps per frame of the `drape` preset at 50 points across (README, "The drape preset").
-pub const DRAPE_SUBSTEPS: u32 = 30;
+pub const DRAPE_SUBSTEPS: u32 = 16;
 /// Constraint iterations per sub-step of the `drape` preset.
 pub const DRAPE_ITERATIONS: u32 = 1;
+/// Extra constraint passes of the `drape` preset, taken while a spring is past τc.
+pub const DRAPE_EXTRA_ITERATIONS: u32 = 2;
 /// Structural stiffness (stretch modulus) of the `drape` preset, N/m.
 pub const DRAPE_K: f32 = 1.0;
 /// Sub-steps between the `drape` preset's wind updates.
 pub const DRAPE_WIND_EVERY: u32 = 3;
 /// Share of τc the `drape` preset's pass keeps in reserve.
-pub const DRAPE_PASS_MARGIN: f32 = 0.2;
+pub const DRAPE_PASS_MARGIN: f32 = 0.5;
+/// Eq. 7's α in the `drape` preset, applied every sub-step.
+pub const DRAPE_ALPHA: f32 = 0.7;
 /// Whether the `drape` preset's pass takes row springs from the hoist out.
 pub const DRAPE_OUTWARD: bool = true;
 /// Sub-steps per frame of the `xpbd` preset at 50 points across.
@@ -279,6 +283,11 @@ declare_params! {
         /// Cap on constraint passes per sub-step (XPBD: its iterations).
         [Solver] max_iterations: u32 = 10, range range::MAX_ITERATIONS,
             widget Widget::new("iteration cap", "Most constraint passes per step: more holds the flag tighter, and costs time").log();
+        /// Constraint passes more per sub-step, taken only while the last one met a spring
+        /// past τc: the pass works harder only while the cloth is torn at (a fast pole), so a
+        /// hanging flag pays nothing for them. Scaled with the mesh like `max_iterations`.
+        [Solver] extra_iterations: u32 = 0, range range::EXTRA_ITERATIONS,
+            widget Widget::new("extra passes", "More constraint passes, taken only while a spring is past τc (a fast pole): strain held where it is torn at, free while the flag just hangs").span(0.0, 8.0);
         /// Tethers (long-range attachments) before the constraint pass: an addition to the
         /// paper that keeps a hanging flag from sagging past τc.
         [Solver] tethers: bool = true,
@@ -329,6 +338,11 @@ declare_params! {
         /// Coulomb friction of the cloth on itself and, with `solid_pole`, on the ground.
         [Contact] friction: f32 = 0.3, range range::FRICTION,
             widget Widget::new("friction", "Coulomb friction of the cloth on itself and on the ground: higher makes layers stick");
+        /// The paper's point contact takes `friction` on the ground too, so cloth lying on
+        /// the ground grips it (an addition; the paper's ground is frictionless, and a
+        /// dropped flag slides on it as on ice).
+        [Contact] ground_friction: bool = false,
+            widget Widget::new("ground friction", "Cloth on the ground grips it with the friction below, instead of sliding as on ice (an addition)");
         /// The cloth's edges are held out of the pole too, not only its points; pole and
         /// ground get friction.
         [Contact] solid_pole: bool = false,
@@ -449,6 +463,8 @@ pub mod range {
     pub const PASS_MARGIN: RangeInclusive<f32> = 0.0..=0.9;
     /// Constraint iteration cap.
     pub const MAX_ITERATIONS: RangeInclusive<u32> = 1..=1000;
+    /// Extra constraint passes per sub-step.
+    pub const EXTRA_ITERATIONS: RangeInclusive<u32> = 0..=100;
     /// Smoothing weight α.
     pub const ALPHA: RangeInclusive<f32> = 0.0..=1.0;
     /// Pole radius, m.
@@ -493,6 +509,8 @@ impl Params {
         self.self_collision = false;
         self.solid_pole = false;
         self.smoothing_keeps_momentum = false;
+        self.extra_iterations = 0;
+        self.ground_friction = false;
         match method {
             Method::Paper => {
                 self.integrator = Integrator::Kang;
@@ -528,6 +546,9 @@ impl Params {
                 self.outward = DRAPE_OUTWARD;
                 self.wind_every = DRAPE_WIND_EVERY;
                 self.smoothing_keeps_momentum = true;
+                self.extra_iterations = DRAPE_EXTRA_ITERATIONS;
+                self.alpha = DRAPE_ALPHA;
+                self.ground_friction = true;
             }
             Method::Xpbd => {
                 self.integrator = Integrator::Xpbd;
@@ -574,6 +595,20 @@ impl Params {
         let across = self.nx.max(self.ny).saturating_sub(1) as f32 / 49.0;
         let factor = across.max(1.0).sqrt().ceil() as u32;
         self.max_iterations
+            .saturating_mul(factor)
+            .min(*range::MAX_ITERATIONS.end())
+    }
+
+    /// Extra constraint passes per sub-step really allowed: `extra_iterations`, times
+    /// ⌈points across / 50⌉ with `mesh_scaling` (3 at 128): what one sweep leaves past τc
+    /// in a fast pole's pull grows with the cells along the hoist.
+    pub fn effective_extra_iterations(&self) -> u32 {
+        if !self.mesh_scaling {
+            return self.extra_iterations;
+        }
+        let across = self.nx.max(self.ny).saturating_sub(1) as f32 / 49.0;
+        let factor = across.max(1.0).ceil() as u32;
+        self.extra_iterations
             .saturating_mul(factor)
             .min(*range::MAX_ITERATIONS.end())
     }

@@ -2,8 +2,8 @@
 //! the frame's input shared out over them and a non-finite frame undone.
 
 use super::collision::{resolve_self_collisions, SelfContact};
-use super::constraints::{strain_limit_ordered, tether, RowOrder};
-use super::contact::{self, resolve_contacts, resolve_solid_contacts, SolidContact};
+use super::constraints::{strain_limit_budget, tether, Budget, RowOrder};
+use super::contact::{self, resolve_contacts_gripping, resolve_solid_contacts, SolidContact};
 use super::context::StepContext;
 use super::distribute::{distribute_force, DrivenForce};
 use super::forces;
@@ -500,8 +500,13 @@ impl Simulation {
         } else {
             RowOrder::Banded
         };
-        let (tau, cap) = (params.pass_tau(), params.effective_iterations());
-        let c = strain_limit_ordered(&ctx, &mut ws.x, tau, cap, &mut ws.constraints, order);
+        let budget = Budget {
+            iterations: params.effective_iterations(),
+            extra: params.effective_extra_iterations(),
+            hold: params.tau_c,
+        };
+        let tau = params.pass_tau();
+        let c = strain_limit_budget(&ctx, &mut ws.x, tau, budget, &mut ws.constraints, order);
         report.constraint_iterations += c.iterations;
         report.constraint_sweeps += c.sweeps;
         report.converged &= c.converged;
@@ -592,7 +597,13 @@ impl Simulation {
         let (params, ws) = (&self.params, &mut self.ws);
         if !params.solid_pole {
             let ground = params.ground_height;
-            resolve_contacts(&mut ws.x, &ws.substep_start, &ws.weights, ground, &capsule);
+            let grip = if params.ground_friction {
+                params.friction
+            } else {
+                0.0
+            };
+            let (x, x0, w) = (&mut ws.x, &ws.substep_start, &ws.weights);
+            resolve_contacts_gripping(x, x0, w, ground, grip, &capsule);
             return;
         }
         let solid = SolidContact {

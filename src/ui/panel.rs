@@ -171,6 +171,7 @@ pub fn panel_contents(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) 
             "outward",
             "mesh_scaling",
             "smoothing_keeps_momentum",
+            "ground_friction",
         ] {
             changed |= control(ui, &mut p, name);
         }
@@ -189,10 +190,14 @@ pub fn panel_contents(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) 
         changed |= control(ui, &mut p, "self_collision");
         changed |= control(ui, &mut p, "solid_pole");
     });
-    if p.self_collision || p.solid_pole {
-        for name in ["thickness", "friction", "pole_friction"] {
-            changed |= control(ui, &mut p, name);
-        }
+    if p.self_collision {
+        changed |= control(ui, &mut p, "thickness");
+    }
+    if p.self_collision || p.solid_pole || p.ground_friction {
+        changed |= control(ui, &mut p, "friction");
+    }
+    if p.solid_pole {
+        changed |= control(ui, &mut p, "pole_friction");
     }
 
     ui.separator();
@@ -215,7 +220,7 @@ pub fn panel_contents(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) 
         changed |= control(ui, &mut p, "compliance");
         changed |= control(ui, &mut p, "bend_compliance");
     }
-    for name in ["pass_margin", "tau_c", "max_iterations"] {
+    for name in ["pass_margin", "tau_c", "max_iterations", "extra_iterations"] {
         changed |= control(ui, &mut p, name);
     }
     changed |= mesh_size(ui, &mut p, state);
@@ -223,12 +228,15 @@ pub fn panel_contents(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) 
         changed |= control(ui, &mut p, name);
     }
     if p.mesh_scaling
-        && (p.effective_substeps() != p.substeps || p.effective_iterations() != p.max_iterations)
+        && (p.effective_substeps() != p.substeps
+            || p.effective_iterations() != p.max_iterations
+            || p.effective_extra_iterations() != p.extra_iterations)
     {
         ui.label(format!(
-            "at this mesh: {} sub-steps of {} iteration(s)",
+            "at this mesh: {} sub-steps of {} iteration(s), {} more while past τc",
             p.effective_substeps(),
-            p.effective_iterations()
+            p.effective_iterations(),
+            p.effective_extra_iterations()
         ));
     }
     changed |= control(ui, &mut p, "wind_every");

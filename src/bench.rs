@@ -28,6 +28,10 @@ pub const SETTLED_WARMUP_FRAMES: usize = 150;
 /// pass busy at rest.
 pub const SETTLED_K: f32 = 400.0;
 
+/// Sub-steps per frame of the settled scene (mesh-scaled): the `drape` preset's when the
+/// scene was defined, kept so its Figure 4 stays comparable as the preset moves on.
+pub const SETTLED_SUBSTEPS: u32 = 30;
+
 /// The scene a Figure 4 row runs in.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Default)]
 #[serde(rename_all = "snake_case")]
@@ -36,7 +40,7 @@ pub enum BenchScene {
     /// already hangs past τc, so `provot` hits its cap even before the force.
     #[default]
     PaperFrame,
-    /// The `drape` preset's sub-steps, and springs stiff enough ([`SETTLED_K`]) to carry the
+    /// Small steps ([`SETTLED_SUBSTEPS`]), and springs stiff enough ([`SETTLED_K`]) to carry the
     /// flag's weight, with each method's stages as the paper defines them: at rest the cloth
     /// satisfies τc, and the force alone makes the pass work.
     Settled,
@@ -198,7 +202,7 @@ pub fn scene_params(
     p.threads = threads;
     p.apply_method(method);
     if scene == BenchScene::Settled {
-        p.substeps = crate::sim::params::DRAPE_SUBSTEPS;
+        p.substeps = SETTLED_SUBSTEPS;
         p.k = SETTLED_K;
         p.mesh_scaling = true;
     }

@@ -281,16 +281,11 @@ fn snapshots_and_checks_of_fold_wrap_and_drop() {
 
     // wrap with the stages: after the circles and 8 s of 6 m/s wind the flag has unwound,
     // its fly edge as far from the pole as a flag streaming out (within 10 % of its width).
-    // Under the solver knobs the stages were built and measured with (30 sub-steps, α 0.9,
-    // one pass with a 0.2 margin): whether a wrapped flag frees itself is chaotic, and the
-    // drape preset's 16 sub-steps leave it wound (README, "Self-collision").
+    // At 30 sub-steps: the contact stages hold layers apart only while a sub-step moves a
+    // point less than about the thickness, and at the preset's 16 the wrapped flag tangles
+    // and stays wound (README, "Self-collision").
     let mut sets = SOLID.to_vec();
-    sets.extend([
-        ("substeps", "30"),
-        ("alpha", "0.9"),
-        ("pass_margin", "0.2"),
-        ("extra_iterations", "0"),
-    ]);
+    sets.push(("substeps", "30"));
     let (sim, camera) = play_with("wrap", None, &sets);
     let g = sim.grid();
     let axis = sim.pole_capsule().foot;

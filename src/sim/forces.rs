@@ -264,9 +264,10 @@ const _: () = {
     }
 };
 
-/// Rows per block of the spring pass: the block's six families stay in the L1 cache.
+/// Rows per block of the spring pass: few enough that the block's six families stay in
+/// cache, and at least 16, so the two rows recomputed above each block stay a small share.
 fn spring_block_rows(nx: usize) -> usize {
-    (512 / nx.max(1)).clamp(4, 64)
+    (1024 / nx.max(1)).clamp(16, 64)
 }
 
 /// Zero the entries of `buf` (at `to_local` of their global index) whose column is outside

@@ -281,12 +281,10 @@ fn snapshots_and_checks_of_fold_wrap_and_drop() {
 
     // wrap with the stages: after the circles and 8 s of 6 m/s wind the flag has unwound,
     // its fly edge as far from the pole as a flag streaming out (within 10 % of its width).
-    // At 30 sub-steps: the contact stages hold layers apart only while a sub-step moves a
-    // point less than about the thickness, and at the preset's 16 the wrapped flag tangles
-    // and stays wound (README, "Self-collision").
-    let mut sets = SOLID.to_vec();
-    sets.push(("substeps", "30"));
-    let (sim, camera) = play_with("wrap", None, &sets);
+    // The stages take the preset's 30 contact sub-steps (at 16 the wrapped flag tangles and
+    // stays wound: README, "Self-collision").
+    let (sim, camera) = play_with("wrap", None, &SOLID);
+    assert_eq!(sim.params().effective_substeps(), 30);
     let g = sim.grid();
     let axis = sim.pole_capsule().foot;
     let reach = (0..g.ny)

@@ -873,3 +873,26 @@ fn smoothing_keeps_a_free_cloths_momentum_so_a_dropped_flag_stays_where_it_falls
         "without it the flag skates: {pushed} m against {kept} m"
     );
 }
+
+#[test]
+fn contact_stages_take_at_least_the_contact_sub_steps() {
+    let mut p = Params::default();
+    assert_eq!(
+        p.effective_substeps(),
+        p.substeps,
+        "no contact stage: the preset's own"
+    );
+    assert!(p.contact_substeps > p.substeps);
+    p.solid_pole = true;
+    assert_eq!(p.effective_substeps(), p.contact_substeps);
+    p.solid_pole = false;
+    p.self_collision = true;
+    assert_eq!(p.effective_substeps(), p.contact_substeps);
+    // Scaled with the mesh like the sub-steps themselves.
+    p.nx = 99;
+    assert_eq!(p.effective_substeps(), 2 * p.contact_substeps);
+    // The paper's presets keep their one step a frame.
+    let mut paper = Params::preset(Method::Paper);
+    paper.self_collision = true;
+    assert_eq!(paper.effective_substeps(), 1);
+}

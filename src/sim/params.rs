@@ -152,6 +152,8 @@ pub const DEFAULT_THICKNESS: f32 = 0.01;
 pub const DRAPE_SUBSTEPS: u32 = 16;
 /// Constraint iterations per sub-step of the `drape` preset.
 pub const DRAPE_ITERATIONS: u32 = 1;
+/// Least sub-steps of the `drape` preset while the contact stages are on.
+pub const DRAPE_CONTACT_SUBSTEPS: u32 = 30;
 /// Extra constraint passes of the `drape` preset, taken while a spring is past τc.
 pub const DRAPE_EXTRA_ITERATIONS: u32 = 2;
 /// Structural stiffness (stretch modulus) of the `drape` preset, N/m.
@@ -327,6 +329,11 @@ declare_params! {
         /// correction crosses the width in one sweep (instead of two colours).
         [Solver] outward: bool = false,
             widget Widget::new("outward", "The pass takes the springs along rows from the hoist out, so a correction crosses the width in one sweep");
+        /// Sub-steps a frame at least while self-collision or the solid pole is on (at 50
+        /// points across with mesh scaling; 0: no minimum): the contact stages hold layers
+        /// apart only while a sub-step moves a point less than about the thickness.
+        [Solver] contact_substeps: u32 = 0, range range::CONTACT_SUBSTEPS,
+            widget Widget::new("contact substeps", "Steps per frame at least while self-collision or the solid pole is on: contact holds layers apart only in small steps").span(0.0, 64.0);
         /// Layers keep `thickness` apart, against the cloth passing through itself (an
         /// addition; experimental, off in every preset: README, "Self-collision").
         [Contact] self_collision: bool = false,
@@ -463,6 +470,8 @@ pub mod range {
     pub const PASS_MARGIN: RangeInclusive<f32> = 0.0..=0.9;
     /// Constraint iteration cap.
     pub const MAX_ITERATIONS: RangeInclusive<u32> = 1..=1000;
+    /// Least sub-steps per frame with the contact stages (0: no minimum).
+    pub const CONTACT_SUBSTEPS: RangeInclusive<u32> = 0..=64;
     /// Extra constraint passes per sub-step.
     pub const EXTRA_ITERATIONS: RangeInclusive<u32> = 0..=100;
     /// Smoothing weight α.
@@ -511,6 +520,7 @@ impl Params {
         self.smoothing_keeps_momentum = false;
         self.extra_iterations = 0;
         self.ground_friction = false;
+        self.contact_substeps = 0;
         match method {
             Method::Paper => {
                 self.integrator = Integrator::Kang;
@@ -549,6 +559,7 @@ impl Params {
                 self.extra_iterations = DRAPE_EXTRA_ITERATIONS;
                 self.alpha = DRAPE_ALPHA;
                 self.ground_friction = true;
+                self.contact_substeps = DRAPE_CONTACT_SUBSTEPS;
             }
             Method::Xpbd => {
                 self.integrator = Integrator::Xpbd;
@@ -574,15 +585,20 @@ impl Params {
         self.tau_c * (1.0 - self.pass_margin)
     }
 
-    /// Sub-steps this frame really takes: `substeps`, times the points across over 50 with
-    /// `mesh_scaling` (so each sub-step's stretch and Kang's damping stay the same as cells
-    /// shrink).
+    /// Sub-steps this frame really takes: `substeps` (at least `contact_substeps` with a
+    /// contact stage on), times the points across over 50 with `mesh_scaling` (so each
+    /// sub-step's stretch and Kang's damping stay the same as cells shrink).
     pub fn effective_substeps(&self) -> u32 {
+        let substeps = if self.self_collision || self.solid_pole {
+            self.substeps.max(self.contact_substeps)
+        } else {
+            self.substeps
+        };
         if !self.mesh_scaling {
-            return self.substeps;
+            return substeps;
         }
         let across = self.nx.max(self.ny).saturating_sub(1) as f32 / 49.0;
-        ((self.substeps as f32 * across).ceil() as u32).clamp(1, range::EFFECTIVE_SUBSTEPS_MAX)
+        ((substeps as f32 * across).ceil() as u32).clamp(1, range::EFFECTIVE_SUBSTEPS_MAX)
     }
 
     /// Constraint iterations per sub-step really taken: `max_iterations`, times

@@ -193,6 +193,9 @@ pub fn panel_contents(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) 
     if p.self_collision {
         changed |= control(ui, &mut p, "thickness");
     }
+    if p.self_collision || p.solid_pole {
+        changed |= control(ui, &mut p, "contact_substeps");
+    }
     if p.self_collision || p.solid_pole || p.ground_friction {
         changed |= control(ui, &mut p, "friction");
     }
@@ -227,13 +230,12 @@ pub fn panel_contents(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) 
     for name in ["time_step", "substeps"] {
         changed |= control(ui, &mut p, name);
     }
-    if p.mesh_scaling
-        && (p.effective_substeps() != p.substeps
-            || p.effective_iterations() != p.max_iterations
-            || p.effective_extra_iterations() != p.extra_iterations)
+    if p.effective_substeps() != p.substeps
+        || p.effective_iterations() != p.max_iterations
+        || p.effective_extra_iterations() != p.extra_iterations
     {
         ui.label(format!(
-            "at this mesh: {} sub-steps of {} iteration(s), {} more while past τc",
+            "taken (mesh scaling, contact): {} sub-steps of {} iteration(s), {} more while past τc",
             p.effective_substeps(),
             p.effective_iterations(),
             p.effective_extra_iterations()

@@ -174,15 +174,16 @@ struct BandScratch {
     second: Points,
 }
 
-/// Zero the entries of `buf` (local indices of `band`) inside global `span` whose column is
-/// not in `cols`: the phantom springs or cells that wrap from one row's end to the next.
+/// Zero the entries of `buf` (at `to_local` of their global index) whose column is outside
+/// `cols`, within the global `span`: the phantom springs or cells that wrap from one row's
+/// end to the next.
 fn zero_phantoms(
     buf: &mut Points,
-    band: &Band,
+    to_local: impl Fn(usize) -> usize,
+    nx: usize,
     span: &std::ops::Range<usize>,
     cols: &std::ops::Range<usize>,
 ) {
-    let nx = band.nx;
     if span.is_empty() || (cols.start == 0 && cols.end == nx) {
         return;
     }
@@ -190,10 +191,10 @@ fn zero_phantoms(
         for c in (0..cols.start).chain(cols.end..nx) {
             let p = row * nx + c;
             if span.contains(&p) {
-                let i = p - band.base * nx;
-                buf.x[i] = 0.0;
-                buf.y[i] = 0.0;
-                buf.z[i] = 0.0;
+                let l = to_local(p);
+                buf.x[l] = 0.0;
+                buf.y[l] = 0.0;
+                buf.z[l] = 0.0;
             }
         }
     }
@@ -270,31 +271,6 @@ fn spring_block_rows(nx: usize) -> usize {
     (1024 / nx.max(1)).clamp(16, 64)
 }
 
-/// Zero the entries of `buf` (at `to_local` of their global index) whose column is outside
-/// `cols`, within the global `span`: the phantom springs from one row's end to the next.
-fn zero_block_phantoms(
-    buf: &mut Points,
-    to_local: &impl Fn(usize) -> usize,
-    nx: usize,
-    span: &std::ops::Range<usize>,
-    cols: &std::ops::Range<usize>,
-) {
-    if cols.start == 0 && cols.end == nx {
-        return;
-    }
-    for row in span.start / nx..span.end.div_ceil(nx) {
-        for c in (0..cols.start).chain(cols.end..nx) {
-            let p = row * nx + c;
-            if span.contains(&p) {
-                let l = to_local(p);
-                buf.x[l] = 0.0;
-                buf.y[l] = 0.0;
-                buf.z[l] = 0.0;
-            }
-        }
-    }
-}
-
 impl SpringBlock {
     /// The springs keyed in rows `q0 − 2 .. q1` (local row 0 is global row `q0 − 2`).
     fn compute(&mut self, ctx: &StepContext, q0: usize, q1: usize, x: &Points, v: &Points) {
@@ -333,7 +309,7 @@ impl SpringBlock {
                     damping,
                 ],
             );
-            zero_block_phantoms(buf, &to_local, nx, &span, &cols);
+            zero_phantoms(buf, to_local, nx, &span, &cols);
         }
     }
 
@@ -448,7 +424,7 @@ pub fn add_external_forces(
                         v: corners.map(|r| velocities.slice(r)),
                     };
                     triangle_force_row(t, buf.slice_mut(band.local(&span)), wind, params.aero, cap);
-                    zero_phantoms(buf, &band, &span, &cells);
+                    zero_phantoms(buf, |p| band.local(&(p..p)).start, nx, &span, &cells);
                 }
             }
             gather_triangle_forces(&band, &mut part, s, weights, &cells, &cell_rows);

@@ -858,6 +858,8 @@ fn smoothing_keeps_a_free_cloths_momentum_so_a_dropped_flag_stays_where_it_falls
     let drift = |keep: bool| {
         let mut p = still_params(20);
         p.smoothing_keeps_momentum = keep;
+        // Alone: smoothing that never speeds a point up cannot push the cloth far either.
+        p.smoothing_never_speeds = false;
         let mut sim = Simulation::new(p).unwrap();
         sim.release();
         for _ in 0..100 {
@@ -895,4 +897,52 @@ fn contact_stages_take_at_least_the_contact_sub_steps() {
     let mut paper = Params::preset(Method::Paper);
     paper.self_collision = true;
     assert_eq!(paper.effective_substeps(), 1);
+}
+
+#[test]
+fn smoothing_that_never_speeds_a_point_up_lets_a_flag_come_to_rest_in_still_air() {
+    use drape::sim::smoothing::never_speed_up;
+    // By hand on a 2 x 2 grid, all starts at 0: point 0 was moving at 1 and smoothing took
+    // it to 2 (sped up: its start shifts to bring it back to 1, in its new direction);
+    // point 1 was slowed from 2 to 1, and point 2 turned at the same speed (no shift for
+    // either); point 3 did not move.
+    let grid = ClothGrid::new(&Params {
+        nx: 2,
+        ny: 2,
+        ..Params::default()
+    });
+    let before = points(&[Vec3::X, Vec3::new(0.0, 2.0, 0.0), Vec3::Z, Vec3::ZERO]);
+    let after = points(&[
+        Vec3::new(0.0, 2.0, 0.0),
+        Vec3::new(0.0, 1.0, 0.0),
+        Vec3::X,
+        Vec3::ZERO,
+    ]);
+    let (start, mut shift) = (points(&[Vec3::ZERO; 4]), points(&[Vec3::ONE; 4]));
+    never_speed_up(&Exec::serial(), &grid, &mut shift, &start, &after, &before);
+    let shift = shift.to_vec3();
+    for (got, want) in
+        shift
+            .iter()
+            .zip([Vec3::new(0.0, 1.0, 0.0), Vec3::ZERO, Vec3::ZERO, Vec3::ZERO])
+    {
+        assert!((*got - want).length() < 1e-6, "{got} against {want}");
+    }
+    // A drape flag left hanging in still air: smoothing every sub-step kept it swinging
+    // round its pole; with the switch it settles.
+    let energy = |never: bool| {
+        let mut p = still_params(50);
+        p.smoothing_never_speeds = never;
+        let mut sim = Simulation::new(p).unwrap();
+        for _ in 0..150 {
+            sim.step(&FrameInput::default());
+        }
+        sim.metrics().kinetic_energy
+    };
+    let (calm, swinging) = (energy(true), energy(false));
+    assert!(calm < 0.05, "with it: {calm} J after 150 frames");
+    assert!(
+        swinging > 4.0 * calm,
+        "without it the flag swings on: {swinging} J against {calm} J"
+    );
 }

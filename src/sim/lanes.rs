@@ -150,6 +150,19 @@ impl Points {
         self.z.clone_from(&other.z);
     }
 
+    /// Add `other`, point by point (the shorter length of the two).
+    pub fn add(&mut self, other: &Points) {
+        for (a, b) in [
+            (&mut self.x, &other.x),
+            (&mut self.y, &other.y),
+            (&mut self.z, &other.z),
+        ] {
+            for (p, q) in a.iter_mut().zip(b) {
+                *p += q;
+            }
+        }
+    }
+
     /// Set every coordinate to zero.
     pub fn fill_zero(&mut self) {
         self.x.fill(0.0);

@@ -92,6 +92,10 @@ struct Workspace {
     /// The frame's air and wind forces when they are held over the sub-steps.
     held_external: Points,
     substep_start: Points,
+    /// Where smoothing's velocities move the sub-step's start (taken at the velocities).
+    start_shift: Points,
+    /// Whether `start_shift` holds this sub-step's shift.
+    start_shifted: bool,
     weights: Vec<f32>,
     smooth: Points,
     force_scratch: ForceScratch,

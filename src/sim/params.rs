@@ -155,7 +155,7 @@ pub const DRAPE_ITERATIONS: u32 = 1;
 /// Least sub-steps of the `drape` preset while the contact stages are on.
 pub const DRAPE_CONTACT_SUBSTEPS: u32 = 30;
 /// Extra constraint passes of the `drape` preset, taken while a spring is past τc.
-pub const DRAPE_EXTRA_ITERATIONS: u32 = 2;
+pub const DRAPE_EXTRA_ITERATIONS: u32 = 1;
 /// Structural stiffness (stretch modulus) of the `drape` preset, N/m.
 pub const DRAPE_K: f32 = 1.0;
 /// Sub-steps between the `drape` preset's wind updates.
@@ -303,6 +303,11 @@ declare_params! {
         /// sub-step sends a dropped flag skating metres across the ground.
         [Solver] smoothing_keeps_momentum: bool = false,
             widget Widget::new("smoothing keeps momentum", "Smoothing damps zigzags without pushing the whole cloth along (off: a dropped flag skates across the ground)");
+        /// Smoothing never speeds a point up: it moves points as eq. 7 says, but the
+        /// velocity it makes may only turn or slow a point. Off (the paper's), it feeds a
+        /// hanging flag energy, and in still air the flag swings on and never rests.
+        [Solver] smoothing_never_speeds: bool = false,
+            widget Widget::new("smoothing never speeds", "Smoothing may slow or turn a point, never speed it up (off: it keeps a hanging flag swinging in still air)");
         /// Eq. 7's α: the weight a point keeps of itself. 1 is no smoothing; smaller is
         /// smoother.
         [Solver] alpha: f32 = 0.9, range range::ALPHA,
@@ -518,6 +523,7 @@ impl Params {
         self.self_collision = false;
         self.solid_pole = false;
         self.smoothing_keeps_momentum = false;
+        self.smoothing_never_speeds = false;
         self.extra_iterations = 0;
         self.ground_friction = false;
         self.contact_substeps = 0;
@@ -556,6 +562,7 @@ impl Params {
                 self.outward = DRAPE_OUTWARD;
                 self.wind_every = DRAPE_WIND_EVERY;
                 self.smoothing_keeps_momentum = true;
+                self.smoothing_never_speeds = true;
                 self.extra_iterations = DRAPE_EXTRA_ITERATIONS;
                 self.alpha = DRAPE_ALPHA;
                 self.ground_friction = true;

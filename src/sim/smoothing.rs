@@ -100,6 +100,52 @@ pub fn smooth_angles(
     });
 }
 
+simd_kernel! {
+    /// Where smoothing moved a point from `before` to `after` and so made it faster against
+    /// its sub-step `start`, the `shift` of `start` that gives it back the speed it had.
+    fn cap_speed(shift: XyzMut<'_>, start: Xyz<'_>, after: Xyz<'_>, before: Xyz<'_>) {
+        let n = shift.x.len();
+        let (dx, dy, dz) = (&mut shift.x[..n], &mut shift.y[..n], &mut shift.z[..n]);
+        let (sx, sy, sz) = (&start.x[..n], &start.y[..n], &start.z[..n]);
+        let (ax, ay, az) = (&after.x[..n], &after.y[..n], &after.z[..n]);
+        let (bx, by, bz) = (&before.x[..n], &before.y[..n], &before.z[..n]);
+        for i in 0..n {
+            let (vx, vy, vz) = (ax[i] - sx[i], ay[i] - sy[i], az[i] - sz[i]);
+            let (ux, uy, uz) = (bx[i] - sx[i], by[i] - sy[i], bz[i] - sz[i]);
+            let now2 = vx * vx + vy * vy + vz * vz;
+            let was2 = ux * ux + uy * uy + uz * uz;
+            // Unconditional stores, of 0 where nothing changes.
+            let lose = if now2 > was2 { 1.0 - (was2 / now2).sqrt() } else { 0.0 };
+            dx[i] = vx * lose;
+            dy[i] = vy * lose;
+            dz[i] = vz * lose;
+        }
+    }
+}
+
+/// Let smoothing slow or turn points but never speed them up: where its displacements
+/// (`before` → `after`) made a point faster against its sub-step `start`, `shift` gets the
+/// move of `start` that keeps the point at the speed it had (`smoothing_never_speeds`).
+/// Without it, smoothing every sub-step feeds a hanging flag energy faster than the air
+/// takes it out.
+pub fn never_speed_up(
+    exec: &Exec,
+    grid: &ClothGrid,
+    shift: &mut Points,
+    start: &Points,
+    after: &Points,
+    before: &Points,
+) {
+    banded_points(exec, grid.nx, grid.ny, shift, |part, r| {
+        let (s, a, b) = (
+            start.slice(r.clone()),
+            after.slice(r.clone()),
+            before.slice(r),
+        );
+        cap_speed(part, s, a, b);
+    });
+}
+
 /// Take smoothing's net push out of the velocities it makes: shift every free point's
 /// sub-step start by the mean of the free points' smoothing displacements (`after −
 /// before`). Smoothing then keeps the cloth's momentum (`smoothing_keeps_momentum`, for a

@@ -564,9 +564,23 @@ impl Simulation {
         // A held point anchors the cloth (the pole takes up any push); a free cloth, let go
         // of the pole and not grabbed, has nothing to take it up.
         let free = self.released && ungrabbed;
-        if self.params.smoothing_keeps_momentum && alpha < 1.0 && free {
-            let (start, after, before) = (&mut ws.substep_start, &ws.x, &ws.smooth);
-            super::smoothing::keep_momentum(start, after, before, &ws.weights);
+        let never = self.params.smoothing_never_speeds && alpha < 1.0;
+        let keep = self.params.smoothing_keeps_momentum && alpha < 1.0 && free;
+        if !(never || keep) {
+            return;
+        }
+        // What smoothing's velocities lose is a shift of the sub-step's start, applied only
+        // when the velocities are taken: the contacts in between sweep from the true start.
+        ws.start_shift.resize(self.grid.len());
+        ws.start_shift.fill_zero();
+        ws.start_shifted = true;
+        let (shift, after, before) = (&mut ws.start_shift, &ws.x, &ws.smooth);
+        if never {
+            let start = &ws.substep_start;
+            super::smoothing::never_speed_up(&self.exec, &self.grid, shift, start, after, before);
+        }
+        if keep {
+            super::smoothing::keep_momentum(shift, after, before, &ws.weights);
         }
     }
 
@@ -628,6 +642,9 @@ impl Simulation {
     /// Velocities consistent with the sub-step's corrected positions.
     fn stage_velocities(&mut self, h: f32, grab: Option<Grab>) {
         let (grid, ws) = (&self.grid, &mut self.ws);
+        if std::mem::take(&mut ws.start_shifted) {
+            ws.substep_start.add(&ws.start_shift);
+        }
         let inv_h = 1.0 / h;
         let (x, x0, w) = (&ws.x, &ws.substep_start, &ws.weights);
         banded_points(&self.exec, grid.nx, grid.ny, &mut ws.v, |part, r| {

@@ -171,6 +171,7 @@ pub fn panel_contents(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) 
             "outward",
             "mesh_scaling",
             "smoothing_keeps_momentum",
+            "smoothing_never_speeds",
             "ground_friction",
         ] {
             changed |= control(ui, &mut p, name);

@@ -149,9 +149,9 @@ named_enum!(
 pub const DEFAULT_THICKNESS: f32 = 0.01;
 
 /// Sub-steps per frame of the `drape` preset at 50 points across (README, "The drape preset").
-pub const DRAPE_SUBSTEPS: u32 = 16;
+pub const DRAPE_SUBSTEPS: u32 = 12;
 /// Constraint iterations per sub-step of the `drape` preset.
-pub const DRAPE_ITERATIONS: u32 = 1;
+pub const DRAPE_ITERATIONS: u32 = 2;
 /// Least sub-steps of the `drape` preset while the contact stages are on.
 pub const DRAPE_CONTACT_SUBSTEPS: u32 = 30;
 /// Extra constraint passes of the `drape` preset, taken while a spring is past τc.

@@ -946,3 +946,40 @@ fn smoothing_that_never_speeds_a_point_up_lets_a_flag_come_to_rest_in_still_air(
         "without it the flag swings on: {swinging} J against {calm} J"
     );
 }
+
+#[test]
+fn a_grabbed_point_follows_its_target_no_faster_than_the_grab_speed() {
+    let p = Params {
+        grab_speed: 3.0,
+        ..still_params(20)
+    };
+    let (h, speed) = (p.time_step, p.grab_speed);
+    let mut sim = Simulation::new(p).unwrap();
+    let corner = (20 * 20 - 1) as u32;
+    let start = sim.positions()[corner as usize];
+    // A target 1.2 m away: at 3 m/s that is 12 frames, not one.
+    let target = start + Vec3::new(-0.6, 0.6, 0.8);
+    let input = FrameInput {
+        grab: Some(Grab {
+            point: corner,
+            target,
+        }),
+        ..FrameInput::default()
+    };
+    let mut last = start;
+    for frame in 1..=20 {
+        sim.step(&input);
+        let now = sim.positions()[corner as usize];
+        let step = now.distance(last);
+        assert!(step <= speed * h * 1.0001, "frame {frame}: moved {step} m");
+        if frame == 1 {
+            let expected = start + (target - start).normalize() * speed * h;
+            assert!(
+                now.distance(expected) < 1e-5,
+                "heads straight for it: {now}"
+            );
+        }
+        last = now;
+    }
+    assert!(last.distance(target) < 1e-5, "and gets there: {last}");
+}

@@ -58,7 +58,8 @@ pub enum PoleDrive {
 pub struct Grab {
     /// The grabbed point's index.
     pub point: u32,
-    /// Where the point should be at the frame's end, world coordinates.
+    /// Where the point is pulled, world coordinates: it gets there at the frame's end, or
+    /// as far toward it as `grab_speed` allows.
     pub target: Vec3,
 }
 

@@ -362,6 +362,11 @@ declare_params! {
         /// Coulomb friction on the pole (with `solid_pole`): low lets a wrapped flag unwind.
         [Contact] pole_friction: f32 = 0.1, range range::FRICTION,
             widget Widget::new("pole friction", "Coulomb friction on the pole: low lets a flag wrapped round the pole unwind in the wind");
+        /// The fastest a grabbed point moves toward where it is pulled, m/s: a hand, not a
+        /// jump. A corner dragged a metre in one frame (30 m/s) flings the cloth through
+        /// itself faster than any contact can hold it.
+        [Contact] grab_speed: f32 = 4.0, range range::GRAB_SPEED,
+            widget Widget::new("grab speed (m/s)", "The fastest a grabbed point follows the cursor: a hand, not a jump (a faster drag flings the cloth through itself)").span(0.5, 50.0).log();
         /// Solver threads; 0 is automatic (one below 256 x 256 points, else one per core).
         /// Only speed changes: the cloth moves the same, bit for bit.
         [Solver] threads: u32 = 0, range range::THREADS;
@@ -491,6 +496,8 @@ pub mod range {
     pub const THICKNESS: RangeInclusive<f32> = 0.0005..=0.1;
     /// Friction coefficients.
     pub const FRICTION: RangeInclusive<f32> = 0.0..=2.0;
+    /// Grab speed, m/s.
+    pub const GRAB_SPEED: RangeInclusive<f32> = 0.1..=1000.0;
     /// Solver threads (0 = automatic).
     pub const THREADS: RangeInclusive<u32> = 0..=256;
 }

@@ -253,6 +253,19 @@ impl Simulation {
         report: &mut StepReport,
     ) {
         let start_offset = self.pole.offset;
+        // A grabbed point heads for its target at most `grab_speed` over the frame.
+        let grab = grab.map(|g| {
+            let from = self.last_good.positions[g.point as usize];
+            let reach = self.params.grab_speed * h * n as f32;
+            let pull = g.target - from;
+            let length = pull.length();
+            let target = if length > reach {
+                from + pull * (reach / length)
+            } else {
+                g.target
+            };
+            (from, Grab { target, ..g })
+        });
         for index in 0..n {
             let fraction = (index + 1) as f32 / n as f32;
             let drive = match pole {
@@ -264,9 +277,9 @@ impl Simulation {
                 PoleDrive::Force(f) if f.is_finite() => PoleDrive::Force(f),
                 PoleDrive::Force(_) => PoleDrive::Force(Vec3::ZERO),
             };
-            let grab = grab.map(|g| Grab {
+            let grab = grab.map(|(from, g)| Grab {
                 point: g.point,
-                target: self.last_good.positions[g.point as usize].lerp(g.target, fraction),
+                target: from.lerp(g.target, fraction),
             });
             let sub = SubstepInput { index, drive, grab };
             self.substep(h, &sub, report);

@@ -271,6 +271,7 @@ pub fn panel_contents(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) 
 
     ui.separator();
     ui.label("Mouse and view");
+    changed |= control(ui, &mut p, "grab_speed");
     ui.horizontal(|ui| {
         ui.label("pole drag").on_hover_text("Follow: the pole goes where you drag it. Force: the drag sets a force on the pole, as in the paper's Fig. 3");
         ui.radio_value(&mut viewer.drag_mode, DragMode::Follow, "follow");

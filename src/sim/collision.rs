@@ -163,11 +163,9 @@ pub fn resolve_self_collisions(
     counts
 }
 
-/// Buffers of the refit: per point swept extremes, per cell normals, per column sums.
+/// Buffers of the refit: per cell normals, per column extremes and sums.
 #[derive(Debug, Clone, Default)]
 struct RefitScratch {
-    lo: [Vec<f32>; 3],
-    hi: [Vec<f32>; 3],
     normal: [Vec<f32>; 3],
     band_lo: [Vec<f32>; 3],
     band_hi: [Vec<f32>; 3],
@@ -192,12 +190,6 @@ fn refit(
     let now = [&x.x[..n], &x.y[..n], &x.z[..n]];
     let then = [&x0.x[..n], &x0.y[..n], &x0.z[..n]];
     for a in 0..3 {
-        r.lo[a].resize(n, 0.0);
-        r.hi[a].resize(n, 0.0);
-        for ((lo, hi), (&p, &q)) in r.lo[a].iter_mut().zip(&mut r.hi[a]).zip(now[a].iter().zip(then[a])) {
-            *lo = p.min(q);
-            *hi = p.max(q);
-        }
         r.normal[a].resize(cx * cy, 0.0);
         for v in [&mut r.band_lo[a], &mut r.band_hi[a]] {
             v.resize(nx, 0.0);
@@ -211,7 +203,7 @@ fn refit(
     let grow = Vec3::splat(thickness);
     let across = cx.div_ceil(PATCH);
     for band in patches.chunks_mut(across) {
-        fit_band(band, r, nx, grow);
+        fit_band(band, r, (now, then), nx, grow);
     }
 }
 }
@@ -247,21 +239,52 @@ fn cell_normals(now: [&[f32]; 3], nx: usize, ny: usize, normal: &mut [Vec<f32>; 
     }
 }
 
-/// The box, axis and cone of each patch of one band of patch rows.
+/// The smaller of two finite numbers, as one `minps` (`f32::min` also orders NaNs, which
+/// keeps these loops from vectorising well; positions here are finite).
 #[inline(always)]
-fn fit_band(band: &mut [Patch], r: &mut RefitScratch, nx: usize, grow: Vec3) {
+fn least(a: f32, b: f32) -> f32 {
+    if b < a {
+        b
+    } else {
+        a
+    }
+}
+
+/// The larger of two finite numbers (see [`least`]).
+#[inline(always)]
+fn most(a: f32, b: f32) -> f32 {
+    if b > a {
+        b
+    } else {
+        a
+    }
+}
+
+/// The box, axis and cone of each patch of one band of patch rows, from the positions now
+/// and at the sub-step's start.
+#[inline(always)]
+fn fit_band(
+    band: &mut [Patch],
+    r: &mut RefitScratch,
+    (now, then): ([&[f32]; 3], [&[f32]; 3]),
+    nx: usize,
+    grow: Vec3,
+) {
     let cx = nx - 1;
     let (j0, j1) = (band[0].c0.1, band[0].c1.1);
     for a in 0..3 {
-        r.band_lo[a].copy_from_slice(&r.lo[a][j0 * nx..(j0 + 1) * nx]);
-        r.band_hi[a].copy_from_slice(&r.hi[a][j0 * nx..(j0 + 1) * nx]);
-        for j in j0 + 1..=j1 {
+        r.band_lo[a].fill(f32::MAX);
+        r.band_hi[a].fill(f32::MIN);
+        for j in j0..=j1 {
             let row = j * nx..(j + 1) * nx;
-            for (b, &v) in r.band_lo[a].iter_mut().zip(&r.lo[a][row.clone()]) {
-                *b = b.min(v);
-            }
-            for (b, &v) in r.band_hi[a].iter_mut().zip(&r.hi[a][row]) {
-                *b = b.max(v);
+            let (p, q) = (&now[a][row.clone()], &then[a][row]);
+            for ((lo, hi), (&p, &q)) in r.band_lo[a]
+                .iter_mut()
+                .zip(&mut r.band_hi[a])
+                .zip(p.iter().zip(q))
+            {
+                *lo = least(*lo, least(p, q));
+                *hi = most(*hi, most(p, q));
             }
         }
         r.band_sum[a].fill(0.0);
@@ -302,7 +325,7 @@ fn fit_band(band: &mut [Patch], r: &mut RefitScratch, nx: usize, grow: Vec3) {
         let [ax, ay, az] = &r.band_axis;
         for i in 0..cx {
             let dot = nx_[i] * ax[i] + ny_[i] * ay[i] + nz_[i] * az[i];
-            r.band_cos[i] = r.band_cos[i].min(dot);
+            r.band_cos[i] = least(r.band_cos[i], dot);
         }
     }
     for p in band.iter_mut() {

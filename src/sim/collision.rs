@@ -75,6 +75,8 @@ struct Patch {
 pub struct CollisionScratch {
     patches: Vec<Patch>,
     order: Vec<u32>,
+    /// The axis `order` was sorted along.
+    order_axis: usize,
     pairs: Vec<[u32; 2]>,
     cell_lo: Vec<Vec3>,
     cell_hi: Vec<Vec3>,
@@ -448,13 +450,28 @@ fn broad_phase(scratch: &mut CollisionScratch) {
     } else {
         2
     };
-    scratch.order.clear();
-    scratch.order.extend(0..patches.len() as u32);
-    scratch.order.sort_by(|&a, &b| {
-        patches[a as usize].lo[axis]
-            .total_cmp(&patches[b as usize].lo[axis])
-            .then(a.cmp(&b))
-    });
+    // The key with the index as tie-break orders patches one way only, whatever the start.
+    let before = |a: u32, b: u32| {
+        let (ka, kb) = (patches[a as usize].lo[axis], patches[b as usize].lo[axis]);
+        ka.total_cmp(&kb).then(a.cmp(&b))
+    };
+    let order = &mut scratch.order;
+    if order.len() != patches.len() || scratch.order_axis != axis {
+        order.clear();
+        order.extend(0..patches.len() as u32);
+        order.sort_by(|&a, &b| before(a, b));
+        scratch.order_axis = axis;
+    } else {
+        // Along the same axis the last sub-step's order is nearly this one's: insertion
+        // sort takes a few moves.
+        for k in 1..order.len() {
+            let mut m = k;
+            while m > 0 && before(order[m], order[m - 1]).is_lt() {
+                order.swap(m, m - 1);
+                m -= 1;
+            }
+        }
+    }
     scratch.pairs.clear();
     for (k, &a) in scratch.order.iter().enumerate() {
         let pa = &patches[a as usize];

@@ -302,10 +302,11 @@ fn fit_band(
     for p in band.iter_mut() {
         let (mut lo, mut hi, mut sum) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN), Vec3::ZERO);
         for a in 0..3 {
-            for i in p.c0.0..=p.c1.0 {
-                lo[a] = lo[a].min(r.band_lo[a][i]);
-                hi[a] = hi[a].max(r.band_hi[a][i]);
-            }
+            let span = p.c0.0..p.c1.0 + 1;
+            lo[a] = r.band_lo[a][span.clone()]
+                .iter()
+                .fold(lo[a], |m, &v| least(m, v));
+            hi[a] = r.band_hi[a][span].iter().fold(hi[a], |m, &v| most(m, v));
             sum[a] = r.band_sum[a][p.c0.0..p.c1.0].iter().sum();
         }
         p.lo = lo - grow;
@@ -333,8 +334,7 @@ fn fit_band(
     for p in band.iter_mut() {
         let cos = r.band_cos[p.c0.0..p.c1.0]
             .iter()
-            .copied()
-            .fold(1.0f32, f32::min);
+            .fold(1.0f32, |m, &c| least(m, c));
         p.spread = if p.axis == Vec3::ZERO {
             std::f32::consts::PI
         } else {
@@ -412,7 +412,7 @@ fn rub(
 /// `acos` to within 1e-4 rad (Abramowitz and Stegun 4.4.45), a tenth of the library's
 /// cost: cones need no more.
 fn fast_acos(x: f32) -> f32 {
-    let a = x.abs().min(1.0);
+    let a = least(x.abs(), 1.0);
     let r =
         (1.0 - a).sqrt() * (1.570_728_8 + a * (-0.212_114_4 + a * (0.074_261 - 0.018_729_3 * a)));
     if x >= 0.0 {

@@ -585,7 +585,10 @@ impl Simulation {
         // What smoothing's velocities lose is a shift of the sub-step's start, applied only
         // when the velocities are taken: the contacts in between sweep from the true start.
         ws.start_shift.resize(self.grid.len());
-        ws.start_shift.fill_zero();
+        if !never {
+            // The cap writes every point's shift; the mean alone adds to zeros.
+            ws.start_shift.fill_zero();
+        }
         ws.start_shifted = true;
         let (shift, after, before) = (&mut ws.start_shift, &ws.x, &ws.smooth);
         if never {

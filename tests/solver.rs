@@ -735,15 +735,17 @@ fn drape_settles_within_tau_c_in_still_air() {
     };
     let tau_c = p.tau_c;
     let mut sim = Simulation::new(p).unwrap();
-    for _ in 0..150 {
+    // Not only on the last frame: on every one of the last 60, once it has come to rest
+    // (a flag that kept swinging was past it on most of them).
+    for frame in 1..=150 {
         sim.step(&FrameInput::default());
+        let m = sim.metrics();
+        assert!(
+            frame <= 90 || m.max_strain <= tau_c + 0.01,
+            "max strain {} at frame {frame} in still air",
+            m.max_strain
+        );
     }
-    let m = sim.metrics();
-    assert!(
-        m.max_strain <= tau_c + 0.01,
-        "max strain {} after 150 frames at rest",
-        m.max_strain
-    );
     assert_eq!(sim.recoveries(), 0);
 }
 

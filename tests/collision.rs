@@ -388,3 +388,59 @@ fn release_lets_the_flag_fall_to_the_ground() {
     sim.reset();
     assert!(!sim.released());
 }
+
+#[test]
+fn cloth_wrapped_tight_round_the_pole_has_no_edge_left_through_it() {
+    // Two rows of points wrapped round the pole just off its surface, a column every 1.7
+    // rad, the first column held at the hoist (1.5 radii out), with the grid's rows,
+    // columns and diagonals: every chord cuts through the pole. Pushes on neighbouring
+    // chords share points and push each other back in; all must end outside.
+    let (columns, r) = (7usize, 0.0095f32);
+    let mut points = Vec::new();
+    for row in 0..2 {
+        for c in 0..columns {
+            let (angle, radius) = (c as f32 * 1.7, if c == 0 { 0.012 } else { r });
+            let y = 1.2 + row as f32 * 0.02;
+            points.push(Vec3::new(radius * angle.cos(), y, radius * angle.sin()));
+        }
+    }
+    let id = |row: usize, c: usize| (row * columns + c) as u32;
+    let mut edges = Vec::new();
+    for c in 0..columns - 1 {
+        edges.push([id(0, c), id(0, c + 1)]);
+        edges.push([id(1, c), id(1, c + 1)]);
+        edges.push([id(0, c), id(1, c + 1)]);
+        edges.push([id(0, c + 1), id(1, c)]);
+    }
+    for c in 0..columns {
+        edges.push([id(0, c), id(1, c)]);
+    }
+    for e in &mut edges {
+        e.sort();
+    }
+    edges.sort();
+    let weights: Vec<f32> = (0..points.len())
+        .map(|i| if i % columns == 0 { 0.0 } else { 1.0 })
+        .collect();
+    let crossing = |x: &Points| {
+        edges
+            .iter()
+            .filter(|[a, b]| {
+                drape::sim::intersect::segment_crosses_pole(
+                    x.get(*a as usize),
+                    x.get(*b as usize),
+                    &pole(),
+                )
+            })
+            .count()
+    };
+    let (mut x, mut x0) = (Points::default(), Points::default());
+    x.load(&points);
+    x0.load(&points);
+    assert!(crossing(&x) > 10, "the set-up does not cross the pole");
+    resolve_solid_contacts(&mut x, &x0, &weights, &edges, 0.0, &pole(), STILL);
+    assert_eq!(crossing(&x), 0, "edges left through the pole");
+    for i in (0..points.len()).step_by(columns) {
+        assert_eq!(x.get(i), points[i], "a held point moved");
+    }
+}

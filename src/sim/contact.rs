@@ -252,6 +252,9 @@ fn friction_cut(slide: Vec3, depth: f32, mu: f32) -> Vec3 {
     slide * (mu * depth / len).min(1.0)
 }
 
+/// Sweeps over the edges near the pole in a sub-step, at most.
+const EDGE_SWEEPS: usize = 8;
+
 /// Contacts with a solid pole and a ground with friction: points as [`resolve_contacts`]
 /// (swept), then every cloth edge held out of the pole's cylinder on the side it started
 /// on, so no edge passes through the pole however fast either moves. Returns how many
@@ -316,15 +319,36 @@ pub fn resolve_solid_contacts(
         solid.edge_reach,
         &mut near,
     );
+    let mut close = Vec::new();
     for a in (0..n).filter(|&a| near[a] != 0) {
         let first = edges.partition_point(|e| (e[0] as usize) < a);
         for &[_, b] in edges[first..].iter().take_while(|e| e[0] as usize == a) {
             if near[b as usize] != 0 {
-                moved +=
-                    pole_edge(positions, previous, weights, [a, b as usize], pole, solid) as usize;
+                close.push([a, b as usize]);
             }
         }
     }
+    // Edges wrapped round the pole share points: a push on one can put its neighbour back
+    // in, so sweep again while anything moves, each time only the edges with a point moved
+    // since their last test. `near` now holds the sweep (from 2) a point last moved in.
+    let mut pushed = vec![false; close.len()];
+    for sweep in 2..EDGE_SWEEPS as u32 + 2 {
+        let mut any = false;
+        for (&[a, b], p) in close.iter().zip(&mut pushed) {
+            if sweep > 2 && near[a] + 1 < sweep && near[b] + 1 < sweep {
+                continue;
+            }
+            if pole_edge(positions, previous, weights, [a, b], pole, solid) {
+                (near[a], near[b]) = (sweep, sweep);
+                *p = true;
+                any = true;
+            }
+        }
+        if !any {
+            break;
+        }
+    }
+    moved += pushed.iter().filter(|&&p| p).count();
     moved
 }
 

@@ -70,6 +70,16 @@ struct Patch {
     spread: f32,
 }
 
+/// A target cell of the narrow phase: its place in the grid and its swept box, grown by the
+/// thickness.
+#[derive(Debug, Clone, Copy)]
+struct Cell {
+    i: u32,
+    j: u32,
+    lo: Vec3,
+    hi: Vec3,
+}
+
 /// Scratch buffers of the self-collision stage; dropping them costs only a rebuild.
 #[derive(Debug, Clone, Default)]
 pub struct CollisionScratch {
@@ -78,8 +88,7 @@ pub struct CollisionScratch {
     /// The axis `order` was sorted along.
     order_axis: usize,
     pairs: Vec<[u32; 2]>,
-    cell_lo: Vec<Vec3>,
-    cell_hi: Vec<Vec3>,
+    cells: Vec<Cell>,
     refit: RefitScratch,
 }
 
@@ -285,8 +294,8 @@ fn fit_band(
                 .zip(&mut r.band_hi[a])
                 .zip(p.iter().zip(q))
             {
-                *lo = least(*lo, least(p, q));
-                *hi = most(*hi, most(p, q));
+                *lo = lo.min(least(p, q));
+                *hi = hi.max(most(p, q));
             }
         }
         r.band_sum[a].fill(0.0);
@@ -328,7 +337,7 @@ fn fit_band(
         let [ax, ay, az] = &r.band_axis;
         for i in 0..cx {
             let dot = nx_[i] * ax[i] + ny_[i] * ay[i] + nz_[i] * az[i];
-            r.band_cos[i] = least(r.band_cos[i], dot);
+            r.band_cos[i] = r.band_cos[i].min(dot);
         }
     }
     for p in band.iter_mut() {
@@ -516,10 +525,30 @@ fn narrow_phase(
 ) {
     let (nx, ny, weights, contact) = (cloth.nx, cloth.ny, cloth.weights, cloth.contact);
     let (x, x0) = (&mut *cloth.x, &mut *cloth.x0);
-    // Swept boxes of the target's cells.
     let t = contact.thickness;
-    scratch.cell_lo.clear();
-    scratch.cell_hi.clear();
+    let grow = Vec3::splat(t);
+    // The box round the source's points whose paths meet the target's box, grown by the
+    // thickness once more: contacts in this call move a point by about that at most.
+    let (mut hull_lo, mut hull_hi) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
+    for j in owned(from.c0.1, from.c1.1, ny - 1) {
+        for i in owned(from.c0.0, from.c1.0, nx - 1) {
+            let p = j * nx + i;
+            let (a, b) = (x.get(p), x0.get(p));
+            let (plo, phi) = (a.min(b), a.max(b));
+            if phi.cmplt(to.lo).any() || plo.cmpgt(to.hi).any() {
+                continue;
+            }
+            hull_lo = hull_lo.min(plo);
+            hull_hi = hull_hi.max(phi);
+        }
+    }
+    if hull_lo.x > hull_hi.x {
+        return;
+    }
+    (hull_lo, hull_hi) = (hull_lo - grow, hull_hi + grow);
+    // Swept boxes of the target's cells that meet it.
+    let cells = &mut scratch.cells;
+    cells.clear();
     for j in to.c0.1..to.c1.1 {
         for i in to.c0.0..to.c1.0 {
             let q = j * nx + i;
@@ -531,11 +560,21 @@ fn narrow_phase(
                     hi = hi.max(p);
                 }
             }
-            scratch.cell_lo.push(lo - Vec3::splat(t));
-            scratch.cell_hi.push(hi + Vec3::splat(t));
+            let (lo, hi) = (lo - grow, hi + grow);
+            if hi.cmplt(hull_lo).any() || lo.cmpgt(hull_hi).any() {
+                continue;
+            }
+            cells.push(Cell {
+                i: i as u32,
+                j: j as u32,
+                lo,
+                hi,
+            });
         }
     }
-    let width = to.c1.0 - to.c0.0;
+    if cells.is_empty() {
+        return;
+    }
     for j in owned(from.c0.1, from.c1.1, ny - 1) {
         for i in owned(from.c0.0, from.c1.0, nx - 1) {
             let p = j * nx + i;
@@ -544,24 +583,22 @@ fn narrow_phase(
             if phi.cmplt(to.lo).any() || plo.cmpgt(to.hi).any() {
                 continue;
             }
-            for cj in to.c0.1..to.c1.1 {
-                for ci in to.c0.0..to.c1.0 {
-                    // Cells with a corner within one point of p are its own neighbourhood
-                    // (pushing those apart fights the springs and pumps energy in).
-                    if ci + 2 >= i && ci <= i + 1 && cj + 2 >= j && cj <= j + 1 {
-                        continue;
-                    }
-                    let c = (cj - to.c0.1) * width + (ci - to.c0.0);
-                    if phi.cmplt(scratch.cell_lo[c]).any() || plo.cmpgt(scratch.cell_hi[c]).any() {
-                        continue;
-                    }
-                    let q = cj * nx + ci;
-                    // The cell's two triangles, as the grid builds them.
-                    for tri in [[q, q + nx, q + 1], [q + 1, q + nx, q + nx + 1]] {
-                        counts.candidates += 1;
-                        if point_triangle(x, x0, weights, contact, p, tri) {
-                            counts.contacts += 1;
-                        }
+            for cell in cells.iter() {
+                let (ci, cj) = (cell.i as usize, cell.j as usize);
+                // Cells with a corner within one point of p are its own neighbourhood
+                // (pushing those apart fights the springs and pumps energy in).
+                if ci + 2 >= i && ci <= i + 1 && cj + 2 >= j && cj <= j + 1 {
+                    continue;
+                }
+                if phi.cmplt(cell.lo).any() || plo.cmpgt(cell.hi).any() {
+                    continue;
+                }
+                let q = cj * nx + ci;
+                // The cell's two triangles, as the grid builds them.
+                for tri in [[q, q + nx, q + 1], [q + 1, q + nx, q + nx + 1]] {
+                    counts.candidates += 1;
+                    if point_triangle(x, x0, weights, contact, p, tri) {
+                        counts.contacts += 1;
                     }
                 }
             }

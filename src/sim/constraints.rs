@@ -765,8 +765,8 @@ fn project_rows_free(a: XyzMut<'_>, b: XyzMut<'_>, lim: Limit) -> Found {
 }
 
 /// Hand-written AVX2 kernels for the pass: the square root and division of the portable
-/// kernels are the bottleneck (both run on the one divider), so these use the hardware's
-/// reciprocal square root estimate refined by one Newton step (about 23 bits), and skip the
+/// kernels are the bottleneck (both run on the one divider), so these use a reciprocal
+/// square root from the float's bits refined by one Newton step (about 17 bits), and skip the
 /// stores of any eight springs none of which is over. Results differ from the portable
 /// kernels in the last bits, and are the same on every run and thread count.
 #[cfg(target_arch = "x86_64")]
@@ -825,9 +825,15 @@ mod avx2 {
         (r8, c8)
     }
 
+    /// `1/√x` from a guess made of `x`'s bits (Lomont's constant, 0.2 % off) and one Newton
+    /// step (5e-6 off, ample for a correction): plain IEEE arithmetic, so every x86
+    /// processor gives the same bits. (The
+    /// hardware estimate `rsqrtps` differs between Intel and AMD, and so did the cloth.)
     #[inline(always)]
     unsafe fn rsqrt(x: __m256) -> __m256 {
-        let y = _mm256_rsqrt_ps(x);
+        let bits = _mm256_castps_si256(x);
+        let guess = _mm256_sub_epi32(_mm256_set1_epi32(0x5f37_5a86), _mm256_srli_epi32::<1>(bits));
+        let y = _mm256_castsi256_ps(guess);
         let half_x = _mm256_mul_ps(_mm256_set1_ps(0.5), x);
         let t = _mm256_sub_ps(
             _mm256_set1_ps(1.5),

@@ -80,6 +80,17 @@ struct Cell {
     hi: Vec3,
 }
 
+/// The broad phase's hashed grid: each patch's extent and cell range, and the patches of
+/// every hashed cell (`entries[starts[h]..starts[h + 1]]`).
+#[derive(Debug, Clone, Default)]
+struct HashGrid {
+    sizes: Vec<f32>,
+    ranges: Vec<(glam::IVec3, glam::IVec3)>,
+    starts: Vec<u32>,
+    fill: Vec<u32>,
+    entries: Vec<u32>,
+}
+
 /// Scratch buffers of the self-collision stage; dropping them costs only a rebuild.
 #[derive(Debug, Clone, Default)]
 pub struct CollisionScratch {
@@ -87,6 +98,7 @@ pub struct CollisionScratch {
     order: Vec<u32>,
     /// The axis `order` was sorted along.
     order_axis: usize,
+    grid: HashGrid,
     pairs: Vec<[u32; 2]>,
     cells: Vec<Cell>,
     refit: RefitScratch,
@@ -444,8 +456,45 @@ fn union_spread(a: &Patch, b: &Patch) -> f32 {
         .max((between + a.spread + b.spread) * 0.5)
 }
 
-/// The patch pairs that may touch, in a fixed order.
+/// Call `f` on every cell of the range `l..=h`.
+#[inline(always)]
+fn each_cell((l, h): (glam::IVec3, glam::IVec3), mut f: impl FnMut(glam::IVec3)) {
+    for z in l.z..=h.z {
+        for y in l.y..=h.y {
+            for x in l.x..=h.x {
+                f(glam::IVec3::new(x, y, z));
+            }
+        }
+    }
+}
+
+/// Whether patches `a` and `b` need the narrow phase: their boxes overlap, and they are
+/// not touching neighbours whose normals turn too little to meet.
+fn may_touch(pa: &Patch, pb: &Patch) -> bool {
+    let apart = pa.hi.cmplt(pb.lo).any() || pb.hi.cmplt(pa.lo).any();
+    let smooth = touching(pa, pb) && union_spread(pa, pb) <= CONE_LIMIT;
+    !apart && !smooth
+}
+
+/// Cells of the broad phase's hash grid at most one patch may cover, past which it falls back
+/// to testing every pair (a cloth blown up to kilometres).
+const HASH_CELLS_MAX: usize = 1 << 22;
+
+/// Patches past which the broad phase hashes rather than sweeps (the sweep is faster for
+/// the 169 patches of 50 x 50, the hash for the 4,096 of 256 x 256).
+const HASH_PATCHES: usize = 1024;
+
+/// The patch pairs that may touch, sorted: the same pairs either way.
 fn broad_phase(scratch: &mut CollisionScratch) {
+    if scratch.patches.len() > HASH_PATCHES {
+        hashed_pairs(scratch);
+    } else {
+        swept_pairs(scratch);
+    }
+}
+
+/// [`broad_phase`] for a few patches: boxes swept and pruned along the widest axis.
+fn swept_pairs(scratch: &mut CollisionScratch) {
     let patches = &scratch.patches;
     let (lo, hi) = patches.iter().fold(
         (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
@@ -492,16 +541,105 @@ fn broad_phase(scratch: &mut CollisionScratch) {
             if pb.lo[axis] > pa.hi[axis] {
                 break;
             }
-            if pa.hi.cmplt(pb.lo).any() || pb.hi.cmplt(pa.lo).any() {
-                continue;
+            if may_touch(pa, pb) {
+                scratch.pairs.push([a.min(b), a.max(b)]);
             }
-            if touching(pa, pb) && union_spread(pa, pb) <= CONE_LIMIT {
-                continue;
-            }
-            scratch.pairs.push([a.min(b), a.max(b)]);
         }
     }
     scratch.pairs.sort_unstable();
+}
+
+/// [`broad_phase`] for many patches: their boxes go into a hashed grid of cells their median
+/// size, so a patch meets only the few others near it (a flat sheet gives a sweep along any
+/// one axis whole rows of overlapping intervals).
+fn hashed_pairs(scratch: &mut CollisionScratch) {
+    let patches = &scratch.patches;
+    let n = patches.len();
+    let grid = &mut scratch.grid;
+    grid.sizes.clear();
+    grid.sizes
+        .extend(patches.iter().map(|p| (p.hi - p.lo).max_element()));
+    let mid = n / 2;
+    let (_, &mut median, _) = grid.sizes.select_nth_unstable_by(mid, f32::total_cmp);
+    let size = median.max(1.0e-6);
+    let origin = patches
+        .iter()
+        .fold(Vec3::splat(f32::MAX), |l, p| l.min(p.lo));
+    let cell = |v: Vec3| ((v - origin) / size).floor().as_ivec3();
+    grid.ranges.clear();
+    grid.ranges
+        .extend(patches.iter().map(|p| (cell(p.lo), cell(p.hi))));
+    // Cells covered in all; a range upside down (a non-finite box) counts as too many.
+    let covered = grid.ranges.iter().fold(0usize, |sum, (l, h)| {
+        let d = h.as_i64vec3() - l.as_i64vec3() + glam::I64Vec3::ONE;
+        if d.min_element() < 1 {
+            usize::MAX
+        } else {
+            sum.saturating_add(d.x.saturating_mul(d.y).saturating_mul(d.z) as usize)
+        }
+    });
+    scratch.pairs.clear();
+    if covered > HASH_CELLS_MAX {
+        for a in 0..n {
+            for b in a..n {
+                let (pa, pb) = (&patches[a], &patches[b]);
+                if (a == b && pa.spread > CONE_LIMIT) || (a != b && may_touch(pa, pb)) {
+                    scratch.pairs.push([a as u32, b as u32]);
+                }
+            }
+        }
+        return;
+    }
+    // Counting sort of (cell, patch) entries by hashed cell, patches in order.
+    let mask = covered.next_power_of_two() - 1;
+    let hash = |c: glam::IVec3| {
+        ((c.x.wrapping_mul(92_837_111)
+            ^ c.y.wrapping_mul(689_287_499)
+            ^ c.z.wrapping_mul(283_923_481)) as u32 as usize)
+            & mask
+    };
+    grid.starts.clear();
+    grid.starts.resize(mask + 2, 0);
+    for &r in &grid.ranges {
+        each_cell(r, |c| grid.starts[hash(c) + 1] += 1);
+    }
+    for k in 1..grid.starts.len() {
+        grid.starts[k] += grid.starts[k - 1];
+    }
+    grid.entries.clear();
+    grid.entries.resize(covered, 0);
+    grid.fill.clear();
+    grid.fill.extend_from_slice(&grid.starts[..mask + 1]);
+    for (a, &r) in grid.ranges.iter().enumerate() {
+        each_cell(r, |c| {
+            let h = hash(c);
+            grid.entries[grid.fill[h] as usize] = a as u32;
+            grid.fill[h] += 1;
+        });
+    }
+    // Each pair once, in the lowest cell both cover (a cell another hashes onto is skipped).
+    let pairs = &mut scratch.pairs;
+    for (a, &ra) in grid.ranges.iter().enumerate() {
+        let pa = &patches[a];
+        if pa.spread > CONE_LIMIT {
+            pairs.push([a as u32, a as u32]);
+        }
+        each_cell(ra, |c| {
+            let h = hash(c);
+            let bucket = &grid.entries[grid.starts[h] as usize..grid.starts[h + 1] as usize];
+            for &b in bucket.iter().filter(|&&b| b as usize > a) {
+                let rb = grid.ranges[b as usize];
+                if ra.0.max(rb.0) != c || c.cmpgt(rb.1).any() {
+                    continue;
+                }
+                if may_touch(pa, &patches[b as usize]) {
+                    pairs.push([a as u32, b]);
+                }
+            }
+        });
+    }
+    pairs.sort_unstable();
+    pairs.dedup();
 }
 
 /// The cloth as the narrow phase sees it: the grid's size, the positions now and at the
@@ -702,5 +840,68 @@ fn clamp_bary(b: [f32; 3]) -> [f32; 3] {
         c.map(|u| u / s)
     } else {
         [1.0 / 3.0; 3]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The broad phase's two ways (sweep and hash) on one cloth.
+    fn both_ways(nx: usize, ny: usize, at: impl Fn(usize, usize) -> Vec3) -> [Vec<[u32; 2]>; 2] {
+        let positions: Vec<Vec3> = (0..nx * ny).map(|p| at(p % nx, p / nx)).collect();
+        let mut x = Points::default();
+        x.load(&positions);
+        let mut scratch = CollisionScratch {
+            patches: patches_of(nx, ny),
+            ..CollisionScratch::default()
+        };
+        refit(
+            (nx, ny),
+            &x,
+            &x,
+            0.01,
+            &mut scratch.patches,
+            &mut scratch.refit,
+        );
+        swept_pairs(&mut scratch);
+        let swept = scratch.pairs.clone();
+        hashed_pairs(&mut scratch);
+        [swept, scratch.pairs.clone()]
+    }
+
+    #[test]
+    fn hashed_and_swept_broad_phases_find_the_same_pairs() {
+        let cell = 0.02;
+        // Crumpled: waves in every direction, so many patches turn and meet.
+        let crumpled = |i: usize, j: usize| {
+            let (u, v) = (i as f32 * cell, j as f32 * cell);
+            Vec3::new(
+                u + 0.03 * (v * 23.0).sin(),
+                v + 0.03 * (u * 19.0).cos(),
+                0.05 * (u * 31.0).sin() * (v * 17.0).cos(),
+            )
+        };
+        // Folded flat onto itself along the middle, 5 mm apart.
+        let folded = |i: usize, j: usize| {
+            let (u, v) = (i as f32 * cell, j as f32 * cell);
+            if u < 0.4 {
+                Vec3::new(u, v, 0.0)
+            } else {
+                Vec3::new(0.8 - u, v, 0.005)
+            }
+        };
+        for (name, nx, ny) in [("50", 50, 50), ("81 x 37", 81, 37)] {
+            let [swept, hashed] = both_ways(nx, ny, crumpled);
+            assert!(
+                swept.len() > 20,
+                "{name} crumpled: only {} pairs",
+                swept.len()
+            );
+            assert_eq!(swept, hashed, "{name} crumpled");
+            let [swept, hashed] = both_ways(nx, ny, folded);
+            assert!(!swept.is_empty(), "{name} folded: no pairs");
+            assert_eq!(swept, hashed, "{name} folded");
+        }
     }
 }

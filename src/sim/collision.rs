@@ -298,16 +298,13 @@ fn fit_band(
     for a in 0..3 {
         r.band_lo[a].fill(f32::MAX);
         r.band_hi[a].fill(f32::MIN);
+        let (lo, hi) = (&mut r.band_lo[a][..nx], &mut r.band_hi[a][..nx]);
         for j in j0..=j1 {
             let row = j * nx..(j + 1) * nx;
-            let (p, q) = (&now[a][row.clone()], &then[a][row]);
-            for ((lo, hi), (&p, &q)) in r.band_lo[a]
-                .iter_mut()
-                .zip(&mut r.band_hi[a])
-                .zip(p.iter().zip(q))
-            {
-                *lo = lo.min(least(p, q));
-                *hi = hi.max(most(p, q));
+            let (p, q) = (&now[a][row.clone()][..nx], &then[a][row][..nx]);
+            for i in 0..nx {
+                lo[i] = lo[i].min(p[i].min(q[i]));
+                hi[i] = hi[i].max(p[i].max(q[i]));
             }
         }
         r.band_sum[a].fill(0.0);

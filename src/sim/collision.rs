@@ -650,6 +650,14 @@ struct Layers<'a> {
     contact: SelfContact,
 }
 
+/// The box point `p`'s path spans this sub-step, where it meets patch `to`'s box.
+fn path_meeting(x: &Points, x0: &Points, p: usize, to: &Patch) -> Option<(Vec3, Vec3)> {
+    let (a, b) = (x.get(p), x0.get(p));
+    let (lo, hi) = (a.min(b), a.max(b));
+    let apart = hi.cmplt(to.lo).any() || lo.cmpgt(to.hi).any();
+    (!apart).then_some((lo, hi))
+}
+
 /// The points of patch `from` against the triangles of patch `to`.
 fn narrow_phase(
     cloth: &mut Layers,
@@ -668,11 +676,9 @@ fn narrow_phase(
     for j in owned(from.c0.1, from.c1.1, ny - 1) {
         for i in owned(from.c0.0, from.c1.0, nx - 1) {
             let p = j * nx + i;
-            let (a, b) = (x.get(p), x0.get(p));
-            let (plo, phi) = (a.min(b), a.max(b));
-            if phi.cmplt(to.lo).any() || plo.cmpgt(to.hi).any() {
+            let Some((plo, phi)) = path_meeting(x, x0, p, to) else {
                 continue;
-            }
+            };
             hull_lo = hull_lo.min(plo);
             hull_hi = hull_hi.max(phi);
         }
@@ -713,11 +719,9 @@ fn narrow_phase(
     for j in owned(from.c0.1, from.c1.1, ny - 1) {
         for i in owned(from.c0.0, from.c1.0, nx - 1) {
             let p = j * nx + i;
-            let (a, b) = (x.get(p), x0.get(p));
-            let (plo, phi) = (a.min(b), a.max(b));
-            if phi.cmplt(to.lo).any() || plo.cmpgt(to.hi).any() {
+            let Some((plo, phi)) = path_meeting(x, x0, p, to) else {
                 continue;
-            }
+            };
             for cell in cells.iter() {
                 let (ci, cj) = (cell.i as usize, cell.j as usize);
                 // Cells with a corner within one point of p are its own neighbourhood

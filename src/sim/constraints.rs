@@ -827,8 +827,8 @@ mod avx2 {
 
     /// `1/√x` from a guess made of `x`'s bits (Lomont's constant, 0.2 % off) and one Newton
     /// step (5e-6 off, ample for a correction): plain IEEE arithmetic, so every x86
-    /// processor gives the same bits. (The
-    /// hardware estimate `rsqrtps` differs between Intel and AMD, and so did the cloth.)
+    /// processor gives the same bits. (The hardware estimate `rsqrtps` differs between
+    /// Intel and AMD, and so did the cloth.)
     #[inline(always)]
     unsafe fn rsqrt(x: __m256) -> __m256 {
         let bits = _mm256_castps_si256(x);

@@ -473,8 +473,8 @@ fn may_touch(pa: &Patch, pb: &Patch) -> bool {
     !apart && !smooth
 }
 
-/// Cells of the broad phase's hash grid at most one patch may cover, past which it falls back
-/// to testing every pair (a cloth blown up to kilometres).
+/// Cells of the broad phase's hash grid the patches may cover in all, past which it sweeps
+/// instead (a cloth blown up to kilometres).
 const HASH_CELLS_MAX: usize = 1 << 22;
 
 /// Patches past which the broad phase hashes rather than sweeps (the sweep is faster for
@@ -575,18 +575,11 @@ fn hashed_pairs(scratch: &mut CollisionScratch) {
             sum.saturating_add(d.x.saturating_mul(d.y).saturating_mul(d.z) as usize)
         }
     });
-    scratch.pairs.clear();
     if covered > HASH_CELLS_MAX {
-        for a in 0..n {
-            for b in a..n {
-                let (pa, pb) = (&patches[a], &patches[b]);
-                if (a == b && pa.spread > CONE_LIMIT) || (a != b && may_touch(pa, pb)) {
-                    scratch.pairs.push([a as u32, b as u32]);
-                }
-            }
-        }
+        swept_pairs(scratch);
         return;
     }
+    scratch.pairs.clear();
     // Counting sort of (cell, patch) entries by hashed cell, patches in order.
     let mask = covered.next_power_of_two() - 1;
     let hash = |c: glam::IVec3| {

@@ -59,7 +59,7 @@ pub struct CollisionCounts {
 }
 
 #[derive(Debug, Clone, Copy, Default)]
-struct Patch {
+pub(super) struct Patch {
     /// Cells `c0.0..c1.0` across and `c0.1..c1.1` down.
     c0: (usize, usize),
     c1: (usize, usize),
@@ -143,21 +143,7 @@ pub fn resolve_self_collisions(
     if nx < 2 || ny < 2 {
         return counts;
     }
-    // A new mesh (or a first call) needs new patches.
-    if scratch.patches.first().map(|p| p.c0) != Some((0, 0))
-        || scratch.patches.last().map(|p| p.c1) != Some((nx - 1, ny - 1))
-    {
-        scratch.patches = patches_of(nx, ny);
-    }
-    refit(
-        (nx, ny),
-        x,
-        x0,
-        contact.thickness,
-        &mut scratch.patches,
-        &mut scratch.refit,
-    );
-    broad_phase(scratch);
+    patch_pairs((nx, ny), (x, x0), contact.thickness, false, scratch);
     counts.patch_pairs = scratch.pairs.len() as u32;
     let pairs = std::mem::take(&mut scratch.pairs);
     // A tangled cloth can make every patch meet every other: past this budget the sub-step
@@ -186,10 +172,57 @@ pub fn resolve_self_collisions(
     counts
 }
 
+/// The patch pairs that may meet, from boxes over the positions `x` and `x0` grown by `grow`
+/// (the untangling stage's broad phase, the same as self-collision's), with the cones over
+/// the cells' normals or, `by_triangle`, over the triangles'.
+pub(super) fn patch_pairs<'s>(
+    (nx, ny): (usize, usize),
+    (x, x0): (&Points, &Points),
+    grow: f32,
+    by_triangle: bool,
+    scratch: &'s mut CollisionScratch,
+) -> (&'s [[u32; 2]], &'s [Patch]) {
+    scratch.refit.by_triangle = by_triangle;
+    if scratch.patches.first().map(|p| p.c0) != Some((0, 0))
+        || scratch.patches.last().map(|p| p.c1) != Some((nx - 1, ny - 1))
+    {
+        // A new mesh (or a first call) needs new patches.
+        scratch.patches = patches_of(nx, ny);
+    }
+    refit(
+        (nx, ny),
+        x,
+        x0,
+        grow,
+        &mut scratch.patches,
+        &mut scratch.refit,
+    );
+    broad_phase(scratch);
+    (&scratch.pairs, &scratch.patches)
+}
+
+impl Patch {
+    /// The patch's cells: `c0.0..c1.0` across, `c0.1..c1.1` down.
+    pub(super) fn cells(&self) -> ((usize, usize), (usize, usize)) {
+        (self.c0, self.c1)
+    }
+
+    /// The patch's box.
+    pub(super) fn bounds(&self) -> (Vec3, Vec3) {
+        (self.lo, self.hi)
+    }
+}
+
 /// Buffers of the refit: per cell normals, per column extremes and sums.
 #[derive(Debug, Clone, Default)]
 struct RefitScratch {
+    /// Each cell's normal, or with `by_triangle` its first triangle's.
     normal: [Vec<f32>; 3],
+    /// With `by_triangle`, each cell's second triangle's normal.
+    normal2: [Vec<f32>; 3],
+    /// Cones over the triangles' normals rather than the cells' (which miss a cell folded
+    /// along its diagonal).
+    by_triangle: bool,
     band_lo: [Vec<f32>; 3],
     band_hi: [Vec<f32>; 3],
     band_sum: [Vec<f32>; 3],
@@ -222,13 +255,77 @@ fn refit(
         }
     }
     r.band_cos.resize(cx, 0.0);
-    cell_normals(now, nx, ny, &mut r.normal);
+    if r.by_triangle {
+        for a in 0..3 {
+            r.normal2[a].resize(cx * cy, 0.0);
+        }
+        triangle_normals(now, nx, ny, [&mut r.normal, &mut r.normal2]);
+    } else {
+        cell_normals(now, nx, ny, &mut r.normal);
+    }
     let grow = Vec3::splat(thickness);
     let across = cx.div_ceil(PATCH);
     for band in patches.chunks_mut(across) {
         fit_band(band, r, (now, then), nx, grow);
     }
 }
+}
+
+/// Unit normals of both triangles of every cell (0 when degenerate), signed alike.
+#[inline(always)]
+fn triangle_normals(now: [&[f32]; 3], nx: usize, ny: usize, normals: [&mut [Vec<f32>; 3]; 2]) {
+    let (cx, cy) = (nx - 1, ny - 1);
+    let [first, second] = normals;
+    for j in 0..cy {
+        let (top, bottom) = (j * nx, (j + 1) * nx);
+        let cells = j * cx..(j + 1) * cx;
+        // The first triangle [q, q + nx, q + 1] from q, the second [q + 1, q + nx, q + nx + 1]
+        // from q + 1.
+        let d = |a: usize, k: usize, l: usize| now[a][k] - now[a][l];
+        let [fx, fy, fz] = first;
+        let (fxs, fys, fzs) = (
+            &mut fx[cells.clone()],
+            &mut fy[cells.clone()],
+            &mut fz[cells.clone()],
+        );
+        for i in 0..cx {
+            let (q, below, right) = (top + i, bottom + i, top + i + 1);
+            let d1 = [d(0, below, q), d(1, below, q), d(2, below, q)];
+            let d2 = [d(0, right, q), d(1, right, q), d(2, right, q)];
+            let c = unit_cross(d1, d2);
+            fxs[i] = c[0];
+            fys[i] = c[1];
+            fzs[i] = c[2];
+        }
+        let [sx, sy, sz] = second;
+        let (sxs, sys, szs) = (
+            &mut sx[cells.clone()],
+            &mut sy[cells.clone()],
+            &mut sz[cells],
+        );
+        for i in 0..cx {
+            let (q, below, across) = (top + i + 1, bottom + i, bottom + i + 1);
+            let d1 = [d(0, below, q), d(1, below, q), d(2, below, q)];
+            let d2 = [d(0, across, q), d(1, across, q), d(2, across, q)];
+            let c = unit_cross(d1, d2);
+            sxs[i] = c[0];
+            sys[i] = c[1];
+            szs[i] = c[2];
+        }
+    }
+}
+
+/// The unit vector along `d1 × d2` (0 when they are parallel).
+#[inline(always)]
+fn unit_cross(d1: [f32; 3], d2: [f32; 3]) -> [f32; 3] {
+    let c = [
+        d1[1] * d2[2] - d1[2] * d2[1],
+        d1[2] * d2[0] - d1[0] * d2[2],
+        d1[0] * d2[1] - d1[1] * d2[0],
+    ];
+    let len2 = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
+    let inv = if len2 > 0.0 { 1.0 / len2.sqrt() } else { 0.0 };
+    [c[0] * inv, c[1] * inv, c[2] * inv]
 }
 
 /// Unit normals of every cell: the cross product of its diagonals (0 when degenerate).
@@ -295,6 +392,7 @@ fn fit_band(
 ) {
     let cx = nx - 1;
     let (j0, j1) = (band[0].c0.1, band[0].c1.1);
+    let sets = if r.by_triangle { 2 } else { 1 };
     for a in 0..3 {
         r.band_lo[a].fill(f32::MAX);
         r.band_hi[a].fill(f32::MIN);
@@ -308,12 +406,11 @@ fn fit_band(
             }
         }
         r.band_sum[a].fill(0.0);
-        for j in j0..j1 {
-            for (b, &v) in r.band_sum[a]
-                .iter_mut()
-                .zip(&r.normal[a][j * cx..(j + 1) * cx])
-            {
-                *b += v;
+        for normal in [&r.normal[a], &r.normal2[a]].into_iter().take(sets) {
+            for j in j0..j1 {
+                for (b, &v) in r.band_sum[a].iter_mut().zip(&normal[j * cx..(j + 1) * cx]) {
+                    *b += v;
+                }
             }
         }
     }
@@ -336,17 +433,19 @@ fn fit_band(
     }
     // The least cosine between a cell's normal and its patch's axis, per column.
     r.band_cos.fill(1.0);
-    for j in j0..j1 {
-        let cells = j * cx..(j + 1) * cx;
-        let (nx_, ny_, nz_) = (
-            &r.normal[0][cells.clone()],
-            &r.normal[1][cells.clone()],
-            &r.normal[2][cells],
-        );
-        let [ax, ay, az] = &r.band_axis;
-        for i in 0..cx {
-            let dot = nx_[i] * ax[i] + ny_[i] * ay[i] + nz_[i] * az[i];
-            r.band_cos[i] = r.band_cos[i].min(dot);
+    for normal in [&r.normal, &r.normal2].into_iter().take(sets) {
+        for j in j0..j1 {
+            let cells = j * cx..(j + 1) * cx;
+            let (nx_, ny_, nz_) = (
+                &normal[0][cells.clone()],
+                &normal[1][cells.clone()],
+                &normal[2][cells],
+            );
+            let [ax, ay, az] = &r.band_axis;
+            for i in 0..cx {
+                let dot = nx_[i] * ax[i] + ny_[i] * ay[i] + nz_[i] * az[i];
+                r.band_cos[i] = r.band_cos[i].min(dot);
+            }
         }
     }
     for p in band.iter_mut() {

@@ -396,7 +396,7 @@ fn push_out_of_solid_pole(x: &mut Vec3, x0: Vec3, pole: &PoleCapsule) -> Option<
 
 /// The point of segment `pq` nearest the pole's axis within its height: `(t, horizontal
 /// offset from the axis)`, or `None` when the segment misses the pole's height.
-fn nearest_to_axis(p: Vec3, q: Vec3, pole: &PoleCapsule) -> Option<(f32, glam::Vec2)> {
+pub(super) fn nearest_to_axis(p: Vec3, q: Vec3, pole: &PoleCapsule) -> Option<(f32, glam::Vec2)> {
     let top = pole.foot.y + pole.length;
     let d = q - p;
     let (mut t0, mut t1) = (0.0f32, 1.0f32);

@@ -21,6 +21,7 @@ pub mod params;
 pub mod reference;
 pub mod smoothing;
 pub mod step;
+pub mod untangle;
 pub mod xpbd;
 
 use cloth::{stiffness_by_kind, ClothGrid, POLE_LENGTH};
@@ -106,6 +107,9 @@ struct Workspace {
     prescribed: Vec<Prescribed>,
     xpbd: xpbd::XpbdScratch,
     collision: CollisionScratch,
+    /// The positions at the sub-step's start, untouched by the stages (with self-collision).
+    untangle_start: Points,
+    untangle: untangle::UntangleScratch,
     /// The pole's offset at the sub-step's start.
     pole_start: Vec3,
     /// The pole's prescribed velocity this sub-step in follow mode.

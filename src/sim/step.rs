@@ -10,6 +10,7 @@ use super::forces;
 use super::integrate::{explicit_step, kang_step_split, Prescribed};
 use super::lanes::{self, banded_points};
 use super::params::Integrator;
+use super::untangle::PoleGuard;
 use super::{xpbd, FrameInput, Grab, Pole, PoleDrive, Simulation, BLOWUP_DISTANCE};
 use glam::Vec3;
 use serde::Serialize;
@@ -65,7 +66,7 @@ impl StageTimes {
             Stage::Integrate => &mut self.integration,
             Stage::Constraints => &mut self.constraints,
             Stage::Smoothing => &mut self.smoothing,
-            Stage::SelfCollision => &mut self.self_collision,
+            Stage::SelfCollision | Stage::Untangle => &mut self.self_collision,
             Stage::Contacts | Stage::Velocities => &mut self.contacts,
         }
     }
@@ -89,6 +90,8 @@ pub struct StepReport {
     pub recovered: bool,
     /// Self-contacts resolved, summed over the sub-steps.
     pub self_contacts: u32,
+    /// Points untangling put in impact zones, summed over the sub-steps.
+    pub untangle_zoned: u32,
 }
 
 /// The state a frame started from: what a frame that goes non-finite is rolled back to.
@@ -117,6 +120,8 @@ enum Stage {
     Smoothing,
     /// Cloth against cloth.
     SelfCollision,
+    /// Self-collision's fail-safe: no new crossing of the cloth through itself.
+    Untangle,
     /// Ground and pole.
     Contacts,
     /// Velocities consistent with the corrected positions.
@@ -126,7 +131,7 @@ enum Stage {
 use Stage::*;
 
 /// The paper's order: the pass, then smoothing, then contacts.
-const PAPER_ORDER: [Stage; 8] = [
+const PAPER_ORDER: [Stage; 9] = [
     Forces,
     Driven,
     Integrate,
@@ -134,11 +139,12 @@ const PAPER_ORDER: [Stage; 8] = [
     Smoothing,
     SelfCollision,
     Contacts,
+    Untangle,
     Velocities,
 ];
 /// `pass_last`: the pass has the last word on every spring (after smoothing and the paper's
 /// point contacts), but for the layers, which must hold in every frame.
-const PASS_LAST_ORDER: [Stage; 8] = [
+const PASS_LAST_ORDER: [Stage; 9] = [
     Forces,
     Driven,
     Integrate,
@@ -146,10 +152,11 @@ const PASS_LAST_ORDER: [Stage; 8] = [
     Contacts,
     Constraints,
     SelfCollision,
+    Untangle,
     Velocities,
 ];
 /// `pass_last` with `solid_pole`: the solid pole too must hold in every frame.
-const PASS_LAST_SOLID_ORDER: [Stage; 8] = [
+const PASS_LAST_SOLID_ORDER: [Stage; 9] = [
     Forces,
     Driven,
     Integrate,
@@ -157,6 +164,7 @@ const PASS_LAST_SOLID_ORDER: [Stage; 8] = [
     Constraints,
     SelfCollision,
     Contacts,
+    Untangle,
     Velocities,
 ];
 
@@ -312,6 +320,7 @@ impl Simulation {
             Constraints => self.stage_constraints(h, sub.drive, report),
             Smoothing => self.stage_smoothing(sub.grab.is_none()),
             SelfCollision => self.stage_self_collision(report),
+            Untangle => self.stage_untangle(report),
             Contacts => self.stage_contacts(),
             Velocities => self.stage_velocities(h, sub.grab),
         }
@@ -322,6 +331,9 @@ impl Simulation {
     fn begin_substep(&mut self, grab: Option<Grab>) {
         let ws = &mut self.ws;
         ws.substep_start.copy_from(&ws.x);
+        if self.params.self_collision {
+            ws.untangle_start.copy_from(&ws.x);
+        }
         ws.weights.clear();
         ws.weights.resize(self.grid.len(), 1.0);
         if !self.released {
@@ -621,6 +633,29 @@ impl Simulation {
         report.self_contacts += counts.contacts;
     }
 
+    /// Untangling (with `self_collision`): the points of each new crossing stopped where
+    /// the sub-step started them.
+    fn stage_untangle(&mut self, report: &mut StepReport) {
+        self.ws.untangle.clear_zones();
+        if !self.params.self_collision {
+            return;
+        }
+        let guard = self.params.solid_pole.then(|| PoleGuard {
+            capsule: self.pole_capsule(),
+            shift: self.pole.offset - self.ws.pole_start,
+        });
+        let ws = &mut self.ws;
+        let counts = super::untangle::untangle(
+            (self.grid.nx, self.grid.ny),
+            &mut ws.x,
+            &ws.untangle_start,
+            &ws.weights,
+            guard.as_ref(),
+            &mut ws.untangle,
+        );
+        report.untangle_zoned += counts.zoned;
+    }
+
     /// The ground and the pole: the paper's point contact, or the solid pole's.
     fn stage_contacts(&mut self) {
         let capsule = self.pole_capsule();
@@ -675,6 +710,11 @@ impl Simulation {
         if let Some(g) = grab {
             let i = g.point as usize;
             ws.v.set(i, (g.target - ws.substep_start.get(i)) * inv_h);
+        }
+        // A point in an impact zone moves with its zone.
+        for &k in ws.untangle.zoned_points() {
+            let k = k as usize;
+            ws.v.set(k, (ws.x.get(k) - ws.untangle_start.get(k)) * inv_h);
         }
     }
 }

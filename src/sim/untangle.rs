@@ -1,0 +1,531 @@
+//! Untangling: self-collision's fail-safe. Contacts hold layers apart, but at a crease
+//! folded past flat an edge can still pass through a triangle a few cells away, where the
+//! contacts do not look (pushing there fights the springs). This stage finds every pair of
+//! an edge and a triangle sharing no point that crosses at the sub-step's end but did not at
+//! its start, and joins the pair's points into an impact zone (Provot 1997; Bridson, Fedkiw
+//! and Anderson 2002) that moves as one: its sub-step start shifted by its points' mean
+//! motion. Zones grow and merge round after round until no new crossing is left. The start
+//! had none, and a zone moved rigidly keeps its start's shape, so the cloth ends the
+//! sub-step without new crossings; a zone keeps its momentum and loses only its points'
+//! motion relative to one another.
+//!
+//! The crossing test is written apart from the metric's ([`super::intersect`]): signed
+//! volumes here, a plane hit and a 2D test there, so the metric can still judge this stage.
+
+use super::collision::{patch_pairs, CollisionScratch, PATCH};
+use super::contact::{nearest_to_axis, PoleCapsule};
+use super::lanes::Points;
+use glam::{DVec3, Vec3};
+
+/// Rounds of finding crossings and growing zones before the stage gives up on a sub-step.
+pub const MAX_ROUNDS: usize = 16;
+
+/// What the untangling stage did in one sub-step.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct UntangleCounts {
+    /// New crossings found in the first round.
+    pub crossings: u32,
+    /// Points in impact zones.
+    pub zoned: u32,
+    /// New crossings left when the stage gave up (driven points forced them, or the rounds
+    /// ran out).
+    pub left: u32,
+}
+
+/// The solid pole as untangling must respect it: a zone must not leave an edge through the
+/// pole.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PoleGuard {
+    /// The pole now.
+    pub capsule: PoleCapsule,
+    /// How far the pole moved this sub-step, m: a zone against the pole moves with it.
+    pub shift: Vec3,
+}
+
+/// Scratch buffers of the untangling stage; dropping them costs only a rebuild.
+#[derive(Debug, Clone, Default)]
+pub struct UntangleScratch {
+    broad: CollisionScratch,
+    /// Each cell's box at the sub-step's end.
+    cell_lo: Vec<Vec3>,
+    cell_hi: Vec<Vec3>,
+    zones: Zones,
+    /// The cells of a patch pair's one patch that meet the other's box, and the reverse.
+    near_a: Vec<u32>,
+    near_b: Vec<u32>,
+    /// This round's new crossings, as the points of edge and triangle.
+    found: Vec<[u32; 5]>,
+}
+
+impl UntangleScratch {
+    /// The free points the last sub-step put in impact zones: their velocity is the zone's.
+    pub fn zoned_points(&self) -> &[u32] {
+        &self.zones.free
+    }
+
+    /// Forget the last sub-step's zones (a sub-step without untangling).
+    pub fn clear_zones(&mut self) {
+        self.zones.free.clear();
+    }
+}
+
+/// The impact zones (a union–find over points), their members, and the cells and patches
+/// that must be tested again.
+#[derive(Debug, Clone, Default)]
+struct Zones {
+    parent: Vec<u32>,
+    member: Vec<bool>,
+    /// Members in the order they joined, and where each was when the stage began.
+    members: Vec<u32>,
+    entry: Vec<Vec3>,
+    /// Free members (weight above 0).
+    free: Vec<u32>,
+    /// Per zone root: summed motion and count of its free members, and of its driven ones.
+    free_sum: Vec<Vec3>,
+    free_count: Vec<u32>,
+    held_sum: Vec<Vec3>,
+    held_count: Vec<u32>,
+    /// Per zone root: the zone lies against the pole and moves with it.
+    pinned: Vec<bool>,
+    /// The pole's motion this sub-step.
+    pole_shift: Vec3,
+    /// Cells with a corner moved in the last round (all cells in the first).
+    dirty: Vec<bool>,
+    /// Patches with a dirty cell.
+    dirty_patches: Vec<bool>,
+}
+
+impl Zones {
+    fn reset(&mut self, n: usize, cells: usize) {
+        self.parent.clear();
+        self.parent.extend(0..n as u32);
+        self.member.clear();
+        self.member.resize(n, false);
+        self.members.clear();
+        self.entry.clear();
+        self.free.clear();
+        for v in [&mut self.free_sum, &mut self.held_sum] {
+            v.clear();
+            v.resize(n, Vec3::ZERO);
+        }
+        for v in [&mut self.free_count, &mut self.held_count] {
+            v.clear();
+            v.resize(n, 0);
+        }
+        self.pinned.clear();
+        self.pinned.resize(n, false);
+        self.dirty.clear();
+        self.dirty.resize(cells, true);
+    }
+
+    fn root(&mut self, k: u32) -> u32 {
+        let mut r = k;
+        while self.parent[r as usize] != r {
+            r = self.parent[r as usize];
+        }
+        // Path compression keeps later finds short.
+        let mut k = k;
+        while self.parent[k as usize] != r {
+            let next = self.parent[k as usize];
+            self.parent[k as usize] = r;
+            k = next;
+        }
+        r
+    }
+
+    /// Put `k` in a zone (its own, if new). Returns whether it was new.
+    fn enter(&mut self, k: u32, x: &Points, weights: &[f32]) -> bool {
+        if self.member[k as usize] {
+            return false;
+        }
+        self.member[k as usize] = true;
+        self.members.push(k);
+        self.entry.push(x.get(k as usize));
+        if weights[k as usize] > 0.0 {
+            self.free.push(k);
+        }
+        true
+    }
+
+    /// Join the zones of `a` and `b` (the smaller root wins, so the order is fixed). Returns
+    /// whether they were apart.
+    fn join(&mut self, a: u32, b: u32) -> bool {
+        let (ra, rb) = (self.root(a), self.root(b));
+        if ra == rb {
+            return false;
+        }
+        let (lo, hi) = (ra.min(rb), ra.max(rb));
+        self.parent[hi as usize] = lo;
+        self.pinned[lo as usize] |= self.pinned[hi as usize];
+        true
+    }
+
+    /// Move every free member to its start shifted by its zone's motion: the mean of the
+    /// zone's driven points if it has any (they cannot give way), else the pole's if the
+    /// zone lies against it, else the mean of its free points.
+    fn apply(&mut self, nx: usize, ny: usize, x: &mut Points, start: &Points, weights: &[f32]) {
+        for m in 0..self.members.len() {
+            let k = self.members[m];
+            let r = self.root(k) as usize;
+            let motion = self.entry[m] - start.get(k as usize);
+            if weights[k as usize] > 0.0 {
+                self.free_sum[r] += motion;
+                self.free_count[r] += 1;
+            } else {
+                self.held_sum[r] += motion;
+                self.held_count[r] += 1;
+            }
+        }
+        for m in 0..self.members.len() {
+            let k = self.members[m] as usize;
+            if weights[k] == 0.0 {
+                continue;
+            }
+            let r = self.root(k as u32) as usize;
+            let motion = if self.held_count[r] > 0 {
+                self.held_sum[r] / self.held_count[r] as f32
+            } else if self.pinned[r] {
+                self.pole_shift
+            } else {
+                self.free_sum[r] / self.free_count[r] as f32
+            };
+            let to = start.get(k) + motion;
+            if to != x.get(k) {
+                x.set(k, to);
+                self.mark(nx, ny, k);
+            }
+        }
+        for m in 0..self.members.len() {
+            let k = self.members[m] as usize;
+            self.free_sum[k] = Vec3::ZERO;
+            self.held_sum[k] = Vec3::ZERO;
+            self.free_count[k] = 0;
+            self.held_count[k] = 0;
+        }
+    }
+
+    /// Mark the up to four cells with corner `k`, and their patches, for testing again.
+    fn mark(&mut self, nx: usize, ny: usize, k: usize) {
+        let across = (nx - 1).div_ceil(PATCH);
+        let (i, j) = (k % nx, k / nx);
+        for cj in j.saturating_sub(1)..j.min(ny - 2) + 1 {
+            for ci in i.saturating_sub(1)..i.min(nx - 2) + 1 {
+                self.dirty[cj * (nx - 1) + ci] = true;
+                self.dirty_patches[(cj / PATCH) * across + ci / PATCH] = true;
+            }
+        }
+    }
+}
+
+/// Move points in impact zones until no pair of edge and triangle crosses at `x` that did
+/// not at `start`.
+///
+/// `start` are the positions at the sub-step's start, untouched by the other stages; points
+/// with `weights[i] == 0` are driven: they never move here, and a zone holding one moves
+/// as they do. With a `pole`, an edge a zone would leave through it brings its other end
+/// into the zone.
+pub fn untangle(
+    (nx, ny): (usize, usize),
+    x: &mut Points,
+    start: &Points,
+    weights: &[f32],
+    pole: Option<&PoleGuard>,
+    s: &mut UntangleScratch,
+) -> UntangleCounts {
+    let mut counts = UntangleCounts::default();
+    s.zones.free.clear();
+    if nx < 2 || ny < 2 {
+        return counts;
+    }
+    let (n, cells) = (nx * ny, (nx - 1) * (ny - 1));
+    s.zones.reset(n, cells);
+    cell_boxes((nx, ny), x, &mut s.cell_lo, &mut s.cell_hi);
+    // Boxes over the positions now and at the start hold every point wherever its zone
+    // takes it between the two... nearly (a zone's mean motion stays within its points'
+    // range), so one broad phase serves all rounds.
+    let (pairs, patches) = patch_pairs((nx, ny), (x, start), 0.0, true, &mut s.broad);
+    s.zones.dirty_patches.clear();
+    s.zones.dirty_patches.resize(patches.len(), true);
+    for round in 0..MAX_ROUNDS {
+        s.found.clear();
+        for &[a, b] in pairs {
+            let (a, b) = (a as usize, b as usize);
+            if !(s.zones.dirty_patches[a] || s.zones.dirty_patches[b]) {
+                continue;
+            }
+            // The cells of each patch that meet the other's box.
+            let near = |from: usize, to: usize, list: &mut Vec<u32>| {
+                let ((i0, j0), (i1, j1)) = patches[from].cells();
+                let (lo, hi) = patches[to].bounds();
+                list.clear();
+                for j in j0..j1 {
+                    for i in i0..i1 {
+                        let c = j * (nx - 1) + i;
+                        if !(s.cell_hi[c].cmplt(lo).any() || s.cell_lo[c].cmpgt(hi).any()) {
+                            list.push(c as u32);
+                        }
+                    }
+                }
+            };
+            near(a, b, &mut s.near_a);
+            if s.near_a.is_empty() {
+                continue;
+            }
+            near(b, a, &mut s.near_b);
+            for &ca in &s.near_a {
+                let ca = ca as usize;
+                for &cb in &s.near_b {
+                    let cb = cb as usize;
+                    if (a == b && cb <= ca) || !(s.zones.dirty[ca] || s.zones.dirty[cb]) {
+                        continue;
+                    }
+                    let apart = s.cell_hi[ca].cmplt(s.cell_lo[cb]).any()
+                        || s.cell_hi[cb].cmplt(s.cell_lo[ca]).any();
+                    if apart {
+                        continue;
+                    }
+                    let corner = |c: usize| (c / (nx - 1)) * nx + c % (nx - 1);
+                    let (qa, qb) = (corner(ca), corner(cb));
+                    new_crossings(nx, x, start, qa, qb, &mut s.found);
+                    new_crossings(nx, x, start, qb, qa, &mut s.found);
+                }
+            }
+        }
+        let crossings = s.found.len() as u32;
+        if round == 0 {
+            counts.crossings = crossings;
+        }
+        if crossings == 0 {
+            return counts;
+        }
+        let zones = &mut s.zones;
+        zones.dirty.fill(false);
+        zones.dirty_patches.fill(false);
+        let mut grew = false;
+        for group in &s.found {
+            for &k in group {
+                grew |= zones.enter(k, x, weights);
+                grew |= zones.join(group[0], k);
+            }
+        }
+        zones.apply(nx, ny, x, start, weights);
+        if let Some(guard) = pole {
+            grew |= guard_pole(nx, ny, x, start, weights, guard, zones);
+        }
+        for c in 0..cells {
+            if zones.dirty[c] {
+                let q = (c / (nx - 1)) * nx + c % (nx - 1);
+                (s.cell_lo[c], s.cell_hi[c]) = cell_box(nx, x, q);
+            }
+        }
+        counts.zoned = zones.members.len() as u32;
+        // A zone moved as one can still cross where its start only just did not: a point
+        // lying in a triangle's plane (cloth pressed flat on the pole), which rounding puts
+        // on the wrong side. Such a point goes back to its side.
+        if !grew {
+            grew = nudge_off_planes(nx, ny, x, start, weights, &s.found, zones);
+        }
+        if !grew || round + 1 == MAX_ROUNDS {
+            counts.left = crossings;
+            return counts;
+        }
+    }
+    counts
+}
+
+/// Distance a point found in a triangle's plane is put back on its start side, m: far above
+/// rounding, far below anything seen.
+const NUDGE: f32 = 1.0e-5;
+
+/// Put the edge end of each crossing that lies within [`NUDGE`] of the triangle's plane
+/// back on the side it started on. Returns whether any point moved.
+fn nudge_off_planes(
+    nx: usize,
+    ny: usize,
+    x: &mut Points,
+    start: &Points,
+    weights: &[f32],
+    found: &[[u32; 5]],
+    zones: &mut Zones,
+) -> bool {
+    let mut moved = false;
+    for group in found {
+        let [p, q, a, b, c] = group.map(|k| k as usize);
+        let tri = [a, b, c].map(|k| x.get(k));
+        let normal = (tri[1] - tri[0]).cross(tri[2] - tri[0]).normalize_or_zero();
+        let tri0 = [a, b, c].map(|k| start.get(k));
+        let normal0 = (tri0[1] - tri0[0]).cross(tri0[2] - tri0[0]);
+        for k in [p, q] {
+            let d = (x.get(k) - tri[0]).dot(normal);
+            let side =
+                (start.get(k) - tri0[0]).dot(normal0).signum() * normal0.dot(normal).signum();
+            if weights[k] == 0.0 || d.abs() > NUDGE || d * side > 0.0 {
+                continue;
+            }
+            x.set(k, x.get(k) + normal * (side * NUDGE - d));
+            zones.mark(nx, ny, k);
+            moved = true;
+        }
+    }
+    moved
+}
+
+/// Keep the zones' edges out of the pole: an edge from a zone through the pole brings its
+/// other end into the zone, and the zone, now against the pole, moves with it (its start
+/// lay outside the pole). Returns whether any zone grew.
+fn guard_pole(
+    nx: usize,
+    ny: usize,
+    x: &mut Points,
+    start: &Points,
+    weights: &[f32],
+    guard: &PoleGuard,
+    zones: &mut Zones,
+) -> bool {
+    zones.pole_shift = guard.shift;
+    let mut grew = false;
+    for _ in 0..MAX_ROUNDS {
+        let mut changed = false;
+        let mut checked = 0;
+        while checked < zones.free.len() {
+            let k = zones.free[checked];
+            checked += 1;
+            let (i, j) = ((k as usize % nx) as isize, (k as usize / nx) as isize);
+            let a = x.get(k as usize);
+            for (di, dj) in [(1, 0), (-1, 0), (0, 1), (0, -1), (-1, 1), (1, -1)] {
+                let (ni, nj) = (i + di, j + dj);
+                if ni < 0 || nj < 0 || ni >= nx as isize || nj >= ny as isize {
+                    continue;
+                }
+                let m = (nj as usize * nx + ni as usize) as u32;
+                if !through_pole(a, x.get(m as usize), &guard.capsule) {
+                    continue;
+                }
+                let entered = zones.enter(m, x, weights);
+                let joined = zones.join(k, m);
+                let r = zones.root(k) as usize;
+                let pinned = !zones.pinned[r];
+                zones.pinned[r] = true;
+                grew |= entered;
+                changed |= entered || joined || pinned;
+            }
+        }
+        if !changed {
+            break;
+        }
+        zones.apply(nx, ny, x, start, weights);
+    }
+    grew
+}
+
+/// Whether segment `ab` passes inside the pole (by more than rounding).
+fn through_pole(a: Vec3, b: Vec3, pole: &PoleCapsule) -> bool {
+    nearest_to_axis(a, b, pole).is_some_and(|(_, off)| off.length() < pole.radius * 0.999)
+}
+
+/// The box over the four corners of the cell with top-left corner `q`.
+fn cell_box(nx: usize, x: &Points, q: usize) -> (Vec3, Vec3) {
+    let c = [q, q + 1, q + nx, q + nx + 1].map(|k| x.get(k));
+    (
+        c[0].min(c[1]).min(c[2]).min(c[3]),
+        c[0].max(c[1]).max(c[2]).max(c[3]),
+    )
+}
+
+/// Each cell's box over its four corners.
+fn cell_boxes((nx, ny): (usize, usize), x: &Points, lo: &mut Vec<Vec3>, hi: &mut Vec<Vec3>) {
+    lo.clear();
+    hi.clear();
+    for j in 0..ny - 1 {
+        for i in 0..nx - 1 {
+            let (l, h) = cell_box(nx, x, j * nx + i);
+            lo.push(l);
+            hi.push(h);
+        }
+    }
+}
+
+/// The edges of the cell with top-left corner `q`: top, left, diagonal, right, bottom.
+fn cell_edges(nx: usize, q: usize) -> [[usize; 2]; 5] {
+    [
+        [q, q + 1],
+        [q, q + nx],
+        [q + 1, q + nx],
+        [q + 1, q + nx + 1],
+        [q + nx, q + nx + 1],
+    ]
+}
+
+/// The cell's two triangles, as the grid builds them.
+fn cell_triangles(nx: usize, q: usize) -> [[usize; 3]; 2] {
+    [[q, q + nx, q + 1], [q + 1, q + nx, q + nx + 1]]
+}
+
+/// The edges of cell `qa` against the triangles of cell `qb`: pushes the points of each
+/// pair that crosses at `x` but not at `start`.
+fn new_crossings(
+    nx: usize,
+    x: &Points,
+    start: &Points,
+    qa: usize,
+    qb: usize,
+    found: &mut Vec<[u32; 5]>,
+) {
+    for tri in cell_triangles(nx, qb) {
+        let corners = tri.map(|k| x.get(k));
+        let (lo, hi) = (
+            corners[0].min(corners[1]).min(corners[2]),
+            corners[0].max(corners[1]).max(corners[2]),
+        );
+        for [p, q] in cell_edges(nx, qa) {
+            if tri.contains(&p) || tri.contains(&q) {
+                continue;
+            }
+            let (a, b) = (x.get(p), x.get(q));
+            if a.max(b).cmplt(lo).any() || a.min(b).cmpgt(hi).any() {
+                continue;
+            }
+            if crosses(a, b, corners)
+                && !crosses(start.get(p), start.get(q), tri.map(|k| start.get(k)))
+            {
+                found.push([p, q, tri[0], tri[1], tri[2]].map(|k| k as u32));
+            }
+        }
+    }
+}
+
+/// Six times the signed volume of the tetrahedron `abcd`.
+fn volume(a: DVec3, b: DVec3, c: DVec3, d: DVec3) -> f64 {
+    (b - a).cross(c - a).dot(d - a)
+}
+
+/// Whether segment `pq` meets triangle `abc` (touching counts, lying in its plane does
+/// not): its ends on opposite sides of the plane, and the line through it on the same side
+/// of all three of the triangle's edges.
+fn crosses(p: Vec3, q: Vec3, tri: [Vec3; 3]) -> bool {
+    let (p, q) = (p.as_dvec3(), q.as_dvec3());
+    let [a, b, c] = tri.map(|v| v.as_dvec3());
+    let (vp, vq) = (volume(a, b, c, p), volume(a, b, c, q));
+    if (vp > 0.0 && vq > 0.0) || (vp < 0.0 && vq < 0.0) || (vp == 0.0 && vq == 0.0) {
+        return false;
+    }
+    let sides = [volume(p, q, a, b), volume(p, q, b, c), volume(p, q, c, a)];
+    sides.iter().all(|&v| v >= 0.0) || sides.iter().all(|&v| v <= 0.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn crossing_test_sees_a_segment_through_a_triangle_and_not_beside_it() {
+        let tri = [Vec3::ZERO, Vec3::X, Vec3::Y];
+        let through = (Vec3::new(0.2, 0.2, -1.0), Vec3::new(0.2, 0.2, 1.0));
+        let beside = (Vec3::new(0.8, 0.8, -1.0), Vec3::new(0.8, 0.8, 1.0));
+        let above = (Vec3::new(0.2, 0.2, 0.5), Vec3::new(0.2, 0.2, 1.0));
+        assert!(crosses(through.0, through.1, tri));
+        assert!(crosses(through.1, through.0, tri));
+        assert!(!crosses(beside.0, beside.1, tri));
+        assert!(!crosses(above.0, above.1, tri));
+    }
+}

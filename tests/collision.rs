@@ -444,3 +444,125 @@ fn cloth_wrapped_tight_round_the_pole_has_no_edge_left_through_it() {
         assert_eq!(x.get(i), points[i], "a held point moved");
     }
 }
+
+#[test]
+fn untangling_leaves_no_new_crossing_keeps_momentum_and_moves_no_held_point() {
+    use drape::sim::intersect::intersecting_pairs;
+    use drape::sim::untangle::{untangle, UntangleScratch};
+    let g = grid(12, 12, 0.24);
+    let start = folded(&g, 0.01, 0.0);
+    assert_eq!(self_intersections(&g, &start), 0);
+    // A 3 x 3 block of the upper layer driven 2 cm down, through the lower one, and a held
+    // corner of the lower layer moved 1 mm aside.
+    let block = |i: usize, j: usize| (4..7).contains(&i) && (2..5).contains(&j);
+    let held = g.index(0, g.ny - 1);
+    let end: Vec<Vec3> = (0..g.len())
+        .map(|p| {
+            let (i, j) = (p % g.nx, p / g.nx);
+            match () {
+                _ if block(i, j) => start[p] - Vec3::Z * 0.02,
+                _ if p == held => start[p] + Vec3::X * 0.001,
+                _ => start[p],
+            }
+        })
+        .collect();
+    assert!(self_intersections(&g, &end) > 0, "the block goes through");
+    let weights: Vec<f32> = (0..g.len())
+        .map(|p| if p == held { 0.0 } else { 1.0 })
+        .collect();
+    let (mut x, mut x0) = (Points::default(), Points::default());
+    x.load(&end);
+    x0.load(&start);
+    let mut scratch = UntangleScratch::default();
+    let counts = untangle((g.nx, g.ny), &mut x, &x0, &weights, None, &mut scratch);
+    let after: Vec<Vec3> = (0..g.len()).map(|p| x.get(p)).collect();
+    assert!(counts.crossings > 0 && counts.zoned > 0, "{counts:?}");
+    assert_eq!(counts.left, 0);
+    assert!(
+        intersecting_pairs(&g, &after).is_empty(),
+        "crossings left: {:?}",
+        intersecting_pairs(&g, &after)
+    );
+    // Zones move as one at their mean motion: the free points' summed motion is kept.
+    let motion = |x: &[Vec3]| {
+        (0..g.len())
+            .filter(|&p| p != held)
+            .map(|p| x[p] - start[p])
+            .sum::<Vec3>()
+    };
+    let (before_sum, after_sum) = (motion(&end), motion(&after));
+    assert!(
+        (before_sum - after_sum).length() < 1e-5,
+        "momentum {before_sum} became {after_sum}"
+    );
+    assert_eq!(
+        after[held], end[held],
+        "the held point stays where it was driven"
+    );
+    // Points outside every zone are untouched.
+    let zoned = scratch.zoned_points();
+    for p in (0..g.len()).filter(|p| !zoned.contains(&(*p as u32))) {
+        assert_eq!(after[p], end[p], "point {p} is in no zone");
+    }
+}
+
+#[test]
+fn untangling_without_crossings_moves_nothing() {
+    use drape::sim::untangle::{untangle, UntangleScratch};
+    let g = grid(12, 12, 0.24);
+    let start = folded(&g, 0.01, 0.0);
+    // Both layers pressed to 2 mm apart: closer, but not through.
+    let end: Vec<Vec3> = start
+        .iter()
+        .map(|p| Vec3::new(p.x, p.y, p.z * 0.2))
+        .collect();
+    let (mut x, mut x0) = (Points::default(), Points::default());
+    x.load(&end);
+    x0.load(&start);
+    let weights = vec![1.0; g.len()];
+    let counts = untangle(
+        (g.nx, g.ny),
+        &mut x,
+        &x0,
+        &weights,
+        None,
+        &mut UntangleScratch::default(),
+    );
+    assert_eq!((counts.crossings, counts.zoned), (0, 0));
+    assert!((0..g.len()).all(|p| x.get(p) == end[p]));
+}
+
+#[test]
+fn a_dropped_flag_piles_on_itself_with_no_crossing_of_itself_or_the_pole_on_any_frame() {
+    let scenario =
+        drape::model::scenario::Scenario::load(std::path::Path::new("assets/scenarios/drop.ron"))
+            .unwrap();
+    let mut p = Params::default();
+    scenario.apply_initial(&mut p).unwrap();
+    p.self_collision = true;
+    p.solid_pole = true;
+    let mut sim = drape::sim::Simulation::new(p).unwrap();
+    let mut player = drape::model::scenario::Player::new(scenario);
+    let mut lowest = f32::MAX;
+    for frame in 1..=120 {
+        player.step(&mut sim).unwrap();
+        let (g, x) = (sim.grid(), sim.positions());
+        let counts = (
+            self_intersections(g, x),
+            drape::sim::intersect::pole_crossings(g, x, &sim.pole_capsule()),
+        );
+        assert_eq!(
+            counts,
+            (0, 0),
+            "frame {frame}: through itself, through the pole"
+        );
+        lowest = x.iter().fold(lowest, |l, p| l.min(p.y));
+    }
+    assert!(sim.released());
+    assert_eq!(sim.recoveries(), 0);
+    // It reached the ground: the layers lie on one another there.
+    assert!(
+        lowest < sim.params().ground_height + 0.01,
+        "lowest {lowest}"
+    );
+}

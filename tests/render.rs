@@ -31,6 +31,16 @@ fn play(name: &str, frames: Option<u32>) -> (Simulation, OrbitCamera) {
 
 /// [`play`] with parameters `sets` on top of the scenario's own.
 fn play_with(name: &str, frames: Option<u32>, sets: &[(&str, &str)]) -> (Simulation, OrbitCamera) {
+    play_watching(name, frames, sets, |_, _| {})
+}
+
+/// [`play_with`], calling `watch` with the frame number and the simulation after each frame.
+fn play_watching(
+    name: &str,
+    frames: Option<u32>,
+    sets: &[(&str, &str)],
+    mut watch: impl FnMut(u32, &Simulation),
+) -> (Simulation, OrbitCamera) {
     let scenario = Scenario::load(&scenario_path(name)).unwrap();
     let mut params = Params::default();
     scenario.apply_initial(&mut params).unwrap();
@@ -41,8 +51,9 @@ fn play_with(name: &str, frames: Option<u32>, sets: &[(&str, &str)]) -> (Simulat
     let camera = scenario.camera.unwrap_or_default();
     let mut sim = Simulation::new(params).unwrap();
     let mut player = Player::new(scenario);
-    for _ in 0..frames {
+    for frame in 1..=frames {
         player.step(&mut sim).unwrap();
+        watch(frame, &sim);
     }
     (sim, camera)
 }
@@ -283,7 +294,17 @@ fn snapshots_and_checks_of_fold_wrap_and_drop() {
     // its fly edge as far from the pole as a flag streaming out (within 10 % of its width).
     // The stages take the preset's 30 contact sub-steps (at 16 the wrapped flag tangles and
     // stays wound: README, "Self-collision").
-    let (sim, camera) = play_with("wrap", None, &SOLID);
+    // On every frame the cloth is clear of itself and of the pole (the metrics are exact).
+    let (sim, camera) = play_watching("wrap", None, &SOLID, |frame, sim| {
+        let (g, x) = (sim.grid(), sim.positions());
+        let through_itself = drape::sim::intersect::self_intersections(g, x);
+        let through_pole = drape::sim::intersect::pole_crossings(g, x, &sim.pole_capsule());
+        assert_eq!(
+            (through_itself, through_pole),
+            (0, 0),
+            "wrap, frame {frame}: crossings of itself and of the pole"
+        );
+    });
     assert_eq!(sim.params().effective_substeps(), 30);
     let g = sim.grid();
     let axis = sim.pole_capsule().foot;

@@ -201,6 +201,13 @@ pub(super) fn patch_pairs<'s>(
     (&scratch.pairs, &scratch.patches)
 }
 
+impl CollisionScratch {
+    /// The last broad phase's patch pairs, and the patches.
+    pub(super) fn pairs_and_patches(&self) -> (&[[u32; 2]], &[Patch]) {
+        (&self.pairs, &self.patches)
+    }
+}
+
 impl Patch {
     /// The patch's cells: `c0.0..c1.0` across, `c0.1..c1.1` down.
     pub(super) fn cells(&self) -> ((usize, usize), (usize, usize)) {

@@ -38,7 +38,8 @@ pub struct UntangleCounts {
 pub struct PoleGuard {
     /// The pole now.
     pub capsule: PoleCapsule,
-    /// How far the pole moved this sub-step, m: a zone against the pole moves with it.
+    /// How far the pole moved this sub-step, m: a zone against the pole moves with it
+    /// across its axis.
     pub shift: Vec3,
 }
 
@@ -161,8 +162,8 @@ impl Zones {
     }
 
     /// Move every free member to its start shifted by its zone's motion: the mean of the
-    /// zone's driven points if it has any (they cannot give way), else the pole's if the
-    /// zone lies against it, else the mean of its free points.
+    /// zone's driven points if it has any (they cannot give way), else the mean of its free
+    /// points, across the pole's axis the pole's own if the zone lies against it.
     fn apply(&mut self, nx: usize, ny: usize, x: &mut Points, start: &Points, weights: &[f32]) {
         for m in 0..self.members.len() {
             let k = self.members[m];
@@ -184,10 +185,15 @@ impl Zones {
             let r = self.root(k as u32) as usize;
             let motion = if self.held_count[r] > 0 {
                 self.held_sum[r] / self.held_count[r] as f32
-            } else if self.pinned[r] {
-                self.pole_shift
             } else {
-                self.free_sum[r] / self.free_count[r] as f32
+                let mean = self.free_sum[r] / self.free_count[r] as f32;
+                if self.pinned[r] {
+                    // Along the pole's axis the zone keeps its own motion: sliding down the
+                    // pole never takes it into the pole.
+                    Vec3::new(self.pole_shift.x, mean.y, self.pole_shift.z)
+                } else {
+                    mean
+                }
             };
             let to = start.get(k) + motion;
             if to != x.get(k) {
@@ -240,13 +246,19 @@ pub fn untangle(
     let (n, cells) = (nx * ny, (nx - 1) * (ny - 1));
     s.zones.reset(n, cells);
     cell_boxes((nx, ny), x, &mut s.cell_lo, &mut s.cell_hi);
-    // Boxes over the positions now and at the start hold every point wherever its zone
-    // takes it between the two... nearly (a zone's mean motion stays within its points'
-    // range), so one broad phase serves all rounds.
-    let (pairs, patches) = patch_pairs((nx, ny), (x, start), 0.0, true, &mut s.broad);
-    s.zones.dirty_patches.clear();
-    s.zones.dirty_patches.resize(patches.len(), true);
+    // Boxes over the positions now and at the start; a round that moves a cell out of its
+    // patch's box calls for the broad phase again, and a test of every cell.
+    let mut stale = true;
     for round in 0..MAX_ROUNDS {
+        if stale {
+            patch_pairs((nx, ny), (x, start), 0.0, true, &mut s.broad);
+            let patches = s.broad.pairs_and_patches().1.len();
+            s.zones.dirty.fill(true);
+            s.zones.dirty_patches.clear();
+            s.zones.dirty_patches.resize(patches, true);
+            stale = false;
+        }
+        let (pairs, patches) = s.broad.pairs_and_patches();
         s.found.clear();
         for &[a, b] in pairs {
             let (a, b) = (a as usize, b as usize);
@@ -312,10 +324,14 @@ pub fn untangle(
         if let Some(guard) = pole {
             grew |= guard_pole(nx, ny, x, start, weights, guard, zones);
         }
+        let across = (nx - 1).div_ceil(PATCH);
         for c in 0..cells {
             if zones.dirty[c] {
-                let q = (c / (nx - 1)) * nx + c % (nx - 1);
-                (s.cell_lo[c], s.cell_hi[c]) = cell_box(nx, x, q);
+                let (i, j) = (c % (nx - 1), c / (nx - 1));
+                let (lo, hi) = cell_box(nx, x, j * nx + i);
+                (s.cell_lo[c], s.cell_hi[c]) = (lo, hi);
+                let (plo, phi) = patches[(j / PATCH) * across + i / PATCH].bounds();
+                stale |= lo.cmplt(plo).any() || hi.cmpgt(phi).any();
             }
         }
         counts.zoned = zones.members.len() as u32;
@@ -337,8 +353,10 @@ pub fn untangle(
 /// rounding, far below anything seen.
 const NUDGE: f32 = 1.0e-5;
 
-/// Put the edge end of each crossing that lies within [`NUDGE`] of the triangle's plane
-/// back on the side it started on. Returns whether any point moved.
+/// Undo crossings that rounding made: put the edge end of each crossing that lies within
+/// [`NUDGE`] of the triangle's plane back on the side it started on (or, if it is driven,
+/// the triangle to the other side), and an edge that passes within it of a side of the
+/// triangle back across that side. Returns whether any point moved.
 fn nudge_off_planes(
     nx: usize,
     ny: usize,
@@ -359,12 +377,45 @@ fn nudge_off_planes(
             let d = (x.get(k) - tri[0]).dot(normal);
             let side =
                 (start.get(k) - tri0[0]).dot(normal0).signum() * normal0.dot(normal).signum();
-            if weights[k] == 0.0 || d.abs() > NUDGE || d * side > 0.0 {
+            if d.abs() > NUDGE || d * side > 0.0 {
                 continue;
             }
-            x.set(k, x.get(k) + normal * (side * NUDGE - d));
-            zones.mark(nx, ny, k);
-            moved = true;
+            // The point goes, or where it is driven the triangle's free corners go.
+            let push = normal * (side * NUDGE - d);
+            let (pushed, by) = if weights[k] > 0.0 {
+                (&[k][..], push)
+            } else {
+                (&[a, b, c][..], -push)
+            };
+            for &m in pushed.iter().filter(|&&m| weights[m] > 0.0) {
+                x.set(m, x.get(m) + by);
+                zones.mark(nx, ny, m);
+                moved = true;
+            }
+        }
+        // The edge through one of the triangle's sides (their lines within NUDGE): the
+        // edge goes back across that side's line to where it started, the side the other way.
+        for (u, w) in [(a, b), (b, c), (c, a)] {
+            let (dp, dq) = (x.get(p), x.get(q));
+            let g = (dq - dp).cross(x.get(w) - x.get(u));
+            let len = g.length();
+            if len <= 0.0 {
+                continue;
+            }
+            let dist = (x.get(u) - dp).dot(g) / len;
+            let g0 = (start.get(q) - start.get(p)).cross(start.get(w) - start.get(u));
+            let side = (start.get(u) - start.get(p)).dot(g0).signum() * g0.dot(g).signum();
+            if dist.abs() > NUDGE || dist * side > 0.0 {
+                continue;
+            }
+            let push = g / len * (side * NUDGE - dist);
+            for (m, by) in [(p, -push), (q, -push), (u, push), (w, push)] {
+                if weights[m] > 0.0 {
+                    x.set(m, x.get(m) + by * 0.5);
+                    zones.mark(nx, ny, m);
+                    moved = true;
+                }
+            }
         }
     }
     moved

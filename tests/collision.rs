@@ -474,7 +474,16 @@ fn untangling_leaves_no_new_crossing_keeps_momentum_and_moves_no_held_point() {
     x.load(&end);
     x0.load(&start);
     let mut scratch = UntangleScratch::default();
-    let counts = untangle((g.nx, g.ny), &mut x, &x0, &weights, None, &mut scratch);
+    let none = CollisionScratch::default();
+    let counts = untangle(
+        (g.nx, g.ny),
+        &mut x,
+        &x0,
+        &weights,
+        None,
+        &none,
+        &mut scratch,
+    );
     let after: Vec<Vec3> = (0..g.len()).map(|p| x.get(p)).collect();
     assert!(counts.crossings > 0 && counts.zoned > 0, "{counts:?}");
     assert_eq!(counts.left, 0);
@@ -526,6 +535,7 @@ fn untangling_without_crossings_moves_nothing() {
         &x0,
         &weights,
         None,
+        &CollisionScratch::default(),
         &mut UntangleScratch::default(),
     );
     assert_eq!((counts.crossings, counts.zoned), (0, 0));

@@ -102,6 +102,8 @@ pub struct CollisionScratch {
     pairs: Vec<[u32; 2]>,
     cells: Vec<Cell>,
     refit: RefitScratch,
+    /// The positions the last refit saw.
+    refit_x: Points,
 }
 
 fn patches_of(nx: usize, ny: usize) -> Vec<Patch> {
@@ -143,7 +145,8 @@ pub fn resolve_self_collisions(
     if nx < 2 || ny < 2 {
         return counts;
     }
-    patch_pairs((nx, ny), (x, x0), contact.thickness, false, scratch);
+    scratch.refit_x.copy_from(x);
+    patch_pairs((nx, ny), (x, x0), contact.thickness, true, scratch);
     counts.patch_pairs = scratch.pairs.len() as u32;
     let pairs = std::mem::take(&mut scratch.pairs);
     // A tangled cloth can make every patch meet every other: past this budget the sub-step
@@ -202,6 +205,12 @@ pub(super) fn patch_pairs<'s>(
 }
 
 impl CollisionScratch {
+    /// Whether the last broad phase (of `patches` patches) still holds for the cloth at
+    /// `x`: no point has moved since.
+    pub(super) fn covers(&self, x: &Points, patches: usize) -> bool {
+        self.patches.len() == patches && self.refit_x.len() == x.len() && unmoved(x, &self.refit_x)
+    }
+
     /// The last broad phase's patch pairs, and the patches.
     pub(super) fn pairs_and_patches(&self) -> (&[[u32; 2]], &[Patch]) {
         (&self.pairs, &self.patches)
@@ -218,6 +227,20 @@ impl Patch {
     pub(super) fn bounds(&self) -> (Vec3, Vec3) {
         (self.lo, self.hi)
     }
+}
+
+simd_kernel! {
+/// Whether `x` and `y` hold the same points.
+fn unmoved(x: &Points, y: &Points) -> bool {
+    let n = x.len();
+    let mut differ = 0u32;
+    for (a, b) in [(&x.x[..n], &y.x[..n]), (&x.y[..n], &y.y[..n]), (&x.z[..n], &y.z[..n])] {
+        for i in 0..n {
+            differ |= (a[i] != b[i]) as u32;
+        }
+    }
+    differ == 0
+}
 }
 
 /// Buffers of the refit: per cell normals, per column extremes and sums.

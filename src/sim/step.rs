@@ -651,6 +651,7 @@ impl Simulation {
             &ws.untangle_start,
             &ws.weights,
             guard.as_ref(),
+            &ws.collision,
             &mut ws.untangle,
         );
         report.untangle_zoned += counts.zoned;

@@ -54,6 +54,8 @@ pub struct UntangleScratch {
     /// The cells of a patch pair's one patch that meet the other's box, and the reverse.
     near_a: Vec<u32>,
     near_b: Vec<u32>,
+    /// Patches whose cells' boxes are up to date.
+    boxed: Vec<bool>,
     /// This round's new crossings, as the points of edge and triangle.
     found: Vec<[u32; 5]>,
 }
@@ -97,24 +99,34 @@ struct Zones {
 }
 
 impl Zones {
+    /// No zones, every cell to test. Only the last call's members need clearing (the sums
+    /// are cleared after each use).
     fn reset(&mut self, n: usize, cells: usize) {
-        self.parent.clear();
-        self.parent.extend(0..n as u32);
-        self.member.clear();
-        self.member.resize(n, false);
+        if self.parent.len() == n {
+            for &k in &self.members {
+                self.parent[k as usize] = k;
+                self.member[k as usize] = false;
+                self.pinned[k as usize] = false;
+            }
+        } else {
+            self.parent.clear();
+            self.parent.extend(0..n as u32);
+            self.member.clear();
+            self.member.resize(n, false);
+            for v in [&mut self.free_sum, &mut self.held_sum] {
+                v.clear();
+                v.resize(n, Vec3::ZERO);
+            }
+            for v in [&mut self.free_count, &mut self.held_count] {
+                v.clear();
+                v.resize(n, 0);
+            }
+            self.pinned.clear();
+            self.pinned.resize(n, false);
+        }
         self.members.clear();
         self.entry.clear();
         self.free.clear();
-        for v in [&mut self.free_sum, &mut self.held_sum] {
-            v.clear();
-            v.resize(n, Vec3::ZERO);
-        }
-        for v in [&mut self.free_count, &mut self.held_count] {
-            v.clear();
-            v.resize(n, 0);
-        }
-        self.pinned.clear();
-        self.pinned.resize(n, false);
         self.dirty.clear();
         self.dirty.resize(cells, true);
     }
@@ -236,6 +248,7 @@ pub fn untangle(
     start: &Points,
     weights: &[f32],
     pole: Option<&PoleGuard>,
+    shared: &CollisionScratch,
     s: &mut UntangleScratch,
 ) -> UntangleCounts {
     let mut counts = UntangleCounts::default();
@@ -245,25 +258,51 @@ pub fn untangle(
     }
     let (n, cells) = (nx * ny, (nx - 1) * (ny - 1));
     s.zones.reset(n, cells);
-    cell_boxes((nx, ny), x, &mut s.cell_lo, &mut s.cell_hi);
-    // Boxes over the positions now and at the start; a round that moves a cell out of its
-    // patch's box calls for the broad phase again, and a test of every cell.
-    let mut stale = true;
+    // Self-collision's broad phase serves if nothing has moved since (its cones are only
+    // as good as the normals they saw); else, or once a zone leaves its patch's box, a
+    // broad phase of this stage's own, and a test of every cell.
+    let across = (nx - 1).div_ceil(PATCH);
+    let count = across * (ny - 1).div_ceil(PATCH);
+    let mut own = !shared.covers(x, count);
+    if own {
+        patch_pairs((nx, ny), (x, start), 0.0, true, &mut s.broad);
+    }
+    let mut stale = false;
+    s.cell_lo.resize(cells, Vec3::ZERO);
+    s.cell_hi.resize(cells, Vec3::ZERO);
+    s.boxed.clear();
+    s.boxed.resize(count, false);
+    s.zones.dirty_patches.clear();
+    s.zones.dirty_patches.resize(count, true);
     for round in 0..MAX_ROUNDS {
         if stale {
             patch_pairs((nx, ny), (x, start), 0.0, true, &mut s.broad);
-            let patches = s.broad.pairs_and_patches().1.len();
             s.zones.dirty.fill(true);
-            s.zones.dirty_patches.clear();
-            s.zones.dirty_patches.resize(patches, true);
-            stale = false;
+            s.zones.dirty_patches.fill(true);
+            s.boxed.fill(false);
+            (own, stale) = (true, false);
         }
-        let (pairs, patches) = s.broad.pairs_and_patches();
+        let (pairs, patches) = if own {
+            s.broad.pairs_and_patches()
+        } else {
+            shared.pairs_and_patches()
+        };
         s.found.clear();
         for &[a, b] in pairs {
             let (a, b) = (a as usize, b as usize);
             if !(s.zones.dirty_patches[a] || s.zones.dirty_patches[b]) {
                 continue;
+            }
+            for p in [a, b] {
+                if !std::mem::replace(&mut s.boxed[p], true) {
+                    let ((i0, j0), (i1, j1)) = patches[p].cells();
+                    for j in j0..j1 {
+                        for i in i0..i1 {
+                            let c = j * (nx - 1) + i;
+                            (s.cell_lo[c], s.cell_hi[c]) = cell_box(nx, x, j * nx + i);
+                        }
+                    }
+                }
             }
             // The cells of each patch that meet the other's box.
             let near = |from: usize, to: usize, list: &mut Vec<u32>| {
@@ -324,7 +363,6 @@ pub fn untangle(
         if let Some(guard) = pole {
             grew |= guard_pole(nx, ny, x, start, weights, guard, zones);
         }
-        let across = (nx - 1).div_ceil(PATCH);
         for c in 0..cells {
             if zones.dirty[c] {
                 let (i, j) = (c % (nx - 1), c / (nx - 1));
@@ -481,19 +519,6 @@ fn cell_box(nx: usize, x: &Points, q: usize) -> (Vec3, Vec3) {
         c[0].min(c[1]).min(c[2]).min(c[3]),
         c[0].max(c[1]).max(c[2]).max(c[3]),
     )
-}
-
-/// Each cell's box over its four corners.
-fn cell_boxes((nx, ny): (usize, usize), x: &Points, lo: &mut Vec<Vec3>, hi: &mut Vec<Vec3>) {
-    lo.clear();
-    hi.clear();
-    for j in 0..ny - 1 {
-        for i in 0..nx - 1 {
-            let (l, h) = cell_box(nx, x, j * nx + i);
-            lo.push(l);
-            hi.push(h);
-        }
-    }
 }
 
 /// The edges of the cell with top-left corner `q`: top, left, diagonal, right, bottom.

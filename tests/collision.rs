@@ -575,4 +575,20 @@ fn a_dropped_flag_piles_on_itself_with_no_crossing_of_itself_or_the_pole_on_any_
         lowest < sim.params().ground_height + 0.01,
         "lowest {lowest}"
     );
+    // Untangling's zones come out the same on two threads.
+    let mut p = sim.params().clone();
+    p.threads = 2;
+    let mut two = drape::sim::Simulation::new(p).unwrap();
+    let mut player = drape::model::scenario::Player::new(
+        drape::model::scenario::Scenario::load(std::path::Path::new("assets/scenarios/drop.ron"))
+            .unwrap(),
+    );
+    for _ in 0..120 {
+        player.step(&mut two).unwrap();
+    }
+    assert!(sim
+        .positions()
+        .iter()
+        .zip(two.positions())
+        .all(|(a, b)| a.to_array() == b.to_array()));
 }

@@ -335,17 +335,25 @@ fn an_edge_swept_across_the_pole_is_held_on_its_side() {
     assert!(mid.z > 0.0, "the edge went through the pole: {a} {b}");
 }
 
-fn sim_positions(threads: u32) -> Vec<Vec3> {
-    let scenario =
-        drape::model::scenario::Scenario::load(std::path::Path::new("assets/scenarios/fold.ron"))
-            .unwrap();
+/// A scenario of `assets/scenarios/` set up with both collision stages on, on `threads`
+/// threads, ready to play.
+fn with_stages(
+    name: &str,
+    threads: u32,
+) -> (drape::sim::Simulation, drape::model::scenario::Player) {
+    let path = format!("assets/scenarios/{name}.ron");
+    let scenario = drape::model::scenario::Scenario::load(std::path::Path::new(&path)).unwrap();
     let mut p = Params::default();
     scenario.apply_initial(&mut p).unwrap();
     p.self_collision = true;
     p.solid_pole = true;
     p.threads = threads;
-    let mut sim = drape::sim::Simulation::new(p).unwrap();
-    let mut player = drape::model::scenario::Player::new(scenario);
+    let sim = drape::sim::Simulation::new(p).unwrap();
+    (sim, drape::model::scenario::Player::new(scenario))
+}
+
+fn sim_positions(threads: u32) -> Vec<Vec3> {
+    let (mut sim, mut player) = with_stages("fold", threads);
     // Through the grab's first frames (from frame 40), when the layers meet.
     for _ in 0..42 {
         player.step(&mut sim).unwrap();
@@ -544,15 +552,7 @@ fn untangling_without_crossings_moves_nothing() {
 
 #[test]
 fn a_dropped_flag_piles_on_itself_with_no_crossing_of_itself_or_the_pole_on_any_frame() {
-    let scenario =
-        drape::model::scenario::Scenario::load(std::path::Path::new("assets/scenarios/drop.ron"))
-            .unwrap();
-    let mut p = Params::default();
-    scenario.apply_initial(&mut p).unwrap();
-    p.self_collision = true;
-    p.solid_pole = true;
-    let mut sim = drape::sim::Simulation::new(p).unwrap();
-    let mut player = drape::model::scenario::Player::new(scenario);
+    let (mut sim, mut player) = with_stages("drop", 1);
     let mut lowest = f32::MAX;
     for frame in 1..=120 {
         player.step(&mut sim).unwrap();
@@ -576,13 +576,7 @@ fn a_dropped_flag_piles_on_itself_with_no_crossing_of_itself_or_the_pole_on_any_
         "lowest {lowest}"
     );
     // Untangling's zones come out the same on two threads.
-    let mut p = sim.params().clone();
-    p.threads = 2;
-    let mut two = drape::sim::Simulation::new(p).unwrap();
-    let mut player = drape::model::scenario::Player::new(
-        drape::model::scenario::Scenario::load(std::path::Path::new("assets/scenarios/drop.ron"))
-            .unwrap(),
-    );
+    let (mut two, mut player) = with_stages("drop", 2);
     for _ in 0..120 {
         player.step(&mut two).unwrap();
     }

@@ -146,7 +146,7 @@ pub fn resolve_self_collisions(
         return counts;
     }
     scratch.refit_x.copy_from(x);
-    patch_pairs((nx, ny), (x, x0), contact.thickness, true, scratch);
+    patch_pairs((nx, ny), (x, x0), contact.thickness, scratch);
     counts.patch_pairs = scratch.pairs.len() as u32;
     let pairs = std::mem::take(&mut scratch.pairs);
     // A tangled cloth can make every patch meet every other: past this budget the sub-step
@@ -175,17 +175,14 @@ pub fn resolve_self_collisions(
     counts
 }
 
-/// The patch pairs that may meet, from boxes over the positions `x` and `x0` grown by `grow`
-/// (the untangling stage's broad phase, the same as self-collision's), with the cones over
-/// the cells' normals or, `by_triangle`, over the triangles'.
+/// The patch pairs that may meet, from boxes over the positions `x` and `x0` grown by
+/// `grow`: self-collision's broad phase, and untangling's when it needs its own.
 pub(super) fn patch_pairs<'s>(
     (nx, ny): (usize, usize),
     (x, x0): (&Points, &Points),
     grow: f32,
-    by_triangle: bool,
     scratch: &'s mut CollisionScratch,
 ) -> (&'s [[u32; 2]], &'s [Patch]) {
-    scratch.refit.by_triangle = by_triangle;
     if scratch.patches.first().map(|p| p.c0) != Some((0, 0))
         || scratch.patches.last().map(|p| p.c1) != Some((nx - 1, ny - 1))
     {
@@ -246,13 +243,9 @@ fn unmoved(x: &Points, y: &Points) -> bool {
 /// Buffers of the refit: per cell normals, per column extremes and sums.
 #[derive(Debug, Clone, Default)]
 struct RefitScratch {
-    /// Each cell's normal, or with `by_triangle` its first triangle's.
-    normal: [Vec<f32>; 3],
-    /// With `by_triangle`, each cell's second triangle's normal.
-    normal2: [Vec<f32>; 3],
-    /// Cones over the triangles' normals rather than the cells' (which miss a cell folded
-    /// along its diagonal).
-    by_triangle: bool,
+    /// The normals of each cell's two triangles (a cell's own normal, across its diagonals,
+    /// misses a cell folded along one).
+    normals: [[Vec<f32>; 3]; 2],
     band_lo: [Vec<f32>; 3],
     band_hi: [Vec<f32>; 3],
     band_sum: [Vec<f32>; 3],
@@ -276,7 +269,9 @@ fn refit(
     let now = [&x.x[..n], &x.y[..n], &x.z[..n]];
     let then = [&x0.x[..n], &x0.y[..n], &x0.z[..n]];
     for a in 0..3 {
-        r.normal[a].resize(cx * cy, 0.0);
+        for normal in &mut r.normals {
+            normal[a].resize(cx * cy, 0.0);
+        }
         for v in [&mut r.band_lo[a], &mut r.band_hi[a]] {
             v.resize(nx, 0.0);
         }
@@ -285,14 +280,11 @@ fn refit(
         }
     }
     r.band_cos.resize(cx, 0.0);
-    if r.by_triangle {
-        for a in 0..3 {
-            r.normal2[a].resize(cx * cy, 0.0);
-        }
-        triangle_normals(now, nx, ny, [&mut r.normal, &mut r.normal2]);
-    } else {
-        cell_normals(now, nx, ny, &mut r.normal);
-    }
+    // The cell's triangles as offsets from its top-left point.
+    let [first, second] = &mut r.normals;
+    let [t1, t2] = cell_triangles(nx, 0);
+    triangle_normals(now, nx, ny, t1, first);
+    triangle_normals(now, nx, ny, t2, second);
     let grow = Vec3::splat(thickness);
     let across = cx.div_ceil(PATCH);
     for band in patches.chunks_mut(across) {
@@ -301,70 +293,20 @@ fn refit(
 }
 }
 
-/// Unit normals of both triangles of every cell (0 when degenerate), signed alike.
+/// Unit normals of one of the triangles of every cell (0 when degenerate), the triangle given
+/// as offsets from its cell's top-left point: its corner and its two edges' ends.
 #[inline(always)]
-fn triangle_normals(now: [&[f32]; 3], nx: usize, ny: usize, normals: [&mut [Vec<f32>; 3]; 2]) {
-    let (cx, cy) = (nx - 1, ny - 1);
-    let [first, second] = normals;
-    for j in 0..cy {
-        let (top, bottom) = (j * nx, (j + 1) * nx);
-        let cells = j * cx..(j + 1) * cx;
-        // The first triangle [q, q + nx, q + 1] from q, the second [q + 1, q + nx, q + nx + 1]
-        // from q + 1.
-        let d = |a: usize, k: usize, l: usize| now[a][k] - now[a][l];
-        let [fx, fy, fz] = first;
-        let (fxs, fys, fzs) = (
-            &mut fx[cells.clone()],
-            &mut fy[cells.clone()],
-            &mut fz[cells.clone()],
-        );
-        for i in 0..cx {
-            let (q, below, right) = (top + i, bottom + i, top + i + 1);
-            let d1 = [d(0, below, q), d(1, below, q), d(2, below, q)];
-            let d2 = [d(0, right, q), d(1, right, q), d(2, right, q)];
-            let c = unit_cross(d1, d2);
-            fxs[i] = c[0];
-            fys[i] = c[1];
-            fzs[i] = c[2];
-        }
-        let [sx, sy, sz] = second;
-        let (sxs, sys, szs) = (
-            &mut sx[cells.clone()],
-            &mut sy[cells.clone()],
-            &mut sz[cells],
-        );
-        for i in 0..cx {
-            let (q, below, across) = (top + i + 1, bottom + i, bottom + i + 1);
-            let d1 = [d(0, below, q), d(1, below, q), d(2, below, q)];
-            let d2 = [d(0, across, q), d(1, across, q), d(2, across, q)];
-            let c = unit_cross(d1, d2);
-            sxs[i] = c[0];
-            sys[i] = c[1];
-            szs[i] = c[2];
-        }
-    }
-}
-
-/// The unit vector along `d1 × d2` (0 when they are parallel).
-#[inline(always)]
-fn unit_cross(d1: [f32; 3], d2: [f32; 3]) -> [f32; 3] {
-    let c = [
-        d1[1] * d2[2] - d1[2] * d2[1],
-        d1[2] * d2[0] - d1[0] * d2[2],
-        d1[0] * d2[1] - d1[1] * d2[0],
-    ];
-    let len2 = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
-    let inv = if len2 > 0.0 { 1.0 / len2.sqrt() } else { 0.0 };
-    [c[0] * inv, c[1] * inv, c[2] * inv]
-}
-
-/// Unit normals of every cell: the cross product of its diagonals (0 when degenerate).
-#[inline(always)]
-fn cell_normals(now: [&[f32]; 3], nx: usize, ny: usize, normal: &mut [Vec<f32>; 3]) {
+fn triangle_normals(
+    now: [&[f32]; 3],
+    nx: usize,
+    ny: usize,
+    [o, e1, e2]: [usize; 3],
+    normal: &mut [Vec<f32>; 3],
+) {
     let (cx, cy) = (nx - 1, ny - 1);
     for j in 0..cy {
-        let (top, bottom) = (j * nx, (j + 1) * nx);
-        let d = |a: usize, k: usize, l: usize| now[a][bottom + k] - now[a][top + l];
+        let top = j * nx;
+        let d = |a: usize, k: usize, i: usize| now[a][top + i + k] - now[a][top + i + o];
         let cells = j * cx..(j + 1) * cx;
         let [nx_, ny_, nz_] = normal;
         let (nxs, nys, nzs) = (
@@ -373,8 +315,8 @@ fn cell_normals(now: [&[f32]; 3], nx: usize, ny: usize, normal: &mut [Vec<f32>; 
             &mut nz_[cells],
         );
         for i in 0..cx {
-            let d1 = [d(0, i + 1, i), d(1, i + 1, i), d(2, i + 1, i)];
-            let d2 = [d(0, i, i + 1), d(1, i, i + 1), d(2, i, i + 1)];
+            let d1 = [d(0, e1, i), d(1, e1, i), d(2, e1, i)];
+            let d2 = [d(0, e2, i), d(1, e2, i), d(2, e2, i)];
             let c = [
                 d1[1] * d2[2] - d1[2] * d2[1],
                 d1[2] * d2[0] - d1[0] * d2[2],
@@ -422,7 +364,6 @@ fn fit_band(
 ) {
     let cx = nx - 1;
     let (j0, j1) = (band[0].c0.1, band[0].c1.1);
-    let sets = if r.by_triangle { 2 } else { 1 };
     for a in 0..3 {
         r.band_lo[a].fill(f32::MAX);
         r.band_hi[a].fill(f32::MIN);
@@ -436,9 +377,12 @@ fn fit_band(
             }
         }
         r.band_sum[a].fill(0.0);
-        for normal in [&r.normal[a], &r.normal2[a]].into_iter().take(sets) {
+        for normal in &r.normals {
             for j in j0..j1 {
-                for (b, &v) in r.band_sum[a].iter_mut().zip(&normal[j * cx..(j + 1) * cx]) {
+                for (b, &v) in r.band_sum[a]
+                    .iter_mut()
+                    .zip(&normal[a][j * cx..(j + 1) * cx])
+                {
                     *b += v;
                 }
             }
@@ -461,9 +405,9 @@ fn fit_band(
             r.band_axis[a][p.c0.0..p.c1.0].fill(p.axis[a]);
         }
     }
-    // The least cosine between a cell's normal and its patch's axis, per column.
+    // The least cosine between a triangle's normal and its patch's axis, per column.
     r.band_cos.fill(1.0);
-    for normal in [&r.normal, &r.normal2].into_iter().take(sets) {
+    for normal in &r.normals {
         for j in j0..j1 {
             let cells = j * cx..(j + 1) * cx;
             let (nx_, ny_, nz_) = (
@@ -855,8 +799,7 @@ fn narrow_phase(
                     continue;
                 }
                 let q = cj * nx + ci;
-                // The cell's two triangles, as the grid builds them.
-                for tri in [[q, q + nx, q + 1], [q + 1, q + nx, q + nx + 1]] {
+                for tri in cell_triangles(nx, q) {
                     counts.candidates += 1;
                     if point_triangle(x, x0, weights, contact, p, tri) {
                         counts.contacts += 1;
@@ -865,6 +808,11 @@ fn narrow_phase(
             }
         }
     }
+}
+
+/// The two triangles of the cell with top-left point `q`, as the grid builds them.
+pub(super) fn cell_triangles(nx: usize, q: usize) -> [[usize; 3]; 2] {
+    [[q, q + nx, q + 1], [q + 1, q + nx, q + nx + 1]]
 }
 
 /// Barycentric coordinates of `p`'s projection on the plane of `tri`, and its normal; `None`

@@ -633,8 +633,8 @@ impl Simulation {
         report.self_contacts += counts.contacts;
     }
 
-    /// Untangling (with `self_collision`): the points of each new crossing stopped where
-    /// the sub-step started them.
+    /// Untangling (with `self_collision`): the points of each new crossing moved as one
+    /// impact zone, so the sub-step ends with no crossing its start did not have.
     fn stage_untangle(&mut self, report: &mut StepReport) {
         self.ws.untangle.clear_zones();
         if !self.params.self_collision {

@@ -12,7 +12,7 @@
 //! The crossing test is written apart from the metric's ([`super::intersect`]): signed
 //! volumes here, a plane hit and a 2D test there, so the metric can still judge this stage.
 
-use super::collision::{patch_pairs, CollisionScratch, PATCH};
+use super::collision::{cell_triangles, patch_pairs, CollisionScratch, PATCH};
 use super::contact::{nearest_to_axis, PoleCapsule};
 use super::lanes::Points;
 use glam::{DVec3, Vec3};
@@ -265,7 +265,7 @@ pub fn untangle(
     let count = across * (ny - 1).div_ceil(PATCH);
     let mut own = !shared.covers(x, count);
     if own {
-        patch_pairs((nx, ny), (x, start), 0.0, true, &mut s.broad);
+        patch_pairs((nx, ny), (x, start), 0.0, &mut s.broad);
     }
     let mut stale = false;
     s.cell_lo.resize(cells, Vec3::ZERO);
@@ -276,7 +276,7 @@ pub fn untangle(
     s.zones.dirty_patches.resize(count, true);
     for round in 0..MAX_ROUNDS {
         if stale {
-            patch_pairs((nx, ny), (x, start), 0.0, true, &mut s.broad);
+            patch_pairs((nx, ny), (x, start), 0.0, &mut s.broad);
             s.zones.dirty.fill(true);
             s.zones.dirty_patches.fill(true);
             s.boxed.fill(false);
@@ -530,11 +530,6 @@ fn cell_edges(nx: usize, q: usize) -> [[usize; 2]; 5] {
         [q + 1, q + nx + 1],
         [q + nx, q + nx + 1],
     ]
-}
-
-/// The cell's two triangles, as the grid builds them.
-fn cell_triangles(nx: usize, q: usize) -> [[usize; 3]; 2] {
-    [[q, q + nx, q + 1], [q + 1, q + nx, q + nx + 1]]
 }
 
 /// The edges of cell `qa` against the triangles of cell `qb`: pushes the points of each

@@ -31,6 +31,11 @@ const BARY_SLACK: f32 = 0.2;
 /// three times what a flag folded flat onto itself needs.
 pub const CANDIDATES_PER_POINT: usize = 20;
 
+/// How far points may move (a share of the thickness) from where the last broad phase saw
+/// them before it is made again: its boxes and cones allow for that much, so a hanging or
+/// slowly swaying flag pays for one broad phase every few sub-steps, not every one.
+pub const REUSE_MARGIN: f32 = 0.1;
+
 /// How much more than the point's motion against a triangle its distance to the triangle's
 /// plane may change for a sign change to count as a crossing (the rest is the triangle
 /// turning).
@@ -56,6 +61,8 @@ pub struct CollisionCounts {
     pub contacts: u32,
     /// The narrow phase stopped at its budget ([`CANDIDATES_PER_POINT`]).
     pub over_budget: bool,
+    /// The last sub-step's broad phase still held (no point moved past [`REUSE_MARGIN`]).
+    pub reused: bool,
 }
 
 #[derive(Debug, Clone, Copy, Default)]
@@ -102,8 +109,12 @@ pub struct CollisionScratch {
     pairs: Vec<[u32; 2]>,
     cells: Vec<Cell>,
     refit: RefitScratch,
-    /// The positions the last refit saw.
-    refit_x: Points,
+    /// What the last broad phase saw and allows for: the grid, the positions, the
+    /// thickness, and how far points may move from `seen` before it no longer holds.
+    seen_grid: (usize, usize),
+    seen: Points,
+    seen_thickness: f32,
+    margin: f32,
 }
 
 fn patches_of(nx: usize, ny: usize) -> Vec<Patch> {
@@ -145,8 +156,14 @@ pub fn resolve_self_collisions(
     if nx < 2 || ny < 2 {
         return counts;
     }
-    scratch.refit_x.copy_from(x);
-    patch_pairs((nx, ny), (x, x0), contact.thickness, scratch);
+    counts.reused =
+        scratch.seen_thickness == contact.thickness && scratch.covers((nx, ny), [x, x0]);
+    if !counts.reused {
+        let margin = REUSE_MARGIN * contact.thickness;
+        patch_pairs((nx, ny), (x, x0), (contact.thickness, margin), scratch);
+        scratch.seen.copy_from(x);
+        (scratch.seen_grid, scratch.seen_thickness) = ((nx, ny), contact.thickness);
+    }
     counts.patch_pairs = scratch.pairs.len() as u32;
     let pairs = std::mem::take(&mut scratch.pairs);
     // A tangled cloth can make every patch meet every other: past this budget the sub-step
@@ -176,11 +193,12 @@ pub fn resolve_self_collisions(
 }
 
 /// The patch pairs that may meet, from boxes over the positions `x` and `x0` grown by
-/// `grow`: self-collision's broad phase, and untangling's when it needs its own.
+/// `grow`, and still while no point moves more than `margin` from `x`: self-collision's
+/// broad phase, and untangling's when it needs its own.
 pub(super) fn patch_pairs<'s>(
     (nx, ny): (usize, usize),
     (x, x0): (&Points, &Points),
-    grow: f32,
+    (grow, margin): (f32, f32),
     scratch: &'s mut CollisionScratch,
 ) -> (&'s [[u32; 2]], &'s [Patch]) {
     if scratch.patches.first().map(|p| p.c0) != Some((0, 0))
@@ -191,21 +209,26 @@ pub(super) fn patch_pairs<'s>(
     }
     refit(
         (nx, ny),
-        x,
-        x0,
-        grow,
+        (x, x0),
+        (grow, margin),
         &mut scratch.patches,
         &mut scratch.refit,
     );
+    scratch.margin = margin;
     broad_phase(scratch);
     (&scratch.pairs, &scratch.patches)
 }
 
 impl CollisionScratch {
-    /// Whether the last broad phase (of `patches` patches) still holds for the cloth at
-    /// `x`: no point has moved since.
-    pub(super) fn covers(&self, x: &Points, patches: usize) -> bool {
-        self.patches.len() == patches && self.refit_x.len() == x.len() && unmoved(x, &self.refit_x)
+    /// Whether the last broad phase still holds for the `grid`'s cloth at both `at`
+    /// positions: no point is further than its margin from where it saw them.
+    pub(super) fn covers(&self, grid: (usize, usize), at: [&Points; 2]) -> bool {
+        let n = grid.0 * grid.1;
+        self.seen_grid == grid
+            && self.seen.len() == n
+            && at
+                .iter()
+                .all(|x| x.len() == n && within(x, &self.seen, self.margin))
     }
 
     /// The last broad phase's patch pairs, and the patches.
@@ -227,16 +250,20 @@ impl Patch {
 }
 
 simd_kernel! {
-/// Whether `x` and `y` hold the same points.
-fn unmoved(x: &Points, y: &Points) -> bool {
+/// Whether every point of `x` is within `reach` of the same point of `y` (false for a
+/// non-finite point).
+fn within(x: &Points, y: &Points, reach: f32) -> bool {
     let n = x.len();
-    let mut differ = 0u32;
-    for (a, b) in [(&x.x[..n], &y.x[..n]), (&x.y[..n], &y.y[..n]), (&x.z[..n], &y.z[..n])] {
-        for i in 0..n {
-            differ |= (a[i] != b[i]) as u32;
-        }
+    let (xs, ys, zs) = (&x.x[..n], &x.y[..n], &x.z[..n]);
+    let (xr, yr, zr) = (&y.x[..n], &y.y[..n], &y.z[..n]);
+    let reach2 = reach * reach;
+    let mut inside = 1u32;
+    for i in 0..n {
+        let (dx, dy, dz) = (xs[i] - xr[i], ys[i] - yr[i], zs[i] - zr[i]);
+        // A NaN distance compares false: not within.
+        inside &= (dx * dx + dy * dy + dz * dz <= reach2) as u32;
     }
-    differ == 0
+    inside == 1
 }
 }
 
@@ -246,6 +273,9 @@ struct RefitScratch {
     /// The normals of each cell's two triangles (a cell's own normal, across its diagonals,
     /// misses a cell folded along one).
     normals: [[Vec<f32>; 3]; 2],
+    /// Per cell, the sine of the most its triangles' normals can turn while no corner moves
+    /// further than the margin (at least 1: any turn).
+    turns: Vec<f32>,
     band_lo: [Vec<f32>; 3],
     band_hi: [Vec<f32>; 3],
     band_sum: [Vec<f32>; 3],
@@ -257,13 +287,13 @@ simd_kernel! {
 /// Each patch's swept box and normal cone, in whole-row loops the compiler vectorises.
 fn refit(
     grid: (usize, usize),
-    x: &Points,
-    x0: &Points,
-    thickness: f32,
+    positions: (&Points, &Points),
+    grow: (f32, f32),
     patches: &mut [Patch],
     r: &mut RefitScratch,
 ) {
     let (nx, ny) = grid;
+    let ((x, x0), (thickness, margin)) = (positions, grow);
     let n = nx * ny;
     let (cx, cy) = (nx - 1, ny - 1);
     let now = [&x.x[..n], &x.y[..n], &x.z[..n]];
@@ -285,12 +315,69 @@ fn refit(
     let [t1, t2] = cell_triangles(nx, 0);
     triangle_normals(now, nx, ny, t1, first);
     triangle_normals(now, nx, ny, t2, second);
-    let grow = Vec3::splat(thickness);
+    let grow = Vec3::splat(thickness + margin);
     let across = cx.div_ceil(PATCH);
     for band in patches.chunks_mut(across) {
         fit_band(band, r, (now, then), nx, grow);
     }
+    if margin > 0.0 {
+        r.turns.clear();
+        r.turns.resize(cx * cy, 0.0);
+        triangle_turns(now, nx, ny, t1, margin, &mut r.turns);
+        triangle_turns(now, nx, ny, t2, margin, &mut r.turns);
+        for p in patches.iter_mut() {
+            let mut most_turn = 0.0f32;
+            for j in p.c0.1..p.c1.1 {
+                for &t in &r.turns[j * cx + p.c0.0..j * cx + p.c1.0] {
+                    most_turn = most(most_turn, t);
+                }
+            }
+            // A cone already past π/2 plus any turn is no cone at all.
+            p.spread = if most_turn < 1.0 {
+                (p.spread + most_turn.asin()).min(std::f32::consts::PI)
+            } else {
+                std::f32::consts::PI
+            };
+        }
+    }
 }
+}
+
+/// For one of every cell's triangles (offsets as in [`triangle_normals`]), raise `turns`
+/// to the sine of the most its normal can turn while no corner moves more than `reach`:
+/// the edges' cross product `c` changes by at most `2r(|e1| + |e2|) + 4r²` (1 or more: any
+/// turn, and for a degenerate triangle).
+#[inline(always)]
+fn triangle_turns(
+    now: [&[f32]; 3],
+    nx: usize,
+    ny: usize,
+    [o, e1, e2]: [usize; 3],
+    reach: f32,
+    turns: &mut [f32],
+) {
+    let (cx, cy) = (nx - 1, ny - 1);
+    for j in 0..cy {
+        let top = j * nx;
+        let d = |a: usize, k: usize, i: usize| now[a][top + i + k] - now[a][top + i + o];
+        let out = &mut turns[j * cx..(j + 1) * cx];
+        for (i, t) in out.iter_mut().enumerate() {
+            let d1 = [d(0, e1, i), d(1, e1, i), d(2, e1, i)];
+            let d2 = [d(0, e2, i), d(1, e2, i), d(2, e2, i)];
+            let c = [
+                d1[1] * d2[2] - d1[2] * d2[1],
+                d1[2] * d2[0] - d1[0] * d2[2],
+                d1[0] * d2[1] - d1[1] * d2[0],
+            ];
+            let area2 = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
+            let l1 = (d1[0] * d1[0] + d1[1] * d1[1] + d1[2] * d1[2]).sqrt();
+            let l2 = (d2[0] * d2[0] + d2[1] * d2[1] + d2[2] * d2[2]).sqrt();
+            let change = 2.0 * reach * (l1 + l2) + 4.0 * reach * reach;
+            // `change >= area2` (a degenerate triangle included) reads as 1: any turn.
+            let sine = if change < area2 { change / area2 } else { 1.0 };
+            *t = most(*t, sine);
+        }
+    }
 }
 
 /// Unit normals of one of the triangles of every cell (0 when degenerate), the triangle given
@@ -541,9 +628,10 @@ fn each_cell((l, h): (glam::IVec3, glam::IVec3), mut f: impl FnMut(glam::IVec3))
 /// Whether patches `a` and `b` need the narrow phase: their boxes overlap, and they are
 /// not touching neighbours whose normals turn too little to meet.
 fn may_touch(pa: &Patch, pb: &Patch) -> bool {
-    let apart = pa.hi.cmplt(pb.lo).any() || pb.hi.cmplt(pa.lo).any();
-    let smooth = touching(pa, pb) && union_spread(pa, pb) <= CONE_LIMIT;
-    !apart && !smooth
+    if pa.hi.cmplt(pb.lo).any() || pb.hi.cmplt(pa.lo).any() {
+        return false;
+    }
+    !(touching(pa, pb) && union_spread(pa, pb) <= CONE_LIMIT)
 }
 
 /// Cells of the broad phase's hash grid the patches may cover in all, past which it sweeps
@@ -929,9 +1017,8 @@ mod tests {
         };
         refit(
             (nx, ny),
-            &x,
-            &x,
-            0.01,
+            (&x, &x),
+            (0.01, 0.0),
             &mut scratch.patches,
             &mut scratch.refit,
         );
@@ -939,6 +1026,59 @@ mod tests {
         let swept = scratch.pairs.clone();
         hashed_pairs(&mut scratch);
         [swept, scratch.pairs.clone()]
+    }
+
+    #[test]
+    fn a_kept_broad_phase_holds_every_pair_while_points_stay_within_its_margin() {
+        let (nx, ny, cell, t) = (50, 50, 0.02, 0.01);
+        let crumpled = |i: usize, j: usize| {
+            let (u, v) = (i as f32 * cell, j as f32 * cell);
+            Vec3::new(
+                u + 0.03 * (v * 23.0).sin(),
+                v + 0.03 * (u * 19.0).cos(),
+                0.05 * (u * 31.0).sin() * (v * 17.0).cos(),
+            )
+        };
+        let at: Vec<Vec3> = (0..nx * ny).map(|p| crumpled(p % nx, p / nx)).collect();
+        let mut x = Points::default();
+        x.load(&at);
+        let margin = REUSE_MARGIN * t;
+        let mut kept = CollisionScratch::default();
+        patch_pairs((nx, ny), (&x, &x), (t, margin), &mut kept);
+        kept.seen.copy_from(&x);
+        kept.seen_grid = (nx, ny);
+        let kept_pairs = kept.pairs.clone();
+        // Each point moved in its own direction, by 0.99 of the margin at the end and by
+        // a little less at the start: a cloth that has crept the most a kept broad phase allows.
+        let moved = |reach: f32, seed: f32| {
+            let shifted: Vec<Vec3> = at
+                .iter()
+                .enumerate()
+                .map(|(k, &p)| {
+                    let a = k as f32 * seed;
+                    let dir = Vec3::new(a.sin(), (a * 1.7).cos(), (a * 2.3).sin()).normalize();
+                    p + dir * reach
+                })
+                .collect();
+            let mut out = Points::default();
+            out.load(&shifted);
+            out
+        };
+        let (now, then) = (moved(0.99 * margin, 0.37), moved(0.8 * margin, 0.91));
+        assert!(kept.covers((nx, ny), [&now, &then]));
+        let mut fresh = CollisionScratch::default();
+        patch_pairs((nx, ny), (&now, &then), (t, 0.0), &mut fresh);
+        assert!(fresh.pairs.len() > 20, "only {} pairs", fresh.pairs.len());
+        let missed: Vec<_> = fresh
+            .pairs
+            .iter()
+            .filter(|p| kept_pairs.binary_search(p).is_err())
+            .collect();
+        assert!(missed.is_empty(), "the kept pairs miss {missed:?}");
+        // Past the margin the broad phase is made again.
+        let far = moved(1.01 * margin, 0.37);
+        assert!(!kept.covers((nx, ny), [&far, &then]));
+        assert!(!kept.covers((nx, ny + 1), [&now, &then]));
     }
 
     #[test]

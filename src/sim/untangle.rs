@@ -263,9 +263,9 @@ pub fn untangle(
     // broad phase of this stage's own, and a test of every cell.
     let across = (nx - 1).div_ceil(PATCH);
     let count = across * (ny - 1).div_ceil(PATCH);
-    let mut own = !shared.covers(x, count);
+    let mut own = !shared.covers((nx, ny), [x, start]);
     if own {
-        patch_pairs((nx, ny), (x, start), 0.0, &mut s.broad);
+        patch_pairs((nx, ny), (x, start), (0.0, 0.0), &mut s.broad);
     }
     let mut stale = false;
     s.cell_lo.resize(cells, Vec3::ZERO);
@@ -276,7 +276,7 @@ pub fn untangle(
     s.zones.dirty_patches.resize(count, true);
     for round in 0..MAX_ROUNDS {
         if stale {
-            patch_pairs((nx, ny), (x, start), 0.0, &mut s.broad);
+            patch_pairs((nx, ny), (x, start), (0.0, 0.0), &mut s.broad);
             s.zones.dirty.fill(true);
             s.zones.dirty_patches.fill(true);
             s.boxed.fill(false);

@@ -77,14 +77,46 @@ pub(super) struct Patch {
     spread: f32,
 }
 
-/// A target cell of the narrow phase: its place in the grid and its swept box, grown by the
-/// thickness.
+/// Cells in a patch, at most.
+const PATCH_CELLS: usize = PATCH * PATCH;
+
+/// The target cells of the narrow phase: their places in the grid and their swept boxes,
+/// grown by the thickness, one lane each, so a point meets them all in a few vector
+/// compares. Lanes from `len` on hold empty boxes.
 #[derive(Debug, Clone, Copy)]
-struct Cell {
-    i: u32,
-    j: u32,
-    lo: Vec3,
-    hi: Vec3,
+struct Cells {
+    at: [(u32, u32); PATCH_CELLS],
+    lo: [[f32; PATCH_CELLS]; 3],
+    hi: [[f32; PATCH_CELLS]; 3],
+    len: usize,
+}
+
+impl Default for Cells {
+    fn default() -> Self {
+        Cells {
+            at: [(0, 0); PATCH_CELLS],
+            lo: [[f32::MAX; PATCH_CELLS]; 3],
+            hi: [[f32::MIN; PATCH_CELLS]; 3],
+            len: 0,
+        }
+    }
+}
+
+impl Cells {
+    /// Which lanes' boxes meet the box `[lo, hi]`, as bits.
+    #[inline(always)]
+    fn meeting(&self, lo: Vec3, hi: Vec3) -> u32 {
+        let mut hits = [0u32; PATCH_CELLS];
+        let (l, h) = (lo.to_array(), hi.to_array());
+        for (c, hit) in hits.iter_mut().enumerate() {
+            let mut ok = true;
+            for a in 0..3 {
+                ok &= (h[a] >= self.lo[a][c]) & (l[a] <= self.hi[a][c]);
+            }
+            *hit = (ok as u32) << c;
+        }
+        hits.iter().fold(0, |m, &b| m | b)
+    }
 }
 
 /// The broad phase's hashed grid: each patch's extent and cell range, and the patches of
@@ -107,7 +139,7 @@ pub struct CollisionScratch {
     order_axis: usize,
     grid: HashGrid,
     pairs: Vec<[u32; 2]>,
-    cells: Vec<Cell>,
+    cells: Cells,
     refit: RefitScratch,
     /// What the last broad phase saw and allows for: the grid, the positions, the
     /// thickness, and how far points may move from `seen` before it no longer holds.
@@ -843,7 +875,8 @@ fn narrow_phase(
     (hull_lo, hull_hi) = (hull_lo - grow, hull_hi + grow);
     // Swept boxes of the target's cells that meet it.
     let cells = &mut scratch.cells;
-    cells.clear();
+    let was = cells.len;
+    cells.len = 0;
     for j in to.c0.1..to.c1.1 {
         for i in to.c0.0..to.c1.0 {
             let q = j * nx + i;
@@ -859,15 +892,20 @@ fn narrow_phase(
             if hi.cmplt(hull_lo).any() || lo.cmpgt(hull_hi).any() {
                 continue;
             }
-            cells.push(Cell {
-                i: i as u32,
-                j: j as u32,
-                lo,
-                hi,
-            });
+            let c = cells.len;
+            cells.at[c] = (i as u32, j as u32);
+            for a in 0..3 {
+                (cells.lo[a][c], cells.hi[a][c]) = (lo[a], hi[a]);
+            }
+            cells.len += 1;
         }
     }
-    if cells.is_empty() {
+    for c in cells.len..was {
+        for a in 0..3 {
+            (cells.lo[a][c], cells.hi[a][c]) = (f32::MAX, f32::MIN);
+        }
+    }
+    if cells.len == 0 {
         return;
     }
     for j in owned(from.c0.1, from.c1.1, ny - 1) {
@@ -876,14 +914,14 @@ fn narrow_phase(
             let Some((plo, phi)) = path_meeting(x, x0, p, to) else {
                 continue;
             };
-            for cell in cells.iter() {
-                let (ci, cj) = (cell.i as usize, cell.j as usize);
+            let mut hits = cells.meeting(plo, phi);
+            while hits != 0 {
+                let c = hits.trailing_zeros() as usize;
+                hits &= hits - 1;
+                let (ci, cj) = (cells.at[c].0 as usize, cells.at[c].1 as usize);
                 // Cells with a corner within one point of p are its own neighbourhood
                 // (pushing those apart fights the springs and pumps energy in).
                 if ci + 2 >= i && ci <= i + 1 && cj + 2 >= j && cj <= j + 1 {
-                    continue;
-                }
-                if phi.cmplt(cell.lo).any() || plo.cmpgt(cell.hi).any() {
                     continue;
                 }
                 let q = cj * nx + ci;

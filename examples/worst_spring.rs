@@ -1,8 +1,8 @@
 //! Where the most stretched structural or shear spring is, frame by frame, in the quality
-//! benchmark's wave scene (a tuning aid):
-//! `cargo run --release --example worst_spring -- [name=value ...]`.
+//! benchmark's wave scene or a scenario file (a tuning aid):
+//! `cargo run --release --example worst_spring -- [SCENARIO.ron] [name=value ...]`.
 
-use drape::model::scenario::Player;
+use drape::model::scenario::{Player, Scenario};
 use drape::quality::Scene;
 use drape::sim::{Params, Simulation};
 
@@ -11,9 +11,16 @@ fn main() {
         threads: 1,
         ..Params::default()
     };
-    let scenario = Scene::Wave.scenario();
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    let scenario = match args.first().filter(|a| a.ends_with(".ron")) {
+        Some(path) => Scenario::load(std::path::Path::new(path)).expect("a scenario file"),
+        None => Scene::Wave.scenario(),
+    };
+    if args.first().is_some_and(|a| a.ends_with(".ron")) {
+        args.remove(0);
+    }
     scenario.apply_initial(&mut params).expect("valid scene");
-    for a in std::env::args().skip(1) {
+    for a in &args {
         let (n, v) = a.split_once('=').expect("name=value");
         if let Err(e) = params.set(n, v) {
             eprintln!("{e}");

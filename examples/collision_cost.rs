@@ -1,7 +1,9 @@
 //! What the collision stages cost a hanging flag, per frame: self-collision and the
-//! contacts (the solid pole's with `solid_pole`), after a warm-up, median of the frames.
-//! Usage: `cargo run --release --example collision_cost -- N THREADS [THICKNESS]`.
+//! contacts (the solid pole's with `solid_pole`), after a warm-up, median of the frames;
+//! or, given a scenario, over its frames.
+//! Usage: `cargo run --release --example collision_cost -- N THREADS [THICKNESS [SCENARIO.ron]]`.
 
+use drape::model::scenario::{Player, Scenario};
 use drape::sim::{FrameInput, Params, Simulation};
 
 fn main() {
@@ -13,7 +15,10 @@ fn main() {
         .map_or(drape::sim::params::DEFAULT_THICKNESS, |a| {
             a.parse().expect("THICKNESS")
         });
-    let params = Params {
+    let scenario = args
+        .next()
+        .map(|p| Scenario::load(std::path::Path::new(&p)).expect("a scenario file"));
+    let mut params = Params {
         nx: n,
         ny: n,
         threads,
@@ -22,15 +27,28 @@ fn main() {
         thickness,
         ..Params::default()
     };
+    if let Some(s) = &scenario {
+        s.apply_initial(&mut params).expect("valid scene");
+        (params.nx, params.ny, params.threads) = (n, n, threads);
+        (params.self_collision, params.solid_pole, params.thickness) = (true, true, thickness);
+    }
     let mut sim = Simulation::new(params).expect("valid");
-    let (warm, frames) = if n > 128 { (8, 8) } else { (60, 60) };
+    let (warm, frames) = match &scenario {
+        Some(s) => (0, s.frames as usize),
+        None if n > 128 => (8, 8),
+        None => (60, 60),
+    };
     for _ in 0..warm {
         sim.step(&FrameInput::default());
     }
     sim.set_stage_timing(true);
+    let mut player = scenario.map(Player::new);
     let (mut collision, mut contacts, mut total) = (Vec::new(), Vec::new(), Vec::new());
     for _ in 0..frames {
-        let t = sim.step(&FrameInput::default()).times;
+        let t = match &mut player {
+            Some(p) => p.step(&mut sim).expect("the scene plays").times,
+            None => sim.step(&FrameInput::default()).times,
+        };
         collision.push(t.self_collision * 1e3);
         contacts.push(t.contacts * 1e3);
         total.push(t.total() * 1e3);

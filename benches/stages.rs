@@ -5,6 +5,7 @@
 use criterion::{criterion_group, criterion_main, BatchSize, BenchmarkId, Criterion};
 use drape::bench::prepared;
 use drape::sim::cloth::{stiffness_by_kind, ClothGrid};
+use drape::sim::collision::{resolve_self_collisions, CollisionScratch, SelfContact};
 use drape::sim::constraints::{strain_limit, ConstraintScratch};
 use drape::sim::contact::{resolve_contacts, PoleCapsule};
 use drape::sim::context::StepContext;
@@ -49,6 +50,26 @@ fn state(n: usize) -> State {
         held,
         pole: sim.pole_capsule(),
     }
+}
+
+/// A `drape` flag of `n` x `n` points hanging in still air after a warm-up, and its
+/// points' weights (0 where held).
+fn hanging(n: usize) -> (Points, Vec<f32>) {
+    let params = Params {
+        nx: n,
+        ny: n,
+        threads: 1,
+        ..Params::default()
+    };
+    let mut sim = drape::sim::Simulation::new(params).expect("valid parameters");
+    for _ in 0..if n > 128 { 8 } else { 60 } {
+        sim.step(&drape::sim::FrameInput::default());
+    }
+    let mut weights = vec![1.0; n * n];
+    for &s in &sim.grid().attached {
+        weights[s as usize] = 0.0;
+    }
+    (points(sim.positions()), weights)
 }
 
 fn points(v: &[Vec3]) -> Points {
@@ -162,6 +183,55 @@ fn stages(c: &mut Criterion) {
             b.iter_batched_ref(
                 || s.x.clone(),
                 |xx| black_box(reference::resolve_contacts(xx, &s.x, &s.held, 0.0, &s.pole)),
+                BatchSize::SmallInput,
+            )
+        });
+
+        // Self-collision on a drape flag hanging in still air, which touches nothing (the
+        // stretched paper flag above is crumpled into hundreds of contacts): with the broad
+        // phase kept from the last sub-step (no point moved), and made anew.
+        let (x, weights) = hanging(n);
+        // Half a cell, as the default is at 50 x 50.
+        let contact = SelfContact {
+            thickness: drape::sim::params::DEFAULT_THICKNESS * 49.0 / (n - 1) as f32,
+            friction: 0.3,
+        };
+        let grid = (n, n);
+        let mut kept = CollisionScratch::default();
+        g.bench_function(BenchmarkId::new("self_collision/kept", n), |b| {
+            b.iter_batched_ref(
+                || (x.clone(), x.clone()),
+                |(xx, x0)| {
+                    black_box(resolve_self_collisions(
+                        grid, xx, x0, &weights, contact, &mut kept,
+                    ))
+                },
+                BatchSize::SmallInput,
+            )
+        });
+        // The flag shifted by half the thickness one way and back, call by call: more than
+        // the kept broad phase allows, so each call makes it anew in warm buffers.
+        let mut shifted = [x.clone(), x.clone()];
+        for v in &mut shifted[1].z {
+            *v += 0.5 * contact.thickness;
+        }
+        let (mut rebuilt, mut turn) = (CollisionScratch::default(), 0);
+        g.bench_function(BenchmarkId::new("self_collision/rebuilt", n), |b| {
+            b.iter_batched_ref(
+                || {
+                    turn ^= 1;
+                    (shifted[turn].clone(), shifted[turn].clone())
+                },
+                |(xx, x0)| {
+                    black_box(resolve_self_collisions(
+                        grid,
+                        xx,
+                        x0,
+                        &weights,
+                        contact,
+                        &mut rebuilt,
+                    ))
+                },
                 BatchSize::SmallInput,
             )
         });

@@ -52,7 +52,7 @@ fn state(n: usize) -> State {
     }
 }
 
-/// A `drape` flag of `n` x `n` points hanging in still air after a warm-up, and its
+/// A `drape` flag of `n` x `n` points streaming in the default wind after a warm-up, and its
 /// points' weights (0 where held).
 fn hanging(n: usize) -> (Points, Vec<f32>) {
     let params = Params {
@@ -187,7 +187,7 @@ fn stages(c: &mut Criterion) {
             )
         });
 
-        // Self-collision on a drape flag hanging in still air, which touches nothing (the
+        // Self-collision on a drape flag streaming in the wind, which touches nothing (the
         // stretched paper flag above is crumpled into hundreds of contacts): with the broad
         // phase kept from the last sub-step (no point moved), and made anew.
         let (x, weights) = hanging(n);

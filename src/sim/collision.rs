@@ -384,23 +384,16 @@ fn triangle_turns(
     now: [&[f32]; 3],
     nx: usize,
     ny: usize,
-    [o, e1, e2]: [usize; 3],
+    tri: [usize; 3],
     reach: f32,
     turns: &mut [f32],
 ) {
     let (cx, cy) = (nx - 1, ny - 1);
     for j in 0..cy {
         let top = j * nx;
-        let d = |a: usize, k: usize, i: usize| now[a][top + i + k] - now[a][top + i + o];
         let out = &mut turns[j * cx..(j + 1) * cx];
         for (i, t) in out.iter_mut().enumerate() {
-            let d1 = [d(0, e1, i), d(1, e1, i), d(2, e1, i)];
-            let d2 = [d(0, e2, i), d(1, e2, i), d(2, e2, i)];
-            let c = [
-                d1[1] * d2[2] - d1[2] * d2[1],
-                d1[2] * d2[0] - d1[0] * d2[2],
-                d1[0] * d2[1] - d1[1] * d2[0],
-            ];
+            let [d1, d2, c] = triangle_edges(now, top + i, tri);
             let area2 = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
             let l1 = (d1[0] * d1[0] + d1[1] * d1[1] + d1[2] * d1[2]).sqrt();
             let l2 = (d2[0] * d2[0] + d2[1] * d2[1] + d2[2] * d2[2]).sqrt();
@@ -412,6 +405,20 @@ fn triangle_turns(
     }
 }
 
+/// The two edges of the triangle of the cell with top-left point `q`, from its corner to
+/// its edges' ends (offsets as in [`triangle_normals`]), and their cross product.
+#[inline(always)]
+fn triangle_edges(now: [&[f32]; 3], q: usize, [o, e1, e2]: [usize; 3]) -> [[f32; 3]; 3] {
+    let d = |k: usize| [0, 1, 2].map(|a| now[a][q + k] - now[a][q + o]);
+    let (d1, d2) = (d(e1), d(e2));
+    let c = [
+        d1[1] * d2[2] - d1[2] * d2[1],
+        d1[2] * d2[0] - d1[0] * d2[2],
+        d1[0] * d2[1] - d1[1] * d2[0],
+    ];
+    [d1, d2, c]
+}
+
 /// Unit normals of one of the triangles of every cell (0 when degenerate), the triangle given
 /// as offsets from its cell's top-left point: its corner and its two edges' ends.
 #[inline(always)]
@@ -419,13 +426,12 @@ fn triangle_normals(
     now: [&[f32]; 3],
     nx: usize,
     ny: usize,
-    [o, e1, e2]: [usize; 3],
+    tri: [usize; 3],
     normal: &mut [Vec<f32>; 3],
 ) {
     let (cx, cy) = (nx - 1, ny - 1);
     for j in 0..cy {
         let top = j * nx;
-        let d = |a: usize, k: usize, i: usize| now[a][top + i + k] - now[a][top + i + o];
         let cells = j * cx..(j + 1) * cx;
         let [nx_, ny_, nz_] = normal;
         let (nxs, nys, nzs) = (
@@ -434,13 +440,7 @@ fn triangle_normals(
             &mut nz_[cells],
         );
         for i in 0..cx {
-            let d1 = [d(0, e1, i), d(1, e1, i), d(2, e1, i)];
-            let d2 = [d(0, e2, i), d(1, e2, i), d(2, e2, i)];
-            let c = [
-                d1[1] * d2[2] - d1[2] * d2[1],
-                d1[2] * d2[0] - d1[0] * d2[2],
-                d1[0] * d2[1] - d1[1] * d2[0],
-            ];
+            let [_, _, c] = triangle_edges(now, top + i, tri);
             let len2 = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
             let inv = if len2 > 0.0 { 1.0 / len2.sqrt() } else { 0.0 };
             nxs[i] = c[0] * inv;

@@ -456,7 +456,7 @@ fn cloth_wrapped_tight_round_the_pole_has_no_edge_left_through_it() {
 #[test]
 fn untangling_leaves_no_new_crossing_keeps_momentum_and_moves_no_held_point() {
     use drape::sim::intersect::intersecting_pairs;
-    use drape::sim::untangle::{untangle, UntangleScratch};
+    use drape::sim::untangle::{untangle, UntangleScratch, ZoneLimits};
     let g = grid(12, 12, 0.24);
     let start = folded(&g, 0.01, 0.0);
     assert_eq!(self_intersections(&g, &start), 0);
@@ -488,7 +488,7 @@ fn untangling_leaves_no_new_crossing_keeps_momentum_and_moves_no_held_point() {
         &mut x,
         &x0,
         &weights,
-        None,
+        &ZoneLimits::NONE,
         &none,
         &mut scratch,
     );
@@ -525,7 +525,7 @@ fn untangling_leaves_no_new_crossing_keeps_momentum_and_moves_no_held_point() {
 
 #[test]
 fn untangling_without_crossings_moves_nothing() {
-    use drape::sim::untangle::{untangle, UntangleScratch};
+    use drape::sim::untangle::{untangle, UntangleScratch, ZoneLimits};
     let g = grid(12, 12, 0.24);
     let start = folded(&g, 0.01, 0.0);
     // Both layers pressed to 2 mm apart: closer, but not through.
@@ -542,12 +542,115 @@ fn untangling_without_crossings_moves_nothing() {
         &mut x,
         &x0,
         &weights,
-        None,
+        &ZoneLimits::NONE,
         &CollisionScratch::default(),
         &mut UntangleScratch::default(),
     );
     assert_eq!((counts.crossings, counts.zoned), (0, 0));
     assert!((0..g.len()).all(|p| x.get(p) == end[p]));
+}
+
+/// The folded sheet of [`folded`] with a 3 x 3 block of its upper layer driven 5 cm through
+/// the lower one, and what untangling makes of it under `limits`: the start, the end it was
+/// given, and the positions it leaves.
+fn block_through(
+    g: &ClothGrid,
+    lying: bool,
+    limits: &drape::sim::untangle::ZoneLimits,
+) -> (Vec<Vec3>, Vec<Vec3>, Vec<Vec3>) {
+    use drape::sim::untangle::{untangle, UntangleScratch};
+    // Lying: the lower layer on the ground (y = 0), the upper one above it.
+    let turn = |p: Vec3| {
+        if lying {
+            Vec3::new(p.x, p.z + 0.005, p.y)
+        } else {
+            p
+        }
+    };
+    let start: Vec<Vec3> = folded(g, 0.01, 0.0).into_iter().map(turn).collect();
+    let down = if lying { -Vec3::Y } else { -Vec3::Z };
+    let block = |i: usize, j: usize| (4..7).contains(&i) && (2..5).contains(&j);
+    let end: Vec<Vec3> = (0..g.len())
+        .map(|p| match block(p % g.nx, p / g.nx) {
+            true => start[p] + down * 0.05,
+            false => start[p],
+        })
+        .collect();
+    assert!(self_intersections(g, &end) > 0, "the block goes through");
+    let (mut x, mut x0) = (Points::default(), Points::default());
+    x.load(&end);
+    x0.load(&start);
+    let weights = vec![1.0; g.len()];
+    let mut scratch = UntangleScratch::default();
+    let counts = untangle(
+        (g.nx, g.ny),
+        &mut x,
+        &x0,
+        &weights,
+        limits,
+        &CollisionScratch::default(),
+        &mut scratch,
+    );
+    assert!(counts.zoned > 0 && counts.left == 0, "{counts:?}");
+    let after: Vec<Vec3> = (0..g.len()).map(|p| x.get(p)).collect();
+    assert_eq!(self_intersections(g, &after), 0);
+    (start, end, after)
+}
+
+/// The structural and shear springs that untangling left longer than `stretch` times their
+/// rest length and longer than they were at the start.
+fn stretched_by_untangling(
+    g: &ClothGrid,
+    (start, after): (&[Vec3], &[Vec3]),
+    stretch: f32,
+) -> usize {
+    let s = &g.springs;
+    (0..s.shear_end)
+        .filter(|&k| {
+            let (a, b) = (s.a[k] as usize, s.b[k] as usize);
+            let now = after[a].distance(after[b]);
+            now > s.rest[k] * stretch * 1.0001 && now > start[a].distance(start[b]) * 1.0001
+        })
+        .count()
+}
+
+#[test]
+fn an_impact_zone_stretches_no_spring_that_ties_it_to_the_rest_of_the_cloth() {
+    use drape::sim::untangle::{ZoneLimits, ZoneSprings};
+    let g = grid(12, 12, 0.24);
+    let stretch = 1.05;
+    let springs = ZoneLimits {
+        springs: Some(ZoneSprings {
+            cell: g.cell,
+            stretch,
+        }),
+        ..ZoneLimits::NONE
+    };
+    // A zone moved as one at its mean motion stretches the springs at its border.
+    let (start, _, rigid) = block_through(&g, false, &ZoneLimits::NONE);
+    assert!(stretched_by_untangling(&g, (&start, &rigid), stretch) > 0);
+    // Held to the springs, the zone takes in their far ends instead.
+    let (start, _, held) = block_through(&g, false, &springs);
+    assert_eq!(stretched_by_untangling(&g, (&start, &held), stretch), 0);
+}
+
+#[test]
+fn an_impact_zone_never_takes_a_point_below_the_ground() {
+    use drape::sim::untangle::ZoneLimits;
+    let g = grid(12, 12, 0.24);
+    let below = |x: &[Vec3]| x.iter().filter(|p| p.y < 0.0).count();
+    // The block is driven through the layer lying on the ground: its zone's mean motion
+    // is downwards.
+    let (start, end, free) = block_through(&g, true, &ZoneLimits::NONE);
+    assert_eq!(below(&start), 0);
+    let driven = below(&end);
+    assert!(below(&free) > driven, "{} of {driven}", below(&free));
+    let ground = ZoneLimits {
+        ground: 0.0,
+        ..ZoneLimits::NONE
+    };
+    let (_, _, kept) = block_through(&g, true, &ground);
+    assert_eq!(below(&kept), 0);
 }
 
 #[test]
@@ -567,6 +670,10 @@ fn a_dropped_flag_piles_on_itself_with_no_crossing_of_itself_or_the_pole_on_any_
             "frame {frame}: through itself, through the pole"
         );
         lowest = x.iter().fold(lowest, |l, p| l.min(p.y));
+        assert!(
+            lowest >= sim.params().ground_height,
+            "frame {frame}: {lowest} below the ground"
+        );
     }
     assert!(sim.released());
     assert_eq!(sim.recoveries(), 0);

@@ -193,8 +193,7 @@ pub fn resolve_self_collisions(
     if !counts.reused {
         let margin = REUSE_MARGIN * contact.thickness;
         patch_pairs((nx, ny), (x, x0), (contact.thickness, margin), scratch);
-        scratch.seen.copy_from(x);
-        (scratch.seen_grid, scratch.seen_thickness) = ((nx, ny), contact.thickness);
+        scratch.seen_thickness = contact.thickness;
     }
     counts.patch_pairs = scratch.pairs.len() as u32;
     let pairs = std::mem::take(&mut scratch.pairs);
@@ -247,6 +246,8 @@ pub(super) fn patch_pairs<'s>(
         &mut scratch.refit,
     );
     scratch.margin = margin;
+    scratch.seen.copy_from(x);
+    scratch.seen_grid = (nx, ny);
     broad_phase(scratch);
     (&scratch.pairs, &scratch.patches)
 }
@@ -261,6 +262,17 @@ impl CollisionScratch {
             && at
                 .iter()
                 .all(|x| x.len() == n && within(x, &self.seen, self.margin))
+    }
+
+    /// Whether the last broad phase still holds with the `grid`'s cloth at `x` (and still at
+    /// the other positions it was last asked about).
+    pub(super) fn still_covers(&self, grid: (usize, usize), x: &Points) -> bool {
+        self.covers(grid, [x, x])
+    }
+
+    /// How far points may move from where the last broad phase saw them, m.
+    pub(super) fn margin(&self) -> f32 {
+        self.margin
     }
 
     /// The last broad phase's patch pairs, and the patches.

@@ -10,7 +10,7 @@ use super::forces;
 use super::integrate::{explicit_step, kang_step_split, Prescribed};
 use super::lanes::{self, banded_points};
 use super::params::Integrator;
-use super::untangle::PoleGuard;
+use super::untangle::{PoleGuard, ZoneLimits, ZoneSprings};
 use super::{xpbd, FrameInput, Grab, Pole, PoleDrive, Simulation, BLOWUP_DISTANCE};
 use glam::Vec3;
 use serde::Serialize;
@@ -640,17 +640,24 @@ impl Simulation {
         if !self.params.self_collision {
             return;
         }
-        let guard = self.params.solid_pole.then(|| PoleGuard {
-            capsule: self.pole_capsule(),
-            shift: self.pole.offset - self.ws.pole_start,
-        });
+        let limits = ZoneLimits {
+            ground: self.params.ground_height,
+            pole: self.params.solid_pole.then(|| PoleGuard {
+                capsule: self.pole_capsule(),
+                shift: self.pole.offset - self.ws.pole_start,
+            }),
+            springs: Some(ZoneSprings {
+                cell: self.grid.cell,
+                stretch: 1.0 + self.params.tau_c,
+            }),
+        };
         let ws = &mut self.ws;
         let counts = super::untangle::untangle(
             (self.grid.nx, self.grid.ny),
             &mut ws.x,
             &ws.untangle_start,
             &ws.weights,
-            guard.as_ref(),
+            &limits,
             &ws.collision,
             &mut ws.untangle,
         );

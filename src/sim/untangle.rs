@@ -7,7 +7,10 @@
 //! motion. Zones grow and merge round after round until no new crossing is left. The start
 //! had none, and a zone moved rigidly keeps its start's shape, so the cloth ends the
 //! sub-step without new crossings; a zone keeps its momentum and loses only its points'
-//! motion relative to one another.
+//! motion relative to one another. A zone stays above the ground, and a spring it would
+//! stretch past 1 + τc brings its other end in: a zone that forms sub-step after sub-step
+//! would otherwise drag the cloth at its border ever further (the wave, wrapped round the
+//! solid pole, reached a strain of 1.29 so).
 //!
 //! The crossing test is written apart from the metric's ([`super::intersect`]): signed
 //! volumes here, a plane hit and a 2D test there, so the metric can still judge this stage.
@@ -41,6 +44,27 @@ pub struct PoleGuard {
     /// How far the pole moved this sub-step, m: a zone against the pole moves with it
     /// across its axis.
     pub shift: Vec3,
+}
+
+/// What a zone's motion must respect besides the crossings: the ground, the solid pole,
+/// and the springs that tie the zone to the rest of the cloth.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ZoneLimits {
+    /// Height of the ground, m: no zone takes a point below it.
+    pub ground: f32,
+    /// The solid pole, when it is on.
+    pub pole: Option<PoleGuard>,
+    /// The springs a zone must not stretch; `None` leaves them to the constraint pass.
+    pub springs: Option<ZoneSprings>,
+}
+
+impl ZoneLimits {
+    /// Crossings only: no ground, no pole, springs left to the constraint pass.
+    pub const NONE: ZoneLimits = ZoneLimits {
+        ground: f32::NEG_INFINITY,
+        pole: None,
+        springs: None,
+    };
 }
 
 /// Scratch buffers of the untangling stage; dropping them costs only a rebuild.
@@ -92,6 +116,10 @@ struct Zones {
     pinned: Vec<bool>,
     /// The pole's motion this sub-step.
     pole_shift: Vec3,
+    /// Height of the ground, and per zone root the least upward motion that keeps its
+    /// members above it.
+    ground: f32,
+    floor: Vec<f32>,
     /// Cells with a corner moved in the last round (all cells in the first).
     dirty: Vec<bool>,
     /// Patches with a dirty cell.
@@ -123,6 +151,8 @@ impl Zones {
             }
             self.pinned.clear();
             self.pinned.resize(n, false);
+            self.floor.clear();
+            self.floor.resize(n, f32::NEG_INFINITY);
         }
         self.members.clear();
         self.entry.clear();
@@ -175,12 +205,14 @@ impl Zones {
 
     /// Move every free member to its start shifted by its zone's motion: the mean of the
     /// zone's driven points if it has any (they cannot give way), else the mean of its free
-    /// points, across the pole's axis the pole's own if the zone lies against it.
+    /// points, across the pole's axis the pole's own if the zone lies against it; raised as
+    /// far as it takes to keep every member above the ground.
     fn apply(&mut self, nx: usize, ny: usize, x: &mut Points, start: &Points, weights: &[f32]) {
         for m in 0..self.members.len() {
             let k = self.members[m];
             let r = self.root(k) as usize;
             let motion = self.entry[m] - start.get(k as usize);
+            self.floor[r] = self.floor[r].max(self.ground - start.get(k as usize).y);
             if weights[k as usize] > 0.0 {
                 self.free_sum[r] += motion;
                 self.free_count[r] += 1;
@@ -195,7 +227,7 @@ impl Zones {
                 continue;
             }
             let r = self.root(k as u32) as usize;
-            let motion = if self.held_count[r] > 0 {
+            let mut motion = if self.held_count[r] > 0 {
                 self.held_sum[r] / self.held_count[r] as f32
             } else {
                 let mean = self.free_sum[r] / self.free_count[r] as f32;
@@ -207,6 +239,7 @@ impl Zones {
                     mean
                 }
             };
+            motion.y = motion.y.max(self.floor[r]);
             let to = start.get(k) + motion;
             if to != x.get(k) {
                 x.set(k, to);
@@ -219,6 +252,7 @@ impl Zones {
             self.held_sum[k] = Vec3::ZERO;
             self.free_count[k] = 0;
             self.held_count[k] = 0;
+            self.floor[k] = f32::NEG_INFINITY;
         }
     }
 
@@ -240,14 +274,15 @@ impl Zones {
 ///
 /// `start` are the positions at the sub-step's start, untouched by the other stages; points
 /// with `weights[i] == 0` are driven: they never move here, and a zone holding one moves
-/// as they do. With a `pole`, an edge a zone would leave through it brings its other end
-/// into the zone.
+/// as they do. The `limits` keep zones above the ground; with a pole, an edge a zone would
+/// leave through it brings its other end into the zone, and with springs, so does a spring
+/// the zone would stretch past its limit.
 pub fn untangle(
     (nx, ny): (usize, usize),
     x: &mut Points,
     start: &Points,
     weights: &[f32],
-    pole: Option<&PoleGuard>,
+    limits: &ZoneLimits,
     shared: &CollisionScratch,
     s: &mut UntangleScratch,
 ) -> UntangleCounts {
@@ -258,14 +293,19 @@ pub fn untangle(
     }
     let (n, cells) = (nx * ny, (nx - 1) * (ny - 1));
     s.zones.reset(n, cells);
-    // Self-collision's broad phase serves if nothing has moved since (its cones are only
-    // as good as the normals they saw); else, or once a zone leaves its patch's box, a
-    // broad phase of this stage's own, and a test of every cell.
+    s.zones.ground = limits.ground;
+    let pole = limits.pole.as_ref();
+    // Self-collision's broad phase serves while no point is further than its margin from
+    // where it saw them (its cones are only as good as the normals they saw); else, or once
+    // a zone moves a point further than that, a broad phase of this stage's own, and a test
+    // of every cell.
     let across = (nx - 1).div_ceil(PATCH);
     let count = across * (ny - 1).div_ceil(PATCH);
+    // Zones move points after the broad phase, so it allows them the shared one's margin.
+    let margin = shared.margin();
     let mut own = !shared.covers((nx, ny), [x, start]);
     if own {
-        patch_pairs((nx, ny), (x, start), (0.0, 0.0), &mut s.broad);
+        patch_pairs((nx, ny), (x, start), (0.0, margin), &mut s.broad);
     }
     let mut stale = false;
     s.cell_lo.resize(cells, Vec3::ZERO);
@@ -276,7 +316,7 @@ pub fn untangle(
     s.zones.dirty_patches.resize(count, true);
     for round in 0..MAX_ROUNDS {
         if stale {
-            patch_pairs((nx, ny), (x, start), (0.0, 0.0), &mut s.broad);
+            patch_pairs((nx, ny), (x, start), (0.0, margin), &mut s.broad);
             s.zones.dirty.fill(true);
             s.zones.dirty_patches.fill(true);
             s.boxed.fill(false);
@@ -363,15 +403,19 @@ pub fn untangle(
         if let Some(guard) = pole {
             grew |= guard_pole(nx, ny, x, start, weights, guard, zones);
         }
+        if let Some(springs) = limits.springs {
+            grew |= hold_springs((nx, ny), x, start, weights, springs, pole, zones);
+        }
         for c in 0..cells {
             if zones.dirty[c] {
                 let (i, j) = (c % (nx - 1), c / (nx - 1));
-                let (lo, hi) = cell_box(nx, x, j * nx + i);
-                (s.cell_lo[c], s.cell_hi[c]) = (lo, hi);
-                let (plo, phi) = patches[(j / PATCH) * across + i / PATCH].bounds();
-                stale |= lo.cmplt(plo).any() || hi.cmpgt(phi).any();
+                (s.cell_lo[c], s.cell_hi[c]) = cell_box(nx, x, j * nx + i);
             }
         }
+        // A zone that moved further than the broad phase allows can leave its patch's box,
+        // or bend the cloth at its border past the patch's normal cone.
+        let broad = if own { &s.broad } else { shared };
+        stale |= !broad.still_covers((nx, ny), x);
         counts.zoned = zones.members.len() as u32;
         // A zone moved as one can still cross where its start only just did not: a point
         // lying in a triangle's plane (cloth pressed flat on the pole), which rounding puts
@@ -506,6 +550,84 @@ fn guard_pole(
     }
     grew
 }
+
+/// The springs a zone must not stretch: structural and shear, at most `stretch` times
+/// their rest length, or as long as they were at the sub-step's start if that was longer.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ZoneSprings {
+    /// The grid's cell, m: the structural springs' rest length.
+    pub cell: f32,
+    /// The longest a spring may be, as a multiple of its rest length (1 + τc).
+    pub stretch: f32,
+}
+
+/// Keep a zone from stretching the springs that tie it to the rest of the cloth: a zone
+/// moved as one leaves those springs to the constraint pass, which the zone undoes again
+/// the next sub-step, so a zone that forms sub-step after sub-step would stretch them
+/// without limit. A spring the zone's motion makes longer than its limit brings its other
+/// end into the zone. Returns whether any zone grew.
+fn hold_springs(
+    (nx, ny): (usize, usize),
+    x: &mut Points,
+    start: &Points,
+    weights: &[f32],
+    springs: ZoneSprings,
+    pole: Option<&PoleGuard>,
+    zones: &mut Zones,
+) -> bool {
+    let diagonal = springs.cell * std::f32::consts::SQRT_2;
+    let mut grew = false;
+    for _ in 0..MAX_ROUNDS {
+        let mut changed = false;
+        for checked in 0..zones.free.len() {
+            let k = zones.free[checked] as usize;
+            let (i, j) = ((k % nx) as isize, (k / nx) as isize);
+            let (a, a0) = (x.get(k), start.get(k));
+            for (di, dj) in NEIGHBOURS {
+                let (ni, nj) = (i + di, j + dj);
+                if ni < 0 || nj < 0 || ni >= nx as isize || nj >= ny as isize {
+                    continue;
+                }
+                let m = nj as usize * nx + ni as usize;
+                if zones.member[m] {
+                    continue;
+                }
+                let rest = if di != 0 && dj != 0 {
+                    diagonal
+                } else {
+                    springs.cell
+                };
+                let now = a.distance(x.get(m));
+                if now > rest * springs.stretch && now > a0.distance(start.get(m)) {
+                    zones.enter(m as u32, x, weights);
+                    zones.join(k as u32, m as u32);
+                    changed = true;
+                }
+            }
+        }
+        if !changed {
+            break;
+        }
+        grew = true;
+        zones.apply(nx, ny, x, start, weights);
+        if let Some(guard) = pole {
+            guard_pole(nx, ny, x, start, weights, guard, zones);
+        }
+    }
+    grew
+}
+
+/// A point's structural and shear springs, as grid offsets.
+const NEIGHBOURS: [(isize, isize); 8] = [
+    (1, 0),
+    (-1, 0),
+    (0, 1),
+    (0, -1),
+    (1, 1),
+    (-1, -1),
+    (1, -1),
+    (-1, 1),
+];
 
 /// Whether segment `ab` passes inside the pole (by more than rounding).
 fn through_pole(a: Vec3, b: Vec3, pole: &PoleCapsule) -> bool {

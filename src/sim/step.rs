@@ -646,10 +646,12 @@ impl Simulation {
                 capsule: self.pole_capsule(),
                 shift: self.pole.offset - self.ws.pole_start,
             }),
-            springs: Some(ZoneSprings {
-                cell: self.grid.cell,
-                stretch: 1.0 + self.params.tau_c,
-            }),
+            // The limit is Provot's pass's: XPBD's springs have none.
+            springs: (self.params.constraints && self.params.integrator != Integrator::Xpbd)
+                .then_some(ZoneSprings {
+                    cell: self.grid.cell,
+                    stretch: 1.0 + self.params.tau_c,
+                }),
         };
         let ws = &mut self.ws;
         let counts = super::untangle::untangle(

@@ -335,6 +335,30 @@ fn an_edge_swept_across_the_pole_is_held_on_its_side() {
     assert!(mid.z > 0.0, "the edge went through the pole: {a} {b}");
 }
 
+#[test]
+fn friction_on_the_pole_never_pushes_cloth_into_the_ground() {
+    // An edge lying on the ground, swept from beside the pole into it while one end lifts
+    // 1 cm: the pole's friction holds back the edge's climb, and must not push the end that
+    // lies on the ground under it.
+    let start = [Vec3::new(0.02, 0.0, -0.02), Vec3::new(0.02, 0.0, 0.02)];
+    let end = [Vec3::new(0.0, 0.0, -0.02), Vec3::new(0.0, 0.01, 0.02)];
+    let gripping = SolidContact {
+        pole_friction: 1.0,
+        ..STILL
+    };
+    let (mut x, mut x0) = (Points::default(), Points::default());
+    x.load(&end);
+    x0.load(&start);
+    resolve_solid_contacts(&mut x, &x0, &[1.0, 1.0], &[[0, 1]], 0.0, &pole(), gripping);
+    let (a, b) = (x.get(0), x.get(1));
+    assert!(
+        !drape::sim::intersect::segment_crosses_pole(a, b, &pole()),
+        "{a} {b}"
+    );
+    assert!(b.y < 0.01, "friction held back nothing: {b}");
+    assert!(a.y >= 0.0, "under the ground: {a}");
+}
+
 /// A scenario of `assets/scenarios/` set up with both collision stages on, on `threads`
 /// threads, ready to play.
 fn with_stages(

@@ -293,6 +293,8 @@ pub fn resolve_solid_contacts(
                     let rel = x - x0 - solid.pole_shift;
                     let slide = rel - normal * rel.dot(normal);
                     x -= friction_cut(slide, depth, solid.pole_friction);
+                    // Nor into the ground: its slide may point up, out of the ground.
+                    x.y = x.y.max(before.y.min(ground));
                     // Friction must not pull the point back into the pole.
                     let back = glam::Vec2::new(x.x - pole.foot.x, x.z - pole.foot.z);
                     if back.length() < pole.radius {
@@ -338,7 +340,7 @@ pub fn resolve_solid_contacts(
             if sweep > 2 && near[a] + 1 < sweep && near[b] + 1 < sweep {
                 continue;
             }
-            if pole_edge(positions, previous, weights, [a, b], pole, solid) {
+            if pole_edge(positions, previous, weights, [a, b], (pole, ground), solid) {
                 (near[a], near[b]) = (sweep, sweep);
                 *p = true;
                 any = true;
@@ -429,7 +431,7 @@ fn pole_edge(
     x0: &Points,
     weights: &[f32],
     [a, b]: [usize; 2],
-    pole: &PoleCapsule,
+    (pole, ground): (&PoleCapsule, f32),
     solid: SolidContact,
 ) -> bool {
     let r = pole.radius;
@@ -460,6 +462,8 @@ fn pole_edge(
     let dir = match start {
         Some(o) if o.length_squared() > 1.0e-14 && (flipped || o.dot(off) < 0.0) => o.normalize(),
         _ if dist > 1.0e-7 => off / dist,
+        // Right through the axis: back out on the side it started on.
+        Some(o) if o.length_squared() > 1.0e-14 => o.normalize(),
         _ => return false,
     };
     let along = off.dot(dir);
@@ -490,6 +494,10 @@ fn pole_edge(
         let mu = 1.0 / denom;
         na -= cut * (wa * (1.0 - t) * mu);
         nb -= cut * (wb * t * mu);
+        // Friction undoes a slide, which may be a climb out of the ground: it must not put
+        // an end back under it (an edge under the pole's foot passes beneath the pole).
+        na.y = na.y.max(pa.y.min(ground));
+        nb.y = nb.y.max(pb.y.min(ground));
     }
     x.set(a, na);
     x.set(b, nb);

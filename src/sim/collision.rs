@@ -189,7 +189,7 @@ pub fn resolve_self_collisions(
         return counts;
     }
     counts.reused =
-        scratch.seen_thickness == contact.thickness && scratch.covers((nx, ny), [x, x0]);
+        scratch.seen_thickness == contact.thickness && scratch.covers((nx, ny), &[x, x0]);
     if !counts.reused {
         let margin = REUSE_MARGIN * contact.thickness;
         patch_pairs((nx, ny), (x, x0), (contact.thickness, margin), scratch);
@@ -253,21 +253,15 @@ pub(super) fn patch_pairs<'s>(
 }
 
 impl CollisionScratch {
-    /// Whether the last broad phase still holds for the `grid`'s cloth at both `at`
-    /// positions: no point is further than its margin from where it saw them.
-    pub(super) fn covers(&self, grid: (usize, usize), at: [&Points; 2]) -> bool {
+    /// Whether the last broad phase still holds for the `grid`'s cloth at every one of the
+    /// `at` positions: no point is further than its margin from where it saw them.
+    pub(super) fn covers(&self, grid: (usize, usize), at: &[&Points]) -> bool {
         let n = grid.0 * grid.1;
         self.seen_grid == grid
             && self.seen.len() == n
             && at
                 .iter()
                 .all(|x| x.len() == n && within(x, &self.seen, self.margin))
-    }
-
-    /// Whether the last broad phase still holds with the `grid`'s cloth at `x` (and still at
-    /// the other positions it was last asked about).
-    pub(super) fn still_covers(&self, grid: (usize, usize), x: &Points) -> bool {
-        self.covers(grid, [x, x])
     }
 
     /// How far points may move from where the last broad phase saw them, m.
@@ -1115,7 +1109,7 @@ mod tests {
             out
         };
         let (now, then) = (moved(0.99 * margin, 0.37), moved(0.8 * margin, 0.91));
-        assert!(kept.covers((nx, ny), [&now, &then]));
+        assert!(kept.covers((nx, ny), &[&now, &then]));
         let mut fresh = CollisionScratch::default();
         patch_pairs((nx, ny), (&now, &then), (t, 0.0), &mut fresh);
         assert!(fresh.pairs.len() > 20, "only {} pairs", fresh.pairs.len());
@@ -1127,8 +1121,8 @@ mod tests {
         assert!(missed.is_empty(), "the kept pairs miss {missed:?}");
         // Past the margin the broad phase is made again.
         let far = moved(1.01 * margin, 0.37);
-        assert!(!kept.covers((nx, ny), [&far, &then]));
-        assert!(!kept.covers((nx, ny + 1), [&now, &then]));
+        assert!(!kept.covers((nx, ny), &[&far, &then]));
+        assert!(!kept.covers((nx, ny + 1), &[&now, &then]));
     }
 
     #[test]

@@ -303,7 +303,7 @@ pub fn untangle(
     let count = across * (ny - 1).div_ceil(PATCH);
     // Zones move points after the broad phase, so it allows them the shared one's margin.
     let margin = shared.margin();
-    let mut own = !shared.covers((nx, ny), [x, start]);
+    let mut own = !shared.covers((nx, ny), &[x, start]);
     if own {
         patch_pairs((nx, ny), (x, start), (0.0, margin), &mut s.broad);
     }
@@ -413,9 +413,10 @@ pub fn untangle(
             }
         }
         // A zone that moved further than the broad phase allows can leave its patch's box,
-        // or bend the cloth at its border past the patch's normal cone.
+        // or bend the cloth at its border past the patch's normal cone (`start` has not moved
+        // since it was found covered).
         let broad = if own { &s.broad } else { shared };
-        stale |= !broad.still_covers((nx, ny), x);
+        stale |= !broad.covers((nx, ny), &[x]);
         counts.zoned = zones.members.len() as u32;
         // A zone moved as one can still cross where its start only just did not: a point
         // lying in a triangle's plane (cloth pressed flat on the pole), which rounding puts

@@ -415,8 +415,18 @@ fn triangle_turns(
 /// its edges' ends (offsets as in [`triangle_normals`]), and their cross product.
 #[inline(always)]
 fn triangle_edges(now: [&[f32]; 3], q: usize, [o, e1, e2]: [usize; 3]) -> [[f32; 3]; 3] {
-    let d = |k: usize| [0, 1, 2].map(|a| now[a][q + k] - now[a][q + o]);
-    let (d1, d2) = (d(e1), d(e2));
+    // Written out: `[_; 3]::map` is not always inlined, and this loop must vectorise.
+    let (a, b, c) = (q + o, q + e1, q + e2);
+    let d1 = [
+        now[0][b] - now[0][a],
+        now[1][b] - now[1][a],
+        now[2][b] - now[2][a],
+    ];
+    let d2 = [
+        now[0][c] - now[0][a],
+        now[1][c] - now[1][a],
+        now[2][c] - now[2][a],
+    ];
     let c = [
         d1[1] * d2[2] - d1[2] * d2[1],
         d1[2] * d2[0] - d1[0] * d2[2],

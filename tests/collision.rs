@@ -717,3 +717,103 @@ fn a_dropped_flag_piles_on_itself_with_no_crossing_of_itself_or_the_pole_on_any_
         .zip(two.positions())
         .all(|(a, b)| a.to_array() == b.to_array()));
 }
+
+#[test]
+fn a_grabbed_point_gives_way_in_an_impact_zone_and_drives_none() {
+    use drape::sim::untangle::{untangle, UntangleCounts, UntangleScratch, ZoneLimits};
+    let g = grid(12, 12, 0.24);
+    let start = folded(&g, 0.01, 0.0);
+    // A 3 x 3 block of the upper layer driven 3 cm down, through the lower one, its far
+    // corner grabbed (driven with the block), and with the pole its near corner held still.
+    let block = |i: usize, j: usize| (4..7).contains(&i) && (2..5).contains(&j);
+    let (held, grabbed) = (g.index(4, 2), g.index(6, 4));
+    let run = |pole: bool, limits: &ZoneLimits| -> (Vec<Vec3>, Vec<Vec3>, UntangleCounts, bool) {
+        let still = |p: usize| pole && p == held;
+        let end: Vec<Vec3> = (0..g.len())
+            .map(|p| match block(p % g.nx, p / g.nx) && !still(p) {
+                true => start[p] - Vec3::Z * 0.03,
+                false => start[p],
+            })
+            .collect();
+        assert!(self_intersections(&g, &end) > 0, "the block goes through");
+        let weights: Vec<f32> = (0..g.len())
+            .map(|p| if still(p) || p == grabbed { 0.0 } else { 1.0 })
+            .collect();
+        let (mut x, mut x0) = (Points::default(), Points::default());
+        x.load(&end);
+        x0.load(&start);
+        let mut scratch = UntangleScratch::default();
+        let counts = untangle(
+            (g.nx, g.ny),
+            &mut x,
+            &x0,
+            &weights,
+            limits,
+            &CollisionScratch::default(),
+            &mut scratch,
+        );
+        let after: Vec<Vec3> = (0..g.len()).map(|p| x.get(p)).collect();
+        let zoned = scratch.zoned_points().contains(&(grabbed as u32));
+        (end, after, counts, zoned)
+    };
+    let yielding = ZoneLimits {
+        yielding: Some(grabbed as u32),
+        ..ZoneLimits::NONE
+    };
+    // One zone cannot follow two drivers: moved at their mean, it leaves the grabbed point
+    // 1.5 cm from its neighbours in the zone, tears the springs between them, and cannot
+    // take the grabbed point's edges back through the other layer.
+    let (end, dragged, counts, _) = run(true, &ZoneLimits::NONE);
+    assert_eq!(dragged[grabbed], end[grabbed]);
+    assert!(stretched_by_untangling(&g, (&start, &dragged), 1.1) > 0);
+    assert!(counts.left > 0 && self_intersections(&g, &dragged) > 0);
+    // Giving way, the grabbed point moves with the zone the pole holds, and leaves with it.
+    let (_, held_back, counts, zoned) = run(true, &yielding);
+    assert!(counts.zoned > 0 && counts.left == 0, "{counts:?}");
+    assert_eq!(self_intersections(&g, &held_back), 0);
+    assert_eq!(held_back[held], start[held]);
+    assert_eq!(
+        held_back[grabbed], start[grabbed],
+        "the grab waits with its zone"
+    );
+    assert!(zoned, "its velocity is the zone's");
+    assert_eq!(stretched_by_untangling(&g, (&start, &held_back), 1.1), 0);
+    // Without the pole it drives no zone either: driving one, it would drag the whole zone
+    // through the cloth round it; giving way, it moves as its zone's free points do.
+    let (end, free, counts, zoned) = run(false, &yielding);
+    assert!(counts.zoned > 0 && counts.left == 0 && zoned, "{counts:?}");
+    assert!(
+        free[grabbed].distance(end[grabbed]) > 0.001,
+        "the grab is not where it was driven"
+    );
+    assert_eq!(self_intersections(&g, &free), 0);
+    let neighbour = g.index(5, 4);
+    assert!(
+        ((free[grabbed] - start[grabbed]) - (free[neighbour] - start[neighbour])).length() < 1e-6,
+        "the grab moves as its zone"
+    );
+}
+
+#[test]
+fn a_corner_grabbed_across_the_flag_tears_nothing_at_18_contact_sub_steps() {
+    // The grab once held still in contacts and drove impact zones: at 18 sub-steps it
+    // ploughed the cloth ahead of it (a spring in the fold at a strain of 1.2 from frame
+    // 46), then dragged a zone through the cloth round it and tore (5.8 from frame 49).
+    let path = std::path::Path::new("assets/scenarios/fold.ron");
+    let scenario = drape::model::scenario::Scenario::load(path).unwrap();
+    let mut p = Params::default();
+    scenario.apply_initial(&mut p).unwrap();
+    (p.self_collision, p.solid_pole, p.contact_substeps) = (true, true, 18);
+    let mut sim = drape::sim::Simulation::new(p).unwrap();
+    let mut player = drape::model::scenario::Player::new(scenario);
+    // The grab starts at frame 40 and reaches the hoist by frame 52.
+    for frame in 1..=60 {
+        player.step(&mut sim).unwrap();
+        let (g, x) = (sim.grid(), sim.positions());
+        let (strain, _) = drape::sim::metrics::strain_stats(g, x, sim.params().tau_c);
+        assert!(strain < 0.5, "frame {frame}: strain {strain}");
+        let pole = drape::sim::intersect::pole_crossings(g, x, &sim.pole_capsule());
+        assert_eq!((self_intersections(g, x), pole), (0, 0), "frame {frame}");
+    }
+    assert_eq!(sim.params().effective_substeps(), 18);
+}

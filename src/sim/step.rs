@@ -319,8 +319,8 @@ impl Simulation {
             Integrate => self.stage_integrate(h, sub),
             Constraints => self.stage_constraints(h, sub.drive, report),
             Smoothing => self.stage_smoothing(sub.grab.is_none()),
-            SelfCollision => self.stage_self_collision(report),
-            Untangle => self.stage_untangle(report),
+            SelfCollision => self.stage_self_collision(sub.grab, report),
+            Untangle => self.stage_untangle(sub.grab, report),
             Contacts => self.stage_contacts(),
             Velocities => self.stage_velocities(h, sub.grab),
         }
@@ -613,11 +613,18 @@ impl Simulation {
     }
 
     /// Self-collision (with `self_collision`).
-    fn stage_self_collision(&mut self, report: &mut StepReport) {
+    fn stage_self_collision(&mut self, grab: Option<Grab>, report: &mut StepReport) {
         if !self.params.self_collision {
             return;
         }
         let ws = &mut self.ws;
+        // A grabbed point gives way to the cloth it presses into: held still, it would
+        // plough the points ahead of it along until their springs tear (`fold` at 18
+        // sub-steps).
+        let grabbed = grab.map(|g| g.point as usize);
+        if let Some(k) = grabbed {
+            ws.weights[k] = 1.0;
+        }
         let contact = SelfContact {
             thickness: self.params.thickness,
             friction: self.params.friction,
@@ -630,12 +637,15 @@ impl Simulation {
             contact,
             &mut ws.collision,
         );
+        if let Some(k) = grabbed {
+            ws.weights[k] = 0.0;
+        }
         report.self_contacts += counts.contacts;
     }
 
     /// Untangling (with `self_collision`): the points of each new crossing moved as one
     /// impact zone, so the sub-step ends with no crossing its start did not have.
-    fn stage_untangle(&mut self, report: &mut StepReport) {
+    fn stage_untangle(&mut self, grab: Option<Grab>, report: &mut StepReport) {
         self.ws.untangle.clear_zones();
         if !self.params.self_collision {
             return;
@@ -652,6 +662,8 @@ impl Simulation {
                     cell: self.grid.cell,
                     stretch: 1.0 + self.params.tau_c,
                 }),
+            // A grab gives way to the cloth it would drag through itself.
+            yielding: grab.map(|g| g.point),
         };
         let ws = &mut self.ws;
         let counts = super::untangle::untangle(

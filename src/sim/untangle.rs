@@ -47,7 +47,8 @@ pub struct PoleGuard {
 }
 
 /// What a zone's motion must respect besides the crossings: the ground, the solid pole,
-/// and the springs that tie the zone to the rest of the cloth.
+/// the springs that tie the zone to the rest of the cloth, and which driven point may give
+/// way.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ZoneLimits {
     /// Height of the ground, m: no zone takes a point below it.
@@ -56,6 +57,10 @@ pub struct ZoneLimits {
     pub pole: Option<PoleGuard>,
     /// The springs a zone must not stretch; `None` leaves them to the constraint pass.
     pub springs: Option<ZoneSprings>,
+    /// A driven point that gives way (a grabbed one): it moves with its zone and drives
+    /// none, since a zone dragged by a grab tears from the cloth round it, and a zone that
+    /// the pole also holds cannot follow both.
+    pub yielding: Option<u32>,
 }
 
 impl ZoneLimits {
@@ -64,6 +69,7 @@ impl ZoneLimits {
         ground: f32::NEG_INFINITY,
         pole: None,
         springs: None,
+        yielding: None,
     };
 }
 
@@ -120,6 +126,10 @@ struct Zones {
     /// members above it.
     ground: f32,
     floor: Vec<f32>,
+    /// The driven point that gives way, and whether it has joined a zone (it then moves,
+    /// and leaves, with it).
+    yielding: Option<u32>,
+    yielded: bool,
     /// Cells with a corner moved in the last round (all cells in the first).
     dirty: Vec<bool>,
     /// Patches with a dirty cell.
@@ -203,10 +213,11 @@ impl Zones {
         true
     }
 
-    /// Move every free member to its start shifted by its zone's motion: the mean of the
-    /// zone's driven points if it has any (they cannot give way), else the mean of its free
-    /// points, across the pole's axis the pole's own if the zone lies against it; raised as
-    /// far as it takes to keep every member above the ground.
+    /// Move every free member, and the yielding point, to its start shifted by its zone's
+    /// motion: the mean of the zone's other driven points if it has any (they cannot give
+    /// way), else the mean of its free points, across the pole's axis the pole's own if the
+    /// zone lies against it; raised as far as it takes to keep every member above the
+    /// ground.
     fn apply(&mut self, nx: usize, ny: usize, x: &mut Points, start: &Points, weights: &[f32]) {
         for m in 0..self.members.len() {
             let k = self.members[m];
@@ -216,19 +227,30 @@ impl Zones {
             if weights[k as usize] > 0.0 {
                 self.free_sum[r] += motion;
                 self.free_count[r] += 1;
-            } else {
+            } else if self.yielding != Some(k) {
                 self.held_sum[r] += motion;
                 self.held_count[r] += 1;
             }
         }
+        // The yielding point drives no zone: it moves, and leaves, with its zone.
+        let yields = self.yielding.filter(|&y| self.member[y as usize]);
+        if let Some(y) = yields {
+            if !std::mem::replace(&mut self.yielded, true) {
+                self.free.push(y);
+            }
+        }
+        let yields = yields.map(|y| y as usize);
         for m in 0..self.members.len() {
             let k = self.members[m] as usize;
-            if weights[k] == 0.0 {
+            if weights[k] == 0.0 && yields != Some(k) {
                 continue;
             }
             let r = self.root(k as u32) as usize;
             let mut motion = if self.held_count[r] > 0 {
                 self.held_sum[r] / self.held_count[r] as f32
+            } else if self.free_count[r] == 0 {
+                // Only the yielding point: it waits at its start.
+                Vec3::ZERO
             } else {
                 let mean = self.free_sum[r] / self.free_count[r] as f32;
                 if self.pinned[r] {
@@ -294,6 +316,8 @@ pub fn untangle(
     let (n, cells) = (nx * ny, (nx - 1) * (ny - 1));
     s.zones.reset(n, cells);
     s.zones.ground = limits.ground;
+    s.zones.yielding = limits.yielding.filter(|&k| (k as usize) < n);
+    s.zones.yielded = false;
     let pole = limits.pole.as_ref();
     // Self-collision's broad phase serves while no point is further than its margin from
     // where it saw them (its cones are only as good as the normals they saw); else, or once

@@ -582,7 +582,6 @@ fn block_through(
     lying: bool,
     limits: &drape::sim::untangle::ZoneLimits,
 ) -> (Vec<Vec3>, Vec<Vec3>, Vec<Vec3>) {
-    use drape::sim::untangle::{untangle, UntangleScratch};
     // Lying: the lower layer on the ground (y = 0), the upper one above it.
     let turn = |p: Vec3| {
         if lying {
@@ -601,24 +600,36 @@ fn block_through(
         })
         .collect();
     assert!(self_intersections(g, &end) > 0, "the block goes through");
+    let (after, counts, _) = untangled(g, (&start, &end), &vec![1.0; g.len()], limits);
+    assert!(counts.zoned > 0 && counts.left == 0, "{counts:?}");
+    assert_eq!(self_intersections(g, &after), 0);
+    (start, end, after)
+}
+
+/// Untangle hand-made layers moved from `start` to `end`, without a shared broad phase:
+/// the positions after, the counts, and the points left in zones.
+fn untangled(
+    g: &ClothGrid,
+    (start, end): (&[Vec3], &[Vec3]),
+    weights: &[f32],
+    limits: &drape::sim::untangle::ZoneLimits,
+) -> (Vec<Vec3>, drape::sim::untangle::UntangleCounts, Vec<u32>) {
+    use drape::sim::untangle::{untangle, UntangleScratch};
     let (mut x, mut x0) = (Points::default(), Points::default());
-    x.load(&end);
-    x0.load(&start);
-    let weights = vec![1.0; g.len()];
+    x.load(end);
+    x0.load(start);
     let mut scratch = UntangleScratch::default();
     let counts = untangle(
         (g.nx, g.ny),
         &mut x,
         &x0,
-        &weights,
+        weights,
         limits,
         &CollisionScratch::default(),
         &mut scratch,
     );
-    assert!(counts.zoned > 0 && counts.left == 0, "{counts:?}");
     let after: Vec<Vec3> = (0..g.len()).map(|p| x.get(p)).collect();
-    assert_eq!(self_intersections(g, &after), 0);
-    (start, end, after)
+    (after, counts, scratch.zoned_points().to_vec())
 }
 
 /// The structural and shear springs that untangling left longer than `stretch` times their
@@ -720,7 +731,7 @@ fn a_dropped_flag_piles_on_itself_with_no_crossing_of_itself_or_the_pole_on_any_
 
 #[test]
 fn a_grabbed_point_gives_way_in_an_impact_zone_and_drives_none() {
-    use drape::sim::untangle::{untangle, UntangleCounts, UntangleScratch, ZoneLimits};
+    use drape::sim::untangle::{UntangleCounts, ZoneLimits};
     let g = grid(12, 12, 0.24);
     let start = folded(&g, 0.01, 0.0);
     // A 3 x 3 block of the upper layer driven 3 cm down, through the lower one, its far
@@ -739,22 +750,8 @@ fn a_grabbed_point_gives_way_in_an_impact_zone_and_drives_none() {
         let weights: Vec<f32> = (0..g.len())
             .map(|p| if still(p) || p == grabbed { 0.0 } else { 1.0 })
             .collect();
-        let (mut x, mut x0) = (Points::default(), Points::default());
-        x.load(&end);
-        x0.load(&start);
-        let mut scratch = UntangleScratch::default();
-        let counts = untangle(
-            (g.nx, g.ny),
-            &mut x,
-            &x0,
-            &weights,
-            limits,
-            &CollisionScratch::default(),
-            &mut scratch,
-        );
-        let after: Vec<Vec3> = (0..g.len()).map(|p| x.get(p)).collect();
-        let zoned = scratch.zoned_points().contains(&(grabbed as u32));
-        (end, after, counts, zoned)
+        let (after, counts, zoned) = untangled(&g, (&start, &end), &weights, limits);
+        (end, after, counts, zoned.contains(&(grabbed as u32)))
     };
     let yielding = ZoneLimits {
         yielding: Some(grabbed as u32),

@@ -126,10 +126,8 @@ struct Zones {
     /// members above it.
     ground: f32,
     floor: Vec<f32>,
-    /// The driven point that gives way, and whether it has joined a zone (it then moves,
-    /// and leaves, with it).
+    /// The driven point that gives way.
     yielding: Option<u32>,
-    yielded: bool,
     /// Cells with a corner moved in the last round (all cells in the first).
     dirty: Vec<bool>,
     /// Patches with a dirty cell.
@@ -194,7 +192,8 @@ impl Zones {
         self.member[k as usize] = true;
         self.members.push(k);
         self.entry.push(x.get(k as usize));
-        if weights[k as usize] > 0.0 {
+        // The yielding point moves, and leaves, with its zone, as a free point does.
+        if weights[k as usize] > 0.0 || self.yielding == Some(k) {
             self.free.push(k);
         }
         true
@@ -232,14 +231,8 @@ impl Zones {
                 self.held_count[r] += 1;
             }
         }
-        // The yielding point drives no zone: it moves, and leaves, with its zone.
-        let yields = self.yielding.filter(|&y| self.member[y as usize]);
-        if let Some(y) = yields {
-            if !std::mem::replace(&mut self.yielded, true) {
-                self.free.push(y);
-            }
-        }
-        let yields = yields.map(|y| y as usize);
+        // The yielding point drives no zone but moves with its own.
+        let yields = self.yielding.map(|y| y as usize);
         for m in 0..self.members.len() {
             let k = self.members[m] as usize;
             if weights[k] == 0.0 && yields != Some(k) {
@@ -317,7 +310,6 @@ pub fn untangle(
     s.zones.reset(n, cells);
     s.zones.ground = limits.ground;
     s.zones.yielding = limits.yielding.filter(|&k| (k as usize) < n);
-    s.zones.yielded = false;
     let pole = limits.pole.as_ref();
     // Self-collision's broad phase serves while no point is further than its margin from
     // where it saw them (its cones are only as good as the normals they saw); else, or once

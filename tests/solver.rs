@@ -835,26 +835,64 @@ fn the_workspace_drops_at_any_time_and_stage_timing_is_off_unless_asked() {
 
 #[test]
 fn smoothing_keeps_a_free_cloths_momentum_so_a_dropped_flag_stays_where_it_falls() {
-    use drape::sim::smoothing::keep_momentum;
+    use drape::sim::smoothing::{keep_momentum, never_speed_up};
     // By hand: two free points moved by (0.3, 0, 0) and (0.1, 0.2, 0), one held point by
-    // (1, 1, 1). The free points' starts move by the free mean (0.2, 0.1, 0), the held one's
-    // not at all.
+    // (1, 1, 1), and the cap already took (0.1, 0, 0) of the second one's move. What is
+    // left, (0.3, 0, 0) and (0, 0.2, 0), has the mean (0.15, 0.1, 0): the free points'
+    // shifts grow by that, the held one's not at all.
     let before = points(&[Vec3::ZERO, Vec3::ZERO, Vec3::ZERO]);
     let after = points(&[
         Vec3::new(0.3, 0.0, 0.0),
         Vec3::new(0.1, 0.2, 0.0),
         Vec3::ONE,
     ]);
-    let mut start = points(&[Vec3::ZERO, Vec3::X, Vec3::ZERO]);
-    keep_momentum(&mut start, &after, &before, &[1.0, 1.0, 0.0]);
-    let start = start.to_vec3();
-    for (got, want) in start.iter().zip([
-        Vec3::new(0.2, 0.1, 0.0),
-        Vec3::new(1.2, 0.1, 0.0),
+    let mut shift = points(&[Vec3::ZERO, Vec3::new(0.1, 0.0, 0.0), Vec3::ZERO]);
+    keep_momentum(&mut shift, &after, &before, &[1.0, 1.0, 0.0]);
+    let shift = shift.to_vec3();
+    for (got, want) in shift.iter().zip([
+        Vec3::new(0.15, 0.1, 0.0),
+        Vec3::new(0.25, 0.1, 0.0),
         Vec3::ZERO,
     ]) {
         assert!((*got - want).length() < 1e-6, "{got} against {want}");
     }
+    // With the cap first, as the drape preset takes them: the velocities smoothing makes,
+    // (after - before - shift) / h, sum to zero over the free points. Taking the mean of
+    // the whole move on top of the cap took the capped part out twice, a drag that held a
+    // released flag falling at 0.08 m/s against the pole (`drop` at 18 contact sub-steps).
+    let n = 8;
+    let grid = ClothGrid::new(&Params {
+        nx: n,
+        ny: n,
+        ..Params::default()
+    });
+    let wobble = |i: usize, k: f32| {
+        let t = i as f32 * k;
+        Vec3::new(t.sin(), (1.7 * t).cos(), (0.3 * t).sin()) * 0.01
+    };
+    let fall = Vec3::new(0.0, -0.002, 0.0);
+    let start: Vec<Vec3> = (0..n * n).map(|i| wobble(i, 0.7)).collect();
+    let before: Vec<Vec3> = start.iter().map(|&s| s + fall).collect();
+    let after: Vec<Vec3> = (0..n * n).map(|i| before[i] + wobble(i, 1.3)).collect();
+    let weights: Vec<f32> = (0..n * n).map(|i| if i < n { 0.0 } else { 1.0 }).collect();
+    let (start, before, after) = (points(&start), points(&before), points(&after));
+    let mut shift = points(&vec![Vec3::ZERO; n * n]);
+    never_speed_up(&Exec::serial(), &grid, &mut shift, &start, &after, &before);
+    let capped = shift.to_vec3().iter().filter(|d| d.length() > 1e-6).count();
+    assert!(
+        capped > n,
+        "the cap shifts {capped} points: too few to test"
+    );
+    keep_momentum(&mut shift, &after, &before, &weights);
+    let (after, before, shift) = (after.to_vec3(), before.to_vec3(), shift.to_vec3());
+    let added: Vec3 = (0..n * n)
+        .filter(|&i| weights[i] > 0.0)
+        .map(|i| after[i] - before[i] - shift[i])
+        .sum();
+    assert!(
+        added.length() < 1e-6,
+        "smoothing moved the free cloth along by {added}"
+    );
     // A 20 x 20 flag let go in still air lands by its pole; smoothing's push used to send
     // it skating metres away across the ground.
     let drift = |keep: bool| {

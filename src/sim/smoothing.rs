@@ -147,16 +147,19 @@ pub fn never_speed_up(
 }
 
 /// Take smoothing's net push out of the velocities it makes: shift every free point's
-/// sub-step start by the mean of the free points' smoothing displacements (`after −
-/// before`). Smoothing then keeps the cloth's momentum (`smoothing_keeps_momentum`, for a
-/// cloth nothing holds) and cannot move it along, while its pull on zigzags still damps them.
-pub fn keep_momentum(start: &mut Points, after: &Points, before: &Points, weights: &[f32]) {
+/// sub-step start by the mean over the free points of what smoothing's displacements
+/// (`after − before`) still add to the velocities past the `shift` already there (the
+/// cap of `never_speed_up`, or zero). Smoothing then keeps the cloth's momentum
+/// (`smoothing_keeps_momentum`, for a cloth nothing holds) and cannot move it along, while
+/// its pull on zigzags still damps them. Taking the whole push's mean on top of the cap
+/// took the capped part out twice, a drag on the cloth's fall.
+pub fn keep_momentum(shift: &mut Points, after: &Points, before: &Points, weights: &[f32]) {
     let (mut sum, mut free) = ([0.0f64; 3], 0usize);
     for (i, &w) in weights.iter().enumerate() {
         if w > 0.0 {
-            sum[0] += f64::from(after.x[i] - before.x[i]);
-            sum[1] += f64::from(after.y[i] - before.y[i]);
-            sum[2] += f64::from(after.z[i] - before.z[i]);
+            sum[0] += f64::from(after.x[i] - before.x[i] - shift.x[i]);
+            sum[1] += f64::from(after.y[i] - before.y[i] - shift.y[i]);
+            sum[2] += f64::from(after.z[i] - before.z[i] - shift.z[i]);
             free += 1;
         }
     }
@@ -166,9 +169,9 @@ pub fn keep_momentum(start: &mut Points, after: &Points, before: &Points, weight
     let mean = sum.map(|s| (s / free as f64) as f32);
     for (i, &w) in weights.iter().enumerate() {
         if w > 0.0 {
-            start.x[i] += mean[0];
-            start.y[i] += mean[1];
-            start.z[i] += mean[2];
+            shift.x[i] += mean[0];
+            shift.y[i] += mean[1];
+            shift.z[i] += mean[2];
         }
     }
 }

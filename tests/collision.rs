@@ -814,3 +814,20 @@ fn a_corner_grabbed_across_the_flag_tears_nothing_at_18_contact_sub_steps() {
     }
     assert_eq!(sim.params().effective_substeps(), 18);
 }
+
+#[test]
+fn the_contacts_keep_at_most_half_a_cell_of_thickness() {
+    let at = |n: usize| Params {
+        nx: n,
+        ny: n,
+        ..Params::default()
+    };
+    let coarse = at(50);
+    assert_eq!(coarse.contact_thickness(), coarse.thickness);
+    // At 256 x 256 the default 1 cm is 2.5 cells: the cells just past a point's own ring
+    // lie within it, so a sheet curving gently already touches itself, and a frame of the
+    // hanging flag took 3.6 s instead of 0.24 s.
+    let fine = at(256);
+    assert_eq!(fine.contact_thickness(), 0.5 * fine.cell_size());
+    assert!(fine.contact_thickness() < fine.thickness);
+}

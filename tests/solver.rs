@@ -568,6 +568,29 @@ fn non_finite_input_and_blow_up_are_recovered() {
             .all(|x| x.is_finite() && x.length() < BLOWUP_DISTANCE));
     }
     assert!(recovered && sim.recoveries() > 0);
+
+    // With the contact stages on, a sub-step whose integrator blew the cloth up ends the
+    // frame there: contacts and untangling on such a cloth took minutes a frame at 512 x 512.
+    // The clock still moves on by the whole frame.
+    let mut p = still_params(20);
+    (p.self_collision, p.solid_pole) = (true, true);
+    p.integrator = drape::sim::Integrator::Explicit;
+    p.k = 1.0e6;
+    let mut sim = Simulation::new(p).unwrap();
+    let report = sim.step(&FrameInput::default());
+    assert!(report.recovered);
+    let substeps = sim.params().effective_substeps();
+    assert!(
+        report.substeps_completed < substeps,
+        "{} of {substeps} sub-steps run on a blown-up cloth",
+        report.substeps_completed
+    );
+    let dt = f64::from(sim.params().time_step);
+    assert!(
+        (sim.time() - dt).abs() < 1e-9,
+        "the clock: {} s",
+        sim.time()
+    );
 }
 
 /// Constraint iterations over 30 frames of a 30 x 30 flag driven by `drive(frame)`.

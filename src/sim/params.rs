@@ -344,9 +344,9 @@ declare_params! {
         [Contact] self_collision: bool = false,
             widget Widget::new("self-collision", "Layers keep the thickness apart, so the cloth does not pass through itself (an addition; experimental, see the README)");
         /// The cloth's thickness, m (half a cell of the default flag): the least distance
-        /// between layers.
+        /// between layers, at most half a cell of the mesh.
         [Contact] thickness: f32 = DEFAULT_THICKNESS, range range::THICKNESS,
-            widget Widget::new("thickness (m)", "The least distance kept between two layers of cloth").log();
+            widget Widget::new("thickness (m)", "The least distance kept between two layers of cloth (at most half a cell: finer meshes are thinner)").log();
         /// Coulomb friction of the cloth on itself and, with `solid_pole`, on the ground.
         [Contact] friction: f32 = 0.3, range range::FRICTION,
             widget Widget::new("friction", "Coulomb friction of the cloth on itself and on the ground: higher makes layers stick");
@@ -706,5 +706,14 @@ impl Params {
     /// Rest distance between grid neighbours in metres.
     pub fn cell_size(&self) -> f32 {
         self.width / (self.nx - 1) as f32
+    }
+
+    /// The least distance self-collision keeps between layers: `thickness`, but at most
+    /// half a cell. The contacts skip only a point's own ring of cells, so past two cells a
+    /// gently curving sheet touches itself, and the tests grow with the cells the thickness
+    /// spans (the default 1 cm is 2.5 cells at 256 x 256 and five at 512 x 512, where a
+    /// frame then took seconds and minutes).
+    pub fn contact_thickness(&self) -> f32 {
+        self.thickness.min(0.5 * self.cell_size())
     }
 }

@@ -92,6 +92,9 @@ pub struct StepReport {
     pub self_contacts: u32,
     /// Points untangling put in impact zones, summed over the sub-steps.
     pub untangle_zoned: u32,
+    /// Sub-steps the frame took to the end: fewer than it has when one blew the cloth up,
+    /// since the frame stops there and is rolled back.
+    pub substeps_completed: u32,
 }
 
 /// The state a frame started from: what a frame that goes non-finite is rolled back to.
@@ -222,7 +225,7 @@ impl Simulation {
         self.ws.x.store(&mut self.positions);
         self.ws.v.store(&mut self.velocities);
         self.frame += 1;
-        if !self.is_finite() {
+        if std::mem::take(&mut self.ws.blown_up) || !self.is_finite() {
             self.roll_back();
             report.recovered = true;
         }
@@ -290,12 +293,22 @@ impl Simulation {
                 target: from.lerp(g.target, fraction),
             });
             let sub = SubstepInput { index, drive, grab };
-            self.substep(h, &sub, report);
+            if !self.substep(h, &sub, report) {
+                // The frame is rolled back: the rest of its work would be spent on garbage.
+                // The clock (the wind's gusts) still moves on by the whole frame.
+                for _ in index..n {
+                    self.time += f64::from(h);
+                }
+                break;
+            }
         }
     }
 
-    /// One sub-step: the stages in their order, each timed when asked.
-    fn substep(&mut self, h: f32, sub: &SubstepInput, report: &mut StepReport) {
+    /// One sub-step: the stages in their order, each timed when asked. False when the
+    /// integrator blew the cloth up (non-finite, or a point past [`BLOWUP_DISTANCE`]): the
+    /// stages after it are skipped, since contacts and untangling on such a cloth cost
+    /// minutes a frame at 512 x 512, and the frame is rolled back.
+    fn substep(&mut self, h: f32, sub: &SubstepInput, report: &mut StepReport) -> bool {
         self.begin_substep(sub.grab);
         let order = match (self.params.pass_last, self.params.solid_pole) {
             (false, _) => &PAPER_ORDER,
@@ -307,9 +320,15 @@ impl Simulation {
         for &stage in order {
             self.run_stage(stage, h, sub, report);
             clock.lap(times.slot(stage));
+            if stage == Integrate && !self.is_finite() {
+                self.ws.blown_up = true;
+                return false;
+            }
         }
         self.time += f64::from(h);
         report.times.add(&times);
+        report.substeps_completed += 1;
+        true
     }
 
     fn run_stage(&mut self, stage: Stage, h: f32, sub: &SubstepInput, report: &mut StepReport) {
@@ -626,7 +645,7 @@ impl Simulation {
             ws.weights[k] = 1.0;
         }
         let contact = SelfContact {
-            thickness: self.params.thickness,
+            thickness: self.params.contact_thickness(),
             friction: self.params.friction,
         };
         let counts = resolve_self_collisions(

@@ -58,10 +58,11 @@ fn main() {
         v[v.len() / 2]
     };
     println!(
-        "{n} x {n}, {} thread(s), {} sub-steps, thickness {thickness} m: self-collision {:.2} ms, contacts {:.2} ms, \
+        "{n} x {n}, {} thread(s), {} sub-steps, thickness {} m: self-collision {:.2} ms, contacts {:.2} ms, \
          solver {:.2} ms a frame (median of {frames})",
         sim.threads(),
         sim.params().effective_substeps(),
+        sim.params().contact_thickness(),
         median(&mut collision),
         median(&mut contacts),
         median(&mut total)

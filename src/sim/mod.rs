@@ -98,8 +98,6 @@ struct Workspace {
     start_shift: Points,
     /// Whether `start_shift` holds this sub-step's shift.
     start_shifted: bool,
-    /// Whether a sub-step of this frame blew the cloth up (the frame is then rolled back).
-    blown_up: bool,
     weights: Vec<f32>,
     smooth: Points,
     force_scratch: ForceScratch,

@@ -225,7 +225,8 @@ impl Simulation {
         self.ws.x.store(&mut self.positions);
         self.ws.v.store(&mut self.velocities);
         self.frame += 1;
-        if std::mem::take(&mut self.ws.blown_up) || !self.is_finite() {
+        // A frame that stopped short blew the cloth up in its last sub-step.
+        if report.substeps_completed < n || !self.is_finite() {
             self.roll_back();
             report.recovered = true;
         }
@@ -304,10 +305,10 @@ impl Simulation {
         }
     }
 
-    /// One sub-step: the stages in their order, each timed when asked. False when the
-    /// integrator blew the cloth up (non-finite, or a point past [`BLOWUP_DISTANCE`]): the
-    /// stages after it are skipped, since contacts and untangling on such a cloth cost
-    /// minutes a frame at 512 x 512, and the frame is rolled back.
+    /// One sub-step: the stages in their order, each timed when asked. False when, with a
+    /// contact stage on, the integrator blew the cloth up (non-finite, or a point past
+    /// [`BLOWUP_DISTANCE`]): the stages after it are skipped, since contacts and untangling
+    /// on such a cloth cost minutes a frame at 512 x 512, and the frame is rolled back.
     fn substep(&mut self, h: f32, sub: &SubstepInput, report: &mut StepReport) -> bool {
         self.begin_substep(sub.grab);
         let order = match (self.params.pass_last, self.params.solid_pole) {
@@ -315,13 +316,13 @@ impl Simulation {
             (true, false) => &PASS_LAST_ORDER,
             (true, true) => &PASS_LAST_SOLID_ORDER,
         };
+        let contacts = self.params.self_collision || self.params.solid_pole;
         let mut clock = StageClock::start(self.stage_timing);
         let mut times = StageTimes::default();
         for &stage in order {
             self.run_stage(stage, h, sub, report);
             clock.lap(times.slot(stage));
-            if stage == Integrate && !self.is_finite() {
-                self.ws.blown_up = true;
+            if stage == Integrate && contacts && !self.is_finite() {
                 return false;
             }
         }

@@ -351,18 +351,22 @@ fn refit(
     // The cell's triangles as offsets from its top-left point.
     let [first, second] = &mut r.normals;
     let [t1, t2] = cell_triangles(nx, 0);
-    triangle_normals(now, nx, ny, t1, first);
-    triangle_normals(now, nx, ny, t2, second);
+    if margin > 0.0 {
+        // Normals and turns share each triangle's edges and area: one pass over the cells.
+        r.turns.clear();
+        r.turns.resize(cx * cy, 0.0);
+        normals_and_turns(now, nx, ny, t1, margin, first, &mut r.turns);
+        normals_and_turns(now, nx, ny, t2, margin, second, &mut r.turns);
+    } else {
+        triangle_normals(now, nx, ny, t1, first);
+        triangle_normals(now, nx, ny, t2, second);
+    }
     let grow = Vec3::splat(thickness + margin);
     let across = cx.div_ceil(PATCH);
     for band in patches.chunks_mut(across) {
         fit_band(band, r, (now, then), nx, grow);
     }
     if margin > 0.0 {
-        r.turns.clear();
-        r.turns.resize(cx * cy, 0.0);
-        triangle_turns(now, nx, ny, t1, margin, &mut r.turns);
-        triangle_turns(now, nx, ny, t2, margin, &mut r.turns);
         for p in patches.iter_mut() {
             let mut most_turn = 0.0f32;
             for j in p.c0.1..p.c1.1 {
@@ -381,32 +385,45 @@ fn refit(
 }
 }
 
-/// For one of every cell's triangles (offsets as in [`triangle_normals`]), raise `turns`
-/// to the sine of the most its normal can turn while no corner moves more than `reach`:
-/// the edges' cross product `c` changes by at most `2r(|e1| + |e2|) + 4r²` (1 or more: any
-/// turn, and for a degenerate triangle).
+/// [`triangle_normals`] for one of every cell's triangles, and `turns` raised to the sine
+/// of the most its normal can turn while no corner moves more than `reach`: the edges'
+/// cross product `c` changes by at most `2r(|e1| + |e2|) + 4r²` (1 or more: any turn, and
+/// for a degenerate triangle).
 #[inline(always)]
-fn triangle_turns(
+fn normals_and_turns(
     now: [&[f32]; 3],
     nx: usize,
     ny: usize,
     tri: [usize; 3],
     reach: f32,
+    normal: &mut [Vec<f32>; 3],
     turns: &mut [f32],
 ) {
     let (cx, cy) = (nx - 1, ny - 1);
     for j in 0..cy {
         let top = j * nx;
-        let out = &mut turns[j * cx..(j + 1) * cx];
-        for (i, t) in out.iter_mut().enumerate() {
+        let cells = j * cx..(j + 1) * cx;
+        let [nx_, ny_, nz_] = normal;
+        let (nxs, nys, nzs) = (
+            &mut nx_[cells.clone()],
+            &mut ny_[cells.clone()],
+            &mut nz_[cells.clone()],
+        );
+        let out = &mut turns[cells];
+        for i in 0..cx {
             let [d1, d2, c] = triangle_edges(now, top + i, tri);
-            let area2 = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
+            let len2 = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
+            let area2 = len2.sqrt();
+            let inv = if len2 > 0.0 { 1.0 / area2 } else { 0.0 };
+            nxs[i] = c[0] * inv;
+            nys[i] = c[1] * inv;
+            nzs[i] = c[2] * inv;
             let l1 = (d1[0] * d1[0] + d1[1] * d1[1] + d1[2] * d1[2]).sqrt();
             let l2 = (d2[0] * d2[0] + d2[1] * d2[1] + d2[2] * d2[2]).sqrt();
             let change = 2.0 * reach * (l1 + l2) + 4.0 * reach * reach;
             // `change >= area2` (a degenerate triangle included) reads as 1: any turn.
             let sine = if change < area2 { change / area2 } else { 1.0 };
-            *t = most(*t, sine);
+            out[i] = most(out[i], sine);
         }
     }
 }

@@ -314,12 +314,14 @@ pub fn untangle(
     // Self-collision's broad phase serves while no point is further than its margin from
     // where it saw them (its cones are only as good as the normals they saw); else, or once
     // a zone moves a point further than that, a broad phase of this stage's own, and a test
-    // of every cell.
+    // of every cell. Only the sub-step's end counts: a crossing is an overlap there (the
+    // start only rules out old ones), so a flag that moved far since its start still
+    // shares self-collision's.
     let across = (nx - 1).div_ceil(PATCH);
     let count = across * (ny - 1).div_ceil(PATCH);
     // Zones move points after the broad phase, so it allows them the shared one's margin.
     let margin = shared.margin();
-    let mut own = !shared.covers((nx, ny), &[x, start]);
+    let mut own = !shared.covers((nx, ny), &[x]);
     if own {
         patch_pairs((nx, ny), (x, start), (0.0, margin), &mut s.broad);
     }

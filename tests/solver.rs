@@ -1046,3 +1046,44 @@ fn a_grabbed_point_follows_its_target_no_faster_than_the_grab_speed() {
     }
     assert!(last.distance(target) < 1e-5, "and gets there: {last}");
 }
+
+#[test]
+fn smoothing_cannot_move_a_free_cloths_centre_so_a_dropped_pile_comes_to_rest() {
+    use drape::sim::smoothing::hold_centre;
+    // By hand: two free points smoothed by (0.3, 0, 0) and (0.1, 0.2, 0), one held point by
+    // (1, 1, 1). The free moves' mean, (0.2, 0.1, 0), comes out of the free points only.
+    let before = points(&[Vec3::ZERO, Vec3::ZERO, Vec3::ZERO]);
+    let mut after = points(&[
+        Vec3::new(0.3, 0.0, 0.0),
+        Vec3::new(0.1, 0.2, 0.0),
+        Vec3::ONE,
+    ]);
+    hold_centre(&mut after, &before, &[1.0, 1.0, 0.0]);
+    for (got, want) in after.to_vec3().iter().zip([
+        Vec3::new(0.1, -0.1, 0.0),
+        Vec3::new(-0.1, 0.1, 0.0),
+        Vec3::ONE,
+    ]) {
+        assert!((*got - want).length() < 1e-6, "{got} against {want}");
+    }
+    // A 50 x 50 drape flag let go in still air piles up on the ground and lies still. With
+    // smoothing's net push taken out of the velocities alone, the pile crept on for ever:
+    // its fastest point moved 6.7 cm between frames 360 and 420.
+    let mut sim = Simulation::new(still_params(50)).unwrap();
+    sim.release();
+    for _ in 0..360 {
+        sim.step(&FrameInput::default());
+    }
+    let lying = sim.positions().to_vec();
+    for _ in 0..60 {
+        sim.step(&FrameInput::default());
+    }
+    let now = sim.positions();
+    let most = (now.iter().zip(&lying))
+        .map(|(a, b)| a.distance(*b))
+        .fold(0.0, f32::max);
+    let centre = |x: &[Vec3]| x.iter().copied().sum::<Vec3>() / x.len() as f32;
+    let crept = centre(now).distance(centre(&lying));
+    assert!(most < 5.0e-3, "a point of the pile moved {most} m in 2 s");
+    assert!(crept < 1.0e-3, "the pile's centre crept {crept} m in 2 s");
+}

@@ -298,9 +298,9 @@ declare_params! {
         [Solver] smoothing: bool = true,
             widget Widget::new("smoothing", "Angle smoothing against zigzags (paper eq. 7)");
         /// Smoothing keeps a free cloth's momentum: once nothing holds the cloth (released,
-        /// no grab), the mean of smoothing's displacements is taken out of the velocity it
-        /// makes, so it cannot push the whole cloth. Off (the paper's), smoothing every
-        /// sub-step sends a dropped flag skating metres across the ground.
+        /// no grab), the mean of smoothing's displacements is taken out of the positions and
+        /// of the velocity it makes, so it cannot push the whole cloth. Off (the paper's),
+        /// smoothing every sub-step sends a dropped flag skating metres across the ground.
         [Solver] smoothing_keeps_momentum: bool = false,
             widget Widget::new("smoothing keeps momentum", "Smoothing damps zigzags without pushing the whole cloth along (off: a dropped flag skates across the ground)");
         /// Smoothing never speeds a point up: it moves points as eq. 7 says, but the

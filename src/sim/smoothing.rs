@@ -154,24 +154,58 @@ pub fn never_speed_up(
 /// its pull on zigzags still damps them. Taking the whole push's mean on top of the cap
 /// took the capped part out twice, a drag on the cloth's fall.
 pub fn keep_momentum(shift: &mut Points, after: &Points, before: &Points, weights: &[f32]) {
+    let mean = free_mean(weights, |i| {
+        [
+            after.x[i] - before.x[i] - shift.x[i],
+            after.y[i] - before.y[i] - shift.y[i],
+            after.z[i] - before.z[i] - shift.z[i],
+        ]
+    });
+    move_free(shift, weights, mean);
+}
+
+/// Take smoothing's net move out of a free cloth's positions: every free point of `after`
+/// goes back by the mean over the free points of `after − before`. Smoothing is the
+/// cloth's own doing and cannot move its centre; on a pile lying on the ground its net push
+/// otherwise crept the pile along (3.5 cm in 10 s at 50 x 50), with every point carrying the
+/// speed that [`keep_momentum`] took back each sub-step (3 cm/s, while it barely moved).
+pub fn hold_centre(after: &mut Points, before: &Points, weights: &[f32]) {
+    let mean = free_mean(weights, |i| {
+        [
+            after.x[i] - before.x[i],
+            after.y[i] - before.y[i],
+            after.z[i] - before.z[i],
+        ]
+    });
+    move_free(after, weights, mean.map(|m| -m));
+}
+
+/// The mean of `of(i)` over the free points (`weights[i] > 0`), summed in f64 in index
+/// order; zero when no point is free.
+fn free_mean(weights: &[f32], of: impl Fn(usize) -> [f32; 3]) -> [f32; 3] {
     let (mut sum, mut free) = ([0.0f64; 3], 0usize);
     for (i, &w) in weights.iter().enumerate() {
         if w > 0.0 {
-            sum[0] += f64::from(after.x[i] - before.x[i] - shift.x[i]);
-            sum[1] += f64::from(after.y[i] - before.y[i] - shift.y[i]);
-            sum[2] += f64::from(after.z[i] - before.z[i] - shift.z[i]);
+            let d = of(i);
+            for a in 0..3 {
+                sum[a] += f64::from(d[a]);
+            }
             free += 1;
         }
     }
     if free == 0 {
-        return;
+        return [0.0; 3];
     }
-    let mean = sum.map(|s| (s / free as f64) as f32);
+    sum.map(|s| (s / free as f64) as f32)
+}
+
+/// Move every free point of `x` by `by`.
+fn move_free(x: &mut Points, weights: &[f32], by: [f32; 3]) {
     for (i, &w) in weights.iter().enumerate() {
         if w > 0.0 {
-            shift.x[i] += mean[0];
-            shift.y[i] += mean[1];
-            shift.z[i] += mean[2];
+            x.x[i] += by[0];
+            x.y[i] += by[1];
+            x.z[i] += by[2];
         }
     }
 }

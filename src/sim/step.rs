@@ -611,6 +611,9 @@ impl Simulation {
         let free = self.released && ungrabbed;
         let never = self.params.smoothing_never_speeds && alpha < 1.0;
         let keep = self.params.smoothing_keeps_momentum && alpha < 1.0 && free;
+        if keep {
+            super::smoothing::hold_centre(&mut ws.x, &ws.smooth, &ws.weights);
+        }
         if !(never || keep) {
             return;
         }

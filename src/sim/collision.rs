@@ -351,16 +351,11 @@ fn refit(
     // The cell's triangles as offsets from its top-left point.
     let [first, second] = &mut r.normals;
     let [t1, t2] = cell_triangles(nx, 0);
-    if margin > 0.0 {
-        // Normals and turns share each triangle's edges and area: one pass over the cells.
-        r.turns.clear();
-        r.turns.resize(cx * cy, 0.0);
-        normals_and_turns(now, nx, ny, t1, margin, first, &mut r.turns);
-        normals_and_turns(now, nx, ny, t2, margin, second, &mut r.turns);
-    } else {
-        triangle_normals(now, nx, ny, t1, first);
-        triangle_normals(now, nx, ny, t2, second);
-    }
+    // Normals and turns share each triangle's edges and area: one pass over the cells.
+    r.turns.clear();
+    r.turns.resize(cx * cy, 0.0);
+    normals_and_turns(now, nx, ny, t1, margin, first, &mut r.turns);
+    normals_and_turns(now, nx, ny, t2, margin, second, &mut r.turns);
     let grow = Vec3::splat(thickness + margin);
     let across = cx.div_ceil(PATCH);
     for band in patches.chunks_mut(across) {
@@ -385,10 +380,11 @@ fn refit(
 }
 }
 
-/// [`triangle_normals`] for one of every cell's triangles, and `turns` raised to the sine
-/// of the most its normal can turn while no corner moves more than `reach`: the edges'
-/// cross product `c` changes by at most `2r(|e1| + |e2|) + 4r²` (1 or more: any turn, and
-/// for a degenerate triangle).
+/// Unit normals of one of the triangles of every cell (0 when degenerate), the triangle
+/// given as offsets from its cell's top-left point: its corner and its two edges' ends; and
+/// `turns` raised to the sine of the most its normal can turn while no corner moves more
+/// than `reach`: the edges' cross product `c` changes by at most `2r(|e1| + |e2|) + 4r²`
+/// (1 or more: any turn, and for a degenerate triangle).
 #[inline(always)]
 fn normals_and_turns(
     now: [&[f32]; 3],
@@ -429,7 +425,7 @@ fn normals_and_turns(
 }
 
 /// The two edges of the triangle of the cell with top-left point `q`, from its corner to
-/// its edges' ends (offsets as in [`triangle_normals`]), and their cross product.
+/// its edges' ends (offsets as in [`normals_and_turns`]), and their cross product.
 #[inline(always)]
 fn triangle_edges(now: [&[f32]; 3], q: usize, [o, e1, e2]: [usize; 3]) -> [[f32; 3]; 3] {
     // Written out: `[_; 3]::map` is not always inlined, and this loop must vectorise.
@@ -450,37 +446,6 @@ fn triangle_edges(now: [&[f32]; 3], q: usize, [o, e1, e2]: [usize; 3]) -> [[f32;
         d1[0] * d2[1] - d1[1] * d2[0],
     ];
     [d1, d2, c]
-}
-
-/// Unit normals of one of the triangles of every cell (0 when degenerate), the triangle given
-/// as offsets from its cell's top-left point: its corner and its two edges' ends.
-#[inline(always)]
-fn triangle_normals(
-    now: [&[f32]; 3],
-    nx: usize,
-    ny: usize,
-    tri: [usize; 3],
-    normal: &mut [Vec<f32>; 3],
-) {
-    let (cx, cy) = (nx - 1, ny - 1);
-    for j in 0..cy {
-        let top = j * nx;
-        let cells = j * cx..(j + 1) * cx;
-        let [nx_, ny_, nz_] = normal;
-        let (nxs, nys, nzs) = (
-            &mut nx_[cells.clone()],
-            &mut ny_[cells.clone()],
-            &mut nz_[cells],
-        );
-        for i in 0..cx {
-            let [_, _, c] = triangle_edges(now, top + i, tri);
-            let len2 = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
-            let inv = if len2 > 0.0 { 1.0 / len2.sqrt() } else { 0.0 };
-            nxs[i] = c[0] * inv;
-            nys[i] = c[1] * inv;
-            nzs[i] = c[2] * inv;
-        }
-    }
 }
 
 /// The smaller of two finite numbers, as one `minps` (`f32::min` also orders NaNs, which

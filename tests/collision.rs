@@ -831,3 +831,38 @@ fn the_contacts_keep_at_most_half_a_cell_of_thickness() {
     assert_eq!(fine.contact_thickness(), 0.5 * fine.cell_size());
     assert!(fine.contact_thickness() < fine.thickness);
 }
+
+#[test]
+fn a_zone_moved_with_its_driven_corner_leaves_no_crossing_that_rounding_made() {
+    use drape::sim::untangle::ZoneLimits;
+    // The flag's bottom hoist corner crumpled against the pole (`wrap` at 28 contact
+    // sub-steps, frame 56, cells (0..2, 47..50)): the edge (0, 47)-(0, 48) ends within
+    // 1e-10 m of the plane of the triangle (1, 48), (0, 49), (1, 49), whose corner (0, 49)
+    // is held and moves by 6e-11 m. The zone moves as that corner does; in f32 its free
+    // points stay put, so the edge's end falls on the triangle's other side.
+    let g = grid(2, 3, 0.02);
+    let start = [
+        Vec3::new(-0.008251672, 1.4262844, 0.0037364878),
+        Vec3::new(-0.011072692, 1.4309137, 0.0005344174),
+        Vec3::new(-0.00016749278, 1.41307, 0.010882953),
+        Vec3::new(-0.0057626134, 1.4192431, 0.015887389),
+        Vec3::new(0.012, 1.4000001, 1.7785107e-9),
+        Vec3::new(-0.002150722, 1.4128553, 0.012656797),
+    ];
+    let mut end = start;
+    end[1].z += -5.820766e-11;
+    end[4].z += -6.132794e-11;
+    let weights = [1.0, 1.0, 1.0, 1.0, 0.0, 1.0];
+    let (after, counts, _) = untangled(&g, (&start, &end), &weights, &ZoneLimits::NONE);
+    assert!(counts.crossings > 0, "the edge's end crosses: {counts:?}");
+    assert_eq!(counts.left, 0, "{counts:?}");
+    assert_eq!(self_intersections(&g, &after), 0);
+    // Only by rounding's size: nothing moved more than a hundredth of a millimetre.
+    for (a, e) in after.iter().zip(&end) {
+        assert!(a.distance(*e) < 1.0e-4, "{a} from {e}");
+    }
+    assert_eq!(
+        after[4], end[4],
+        "the driven corner stays where it is driven"
+    );
+}

@@ -417,7 +417,18 @@ pub fn untangle(
                 grew |= zones.join(group[0], k);
             }
         }
-        zones.apply(nx, ny, x, start, weights);
+        // Zones that did not change are where the last round put them, and the nudges
+        // since: moving them again would only undo those.
+        if grew {
+            zones.apply(nx, ny, x, start, weights);
+        }
+        // The crossings found are tested again even where the zones did not move them: a
+        // zone moved as its driven point does can leave its free points where they were.
+        for group in &s.found {
+            for &k in group {
+                zones.mark(nx, ny, k as usize);
+            }
+        }
         if let Some(guard) = pole {
             grew |= guard_pole(nx, ny, x, start, weights, guard, zones);
         }
@@ -438,9 +449,10 @@ pub fn untangle(
         counts.zoned = zones.members.len() as u32;
         // A zone moved as one can still cross where its start only just did not: a point
         // lying in a triangle's plane (cloth pressed flat on the pole), which rounding puts
-        // on the wrong side. Such a point goes back to its side.
+        // on the wrong side. Such a point is nudged off the plane, to where the edge misses
+        // the triangle.
         if !grew {
-            grew = nudge_off_planes(nx, ny, x, start, weights, &s.found, zones);
+            grew = nudge_off_planes(nx, ny, x, weights, &s.found, zones);
         }
         if !grew || round + 1 == MAX_ROUNDS {
             counts.left = crossings;
@@ -450,19 +462,20 @@ pub fn untangle(
     counts
 }
 
-/// Distance a point found in a triangle's plane is put back on its start side, m: far above
-/// rounding, far below anything seen.
+/// How near a triangle's plane (or an edge to a side's line) counts as in it, m; a nudge
+/// puts the point twice that far off it: far above rounding, far below anything seen.
 const NUDGE: f32 = 1.0e-5;
 
-/// Undo crossings that rounding made: put the edge end of each crossing that lies within
-/// [`NUDGE`] of the triangle's plane back on the side it started on (or, if it is driven,
-/// the triangle to the other side), and an edge that passes within it of a side of the
-/// triangle back across that side. Returns whether any point moved.
+/// Undo crossings that rounding made, where the start lay in the triangle's plane or on its
+/// side: an edge end within [`NUDGE`] of the triangle's plane goes to the side its other end
+/// is on (or, if it is driven, the triangle's free corners the other way), and an edge
+/// within it of a side's line goes across that line to the triangle's outside. The sides
+/// come from the end positions alone: a start that lay in the plane has no side to trust.
+/// Returns whether any point moved.
 fn nudge_off_planes(
     nx: usize,
     ny: usize,
     x: &mut Points,
-    start: &Points,
     weights: &[f32],
     found: &[[u32; 5]],
     zones: &mut Zones,
@@ -472,17 +485,14 @@ fn nudge_off_planes(
         let [p, q, a, b, c] = group.map(|k| k as usize);
         let tri = [a, b, c].map(|k| x.get(k));
         let normal = (tri[1] - tri[0]).cross(tri[2] - tri[0]).normalize_or_zero();
-        let tri0 = [a, b, c].map(|k| start.get(k));
-        let normal0 = (tri0[1] - tri0[0]).cross(tri0[2] - tri0[0]);
-        for k in [p, q] {
-            let d = (x.get(k) - tri[0]).dot(normal);
-            let side =
-                (start.get(k) - tri0[0]).dot(normal0).signum() * normal0.dot(normal).signum();
-            if d.abs() > NUDGE || d * side > 0.0 {
-                continue;
-            }
+        // The end nearer the plane goes to the side of the other end: then the edge cannot
+        // meet the triangle, whichever side a start that lay in the plane was taken on.
+        let d = [p, q].map(|k| (x.get(k) - tri[0]).dot(normal));
+        let near = usize::from(d[1].abs() < d[0].abs());
+        let (k, d_near, d_far) = ([p, q][near], d[near], d[1 - near]);
+        if d_near.abs() < NUDGE && d_far.abs() >= NUDGE {
             // The point goes, or where it is driven the triangle's free corners go.
-            let push = normal * (side * NUDGE - d);
+            let push = normal * (d_far.signum() * 2.0 * NUDGE - d_near);
             let (pushed, by) = if weights[k] > 0.0 {
                 (&[k][..], push)
             } else {
@@ -495,24 +505,23 @@ fn nudge_off_planes(
             }
         }
         // The edge through one of the triangle's sides (their lines within NUDGE): the
-        // edge goes back across that side's line to where it started, the side the other way.
-        for (u, w) in [(a, b), (b, c), (c, a)] {
+        // edge goes across that side's line to the triangle's outside, the side the other way.
+        for (u, w, o) in [(a, b, c), (b, c, a), (c, a, b)] {
             let (dp, dq) = (x.get(p), x.get(q));
-            let g = (dq - dp).cross(x.get(w) - x.get(u));
-            let len = g.length();
-            if len <= 0.0 {
+            let g = (dq - dp).cross(x.get(w) - x.get(u)).normalize_or_zero();
+            let dist = (x.get(u) - dp).dot(g);
+            // Past the side's line on the side away from the triangle's third corner.
+            let outside = (x.get(o) - x.get(u)).dot(g);
+            if g == Vec3::ZERO || dist.abs() >= NUDGE || outside == 0.0 {
                 continue;
             }
-            let dist = (x.get(u) - dp).dot(g) / len;
-            let g0 = (start.get(q) - start.get(p)).cross(start.get(w) - start.get(u));
-            let side = (start.get(u) - start.get(p)).dot(g0).signum() * g0.dot(g).signum();
-            if dist.abs() > NUDGE || dist * side > 0.0 {
-                continue;
-            }
-            let push = g / len * (side * NUDGE - dist);
+            let push = g * (outside.signum() * 2.0 * NUDGE - dist);
+            let free = |pair: [usize; 2]| pair.iter().any(|&m| weights[m] > 0.0);
+            let (edge, side) = (free([p, q]), free([u, w]));
+            let share = if edge && side { 0.5 } else { 1.0 };
             for (m, by) in [(p, -push), (q, -push), (u, push), (w, push)] {
                 if weights[m] > 0.0 {
-                    x.set(m, x.get(m) + by * 0.5);
+                    x.set(m, x.get(m) + by * share);
                     zones.mark(nx, ny, m);
                     moved = true;
                 }

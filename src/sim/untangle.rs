@@ -510,7 +510,8 @@ fn nudge_off_planes(
             let (dp, dq) = (x.get(p), x.get(q));
             let g = (dq - dp).cross(x.get(w) - x.get(u)).normalize_or_zero();
             let dist = (x.get(u) - dp).dot(g);
-            // Past the side's line on the side away from the triangle's third corner.
+            // The third corner's side of the side's line: an edge line with `dist` of that
+            // sign lies beyond the line from it, outside the triangle.
             let outside = (x.get(o) - x.get(u)).dot(g);
             if g == Vec3::ZERO || dist.abs() >= NUDGE || outside == 0.0 {
                 continue;

@@ -84,14 +84,18 @@ fn counts(arg: &str) -> Vec<u32> {
 fn main() {
     let mut scenes = "still,hang,wave,drop,wrap,fold".to_string();
     let mut list = vec![18, 24, 30];
-    let mut sets = Vec::new();
-    for (i, a) in std::env::args().skip(1).enumerate() {
+    let (mut sets, mut positional) = (Vec::new(), 0);
+    for a in std::env::args().skip(1) {
         if let Some((n, v)) = a.split_once('=') {
             sets.push((n.to_string(), v.to_string()));
-        } else if i == 0 {
-            scenes = a;
         } else {
-            list = counts(&a);
+            // The first word names the scenes, the second the counts, wherever the
+            // name=value pairs stand.
+            match positional {
+                0 => scenes = a,
+                _ => list = counts(&a),
+            }
+            positional += 1;
         }
     }
     println!("scene  sub-steps  strain  frames-through-itself  frames-through-pole  ms");

@@ -322,8 +322,9 @@ pub fn resolve_solid_contacts(
         &mut near,
     );
     let mut close = Vec::new();
+    let mut first = 0;
     for a in (0..n).filter(|&a| near[a] != 0) {
-        let first = edges.partition_point(|e| (e[0] as usize) < a);
+        first = first_edge_from(edges, first, a);
         for &[_, b] in edges[first..].iter().take_while(|e| e[0] as usize == a) {
             if near[b as usize] != 0 {
                 close.push([a, b as usize]);
@@ -352,6 +353,21 @@ pub fn resolve_solid_contacts(
     }
     moved += pushed.iter().filter(|&&p| p).count();
     moved
+}
+
+/// The first of `edges` (sorted by their first point) from `from` on whose first point is
+/// `a` or later. It gallops from `from`: the points near the pole come in increasing order,
+/// a few edges apart, and a binary search over all edges for each of them missed the cache
+/// (a fifth of a hanging flag's frame with the settling passes).
+fn first_edge_from(edges: &[[u32; 2]], from: usize, a: usize) -> usize {
+    let (mut lo, mut hi, mut step) = (from, from, 1);
+    while hi < edges.len() && (edges[hi][0] as usize) < a {
+        lo = hi + 1;
+        hi = from + step;
+        step *= 2;
+    }
+    let hi = hi.min(edges.len());
+    lo + edges[lo..hi].partition_point(|e| (e[0] as usize) < a)
 }
 
 /// Put a point inside the pole back on its surface, straight out from the axis on the side
@@ -502,4 +518,28 @@ fn pole_edge(
     x.set(a, na);
     x.set(b, nb);
     true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::first_edge_from;
+
+    #[test]
+    fn galloping_finds_what_a_binary_search_over_all_edges_finds() {
+        // A cloth's edges, sorted by their first point, with runs of every length and gaps.
+        let edges: Vec<[u32; 2]> = (0..60u32)
+            .flat_map(|a| (0..(a * 7 % 5)).map(move |k| [a, a + k + 1]))
+            .collect();
+        for from_point in 0..62 {
+            let from = edges.partition_point(|e| e[0] < from_point);
+            for a in from_point as usize..64 {
+                let all = edges.partition_point(|e| (e[0] as usize) < a);
+                assert_eq!(
+                    first_edge_from(&edges, from, a),
+                    all,
+                    "from {from}, point {a}"
+                );
+            }
+        }
+    }
 }

@@ -689,6 +689,37 @@ fn an_impact_zone_never_takes_a_point_below_the_ground() {
 }
 
 #[test]
+fn with_both_stages_a_flag_in_still_air_settles_within_tau_c_round_the_pole() {
+    // The top hoist corner wraps round the solid pole. The pole's push used to leave the
+    // springs wrapped round it stretched to twice τc; the pass and the pole settle them
+    // between them now (`pole_passes`).
+    let p = Params {
+        wind_speed: 0.0,
+        self_collision: true,
+        solid_pole: true,
+        threads: 1,
+        ..Params::default()
+    };
+    let tau_c = p.tau_c;
+    let mut sim = drape::sim::Simulation::new(p).unwrap();
+    for frame in 1..=150 {
+        sim.step(&drape::sim::FrameInput::default());
+        let m = sim.metrics();
+        assert_eq!(
+            (m.self_intersections, m.pole_crossings),
+            (0, 0),
+            "frame {frame}: through itself, through the pole"
+        );
+        assert!(
+            frame <= 90 || m.max_strain <= tau_c + 0.01,
+            "max strain {} at frame {frame} in still air",
+            m.max_strain
+        );
+    }
+    assert_eq!(sim.recoveries(), 0);
+}
+
+#[test]
 fn a_dropped_flag_piles_on_itself_with_no_crossing_of_itself_or_the_pole_on_any_frame() {
     let (mut sim, mut player) = with_stages("drop", 1);
     let mut lowest = f32::MAX;
@@ -791,28 +822,45 @@ fn a_grabbed_point_gives_way_in_an_impact_zone_and_drives_none() {
     );
 }
 
+/// Play `fold` with both stages at `substeps` contact sub-steps for `frames` frames: no
+/// spring torn past a strain of 0.5, nothing through itself or the pole, on any frame.
+fn grab_across_the_flag_tears_nothing(substeps: u32, frames: u32) {
+    let path = std::path::Path::new("assets/scenarios/fold.ron");
+    let scenario = drape::model::scenario::Scenario::load(path).unwrap();
+    let mut p = Params::default();
+    scenario.apply_initial(&mut p).unwrap();
+    (p.self_collision, p.solid_pole, p.contact_substeps) = (true, true, substeps);
+    let mut sim = drape::sim::Simulation::new(p).unwrap();
+    let mut player = drape::model::scenario::Player::new(scenario);
+    for frame in 1..=frames {
+        player.step(&mut sim).unwrap();
+        let (g, x) = (sim.grid(), sim.positions());
+        let (strain, _) = drape::sim::metrics::strain_stats(g, x, sim.params().tau_c);
+        assert!(
+            strain < 0.5,
+            "{substeps} sub-steps, frame {frame}: strain {strain}"
+        );
+        let pole = drape::sim::intersect::pole_crossings(g, x, &sim.pole_capsule());
+        assert_eq!((self_intersections(g, x), pole), (0, 0), "frame {frame}");
+    }
+    assert_eq!(sim.params().effective_substeps(), substeps);
+}
+
 #[test]
 fn a_corner_grabbed_across_the_flag_tears_nothing_at_18_contact_sub_steps() {
     // The grab once held still in contacts and drove impact zones: at 18 sub-steps it
     // ploughed the cloth ahead of it (a spring in the fold at a strain of 1.2 from frame
     // 46), then dragged a zone through the cloth round it and tore (5.8 from frame 49).
-    let path = std::path::Path::new("assets/scenarios/fold.ron");
-    let scenario = drape::model::scenario::Scenario::load(path).unwrap();
-    let mut p = Params::default();
-    scenario.apply_initial(&mut p).unwrap();
-    (p.self_collision, p.solid_pole, p.contact_substeps) = (true, true, 18);
-    let mut sim = drape::sim::Simulation::new(p).unwrap();
-    let mut player = drape::model::scenario::Player::new(scenario);
     // The grab starts at frame 40 and reaches the hoist by frame 52.
-    for frame in 1..=60 {
-        player.step(&mut sim).unwrap();
-        let (g, x) = (sim.grid(), sim.positions());
-        let (strain, _) = drape::sim::metrics::strain_stats(g, x, sim.params().tau_c);
-        assert!(strain < 0.5, "frame {frame}: strain {strain}");
-        let pole = drape::sim::intersect::pole_crossings(g, x, &sim.pole_capsule());
-        assert_eq!((self_intersections(g, x), pole), (0, 0), "frame {frame}");
-    }
-    assert_eq!(sim.params().effective_substeps(), 18);
+    grab_across_the_flag_tears_nothing(18, 60);
+}
+
+#[test]
+fn the_pole_s_settling_passes_do_not_drag_a_grabbed_fold_through_itself() {
+    // The settling passes after the contacts once moved the points self-collision had
+    // just pushed, dragging the cloth round the grab back through its other layer: at 28
+    // sub-steps the zones grew over the whole cloth and it tore from frame 81 (4.8).
+    grab_across_the_flag_tears_nothing(28, 90);
 }
 
 #[test]

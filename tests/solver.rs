@@ -576,6 +576,9 @@ fn non_finite_input_and_blow_up_are_recovered() {
     (p.self_collision, p.solid_pole) = (true, true);
     p.integrator = drape::sim::Integrator::Explicit;
     p.k = 1.0e6;
+    // The pole's settling passes, three more rounds of the pass a sub-step, carry this
+    // cloth through its first frame; the blow-up is what is tested here.
+    p.pole_passes = 0;
     let mut sim = Simulation::new(p).unwrap();
     let report = sim.step(&FrameInput::default());
     assert!(report.recovered);

@@ -110,6 +110,13 @@ struct Workspace {
     /// The positions at the sub-step's start, untouched by the stages (with self-collision).
     untangle_start: Points,
     untangle: untangle::UntangleScratch,
+    /// What the solid pole's last contacts moved (points and edges).
+    pole_moved: usize,
+    /// The positions before self-collision, while a grab needs the settling passes to know
+    /// which points self-collision pushed.
+    before_collision: Points,
+    /// The weights of the settling passes under a grab: 0 where self-collision pushed.
+    settle_weights: Vec<f32>,
     /// The pole's offset at the sub-step's start.
     pole_start: Vec3,
     /// The pole's prescribed velocity this sub-step in follow mode.

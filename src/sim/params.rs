@@ -154,6 +154,9 @@ pub const DRAPE_SUBSTEPS: u32 = 12;
 pub const DRAPE_ITERATIONS: u32 = 2;
 /// Least sub-steps of the `drape` preset while the contact stages are on.
 pub const DRAPE_CONTACT_SUBSTEPS: u32 = 30;
+/// Times the `drape` preset's pass and the solid pole's contacts run again after the
+/// contacts.
+pub const DRAPE_POLE_PASSES: u32 = 3;
 /// Extra constraint passes of the `drape` preset, taken while a spring is past τc.
 pub const DRAPE_EXTRA_ITERATIONS: u32 = 1;
 /// Structural stiffness (stretch modulus) of the `drape` preset, N/m.
@@ -359,6 +362,11 @@ declare_params! {
         /// ground get friction.
         [Contact] solid_pole: bool = false,
             widget Widget::new("solid pole", "The cloth's edges are held out of the pole too, not only its points; pole and ground get friction");
+        /// Times Provot's pass and the solid pole's contacts run again after the contacts
+        /// (with `solid_pole`): the pole's push stretches the springs wrapped round it, and
+        /// another pass, with the pole holding again after it, lets them settle within τc.
+        [Contact] pole_passes: u32 = 0, range range::POLE_PASSES,
+            widget Widget::new("pole passes", "Times the constraint pass and the solid pole run again after the contacts: springs wrapped round the pole settle within τc instead of staying stretched by its push").span(0.0, 4.0);
         /// Coulomb friction on the pole (with `solid_pole`): low lets a wrapped flag unwind.
         [Contact] pole_friction: f32 = 0.1, range range::FRICTION,
             widget Widget::new("pole friction", "Coulomb friction on the pole: low lets a flag wrapped round the pole unwind in the wind");
@@ -482,6 +490,8 @@ pub mod range {
     pub const MAX_ITERATIONS: RangeInclusive<u32> = 1..=1000;
     /// Least sub-steps per frame with the contact stages (0: no minimum).
     pub const CONTACT_SUBSTEPS: RangeInclusive<u32> = 0..=64;
+    /// Passes of the constraint pass and the solid pole after the contacts.
+    pub const POLE_PASSES: RangeInclusive<u32> = 0..=8;
     /// Extra constraint passes per sub-step.
     pub const EXTRA_ITERATIONS: RangeInclusive<u32> = 0..=100;
     /// Smoothing weight α.
@@ -534,6 +544,7 @@ impl Params {
         self.extra_iterations = 0;
         self.ground_friction = false;
         self.contact_substeps = 0;
+        self.pole_passes = 0;
         match method {
             Method::Paper => {
                 self.integrator = Integrator::Kang;
@@ -574,6 +585,7 @@ impl Params {
                 self.alpha = DRAPE_ALPHA;
                 self.ground_friction = true;
                 self.contact_substeps = DRAPE_CONTACT_SUBSTEPS;
+                self.pole_passes = DRAPE_POLE_PASSES;
             }
             Method::Xpbd => {
                 self.integrator = Integrator::Xpbd;

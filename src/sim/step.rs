@@ -158,7 +158,9 @@ const PASS_LAST_ORDER: [Stage; 9] = [
     Untangle,
     Velocities,
 ];
-/// `pass_last` with `solid_pole`: the solid pole too must hold in every frame.
+/// `pass_last` with `solid_pole`: the solid pole too must hold in every frame. After the
+/// contacts, in any order, `pole_passes` rounds of the pass and the contacts settle the
+/// springs the pole pushed long.
 const PASS_LAST_SOLID_ORDER: [Stage; 9] = [
     Forces,
     Driven,
@@ -324,6 +326,9 @@ impl Simulation {
             clock.lap(times.slot(stage));
             if stage == Integrate && contacts && !self.is_finite() {
                 return false;
+            }
+            if stage == Contacts {
+                self.settle_on_pole(h, sub.grab.is_some(), report, &mut clock, &mut times);
             }
         }
         self.time += f64::from(h);
@@ -531,6 +536,63 @@ impl Simulation {
         if self.params.integrator == Integrator::Xpbd {
             self.stage_xpbd(h, drive);
         }
+        self.provot_pass(h, report);
+    }
+
+    /// Whether the solid pole's contacts are followed by settling passes.
+    fn settles_on_pole(&self) -> bool {
+        self.params.solid_pole && self.params.constraints && self.params.pole_passes > 0
+    }
+
+    /// With the solid pole, Provot's pass and the solid contacts again, `pole_passes`
+    /// times: the pole pushes the springs wrapped round it long, the pass takes them back
+    /// (pulling them into the pole), and the pole holds again, until the two agree.
+    ///
+    /// While a point is `grabbed`, the points self-collision pushed this sub-step stay
+    /// where it put them in these passes: the pass would drag the cloth round the grab back
+    /// through the layer it was just held off (`fold` at 21 to 28 contact sub-steps tore to
+    /// strains of 1.1 to 8.7 so, as untangling's zones grew over the whole cloth).
+    fn settle_on_pole(
+        &mut self,
+        h: f32,
+        grabbed: bool,
+        report: &mut StepReport,
+        clock: &mut StageClock,
+        times: &mut StageTimes,
+    ) {
+        if !self.settles_on_pole() {
+            return;
+        }
+        let hold_pressed = grabbed && self.params.self_collision;
+        if hold_pressed {
+            let ws = &mut self.ws;
+            ws.settle_weights.clone_from(&ws.weights);
+            for (i, w) in ws.settle_weights.iter_mut().enumerate() {
+                if ws.x.get(i) != ws.before_collision.get(i) {
+                    *w = 0.0;
+                }
+            }
+        }
+        for _ in 0..self.params.pole_passes {
+            // Nothing pushed, nothing to settle.
+            if self.ws.pole_moved == 0 {
+                break;
+            }
+            if hold_pressed {
+                std::mem::swap(&mut self.ws.weights, &mut self.ws.settle_weights);
+            }
+            self.provot_pass(h, report);
+            if hold_pressed {
+                std::mem::swap(&mut self.ws.weights, &mut self.ws.settle_weights);
+            }
+            clock.lap(times.slot(Constraints));
+            self.stage_contacts();
+            clock.lap(times.slot(Contacts));
+        }
+    }
+
+    /// Tethers and Provot's pass (with `constraints`).
+    fn provot_pass(&mut self, h: f32, report: &mut StepReport) {
         let ws = &mut self.ws;
         let ctx = StepContext::new(&self.exec, &self.grid, &self.params, h, &ws.weights);
         let params = ctx.params;
@@ -640,6 +702,7 @@ impl Simulation {
         if !self.params.self_collision {
             return;
         }
+        let settles = self.settles_on_pole();
         let ws = &mut self.ws;
         // A grabbed point gives way to the cloth it presses into: held still, it would
         // plough the points ahead of it along until their springs tear (`fold` at 18
@@ -647,6 +710,9 @@ impl Simulation {
         let grabbed = grab.map(|g| g.point as usize);
         if let Some(k) = grabbed {
             ws.weights[k] = 1.0;
+            if settles {
+                ws.before_collision.copy_from(&ws.x);
+            }
         }
         let contact = SelfContact {
             thickness: self.params.contact_thickness(),
@@ -701,7 +767,8 @@ impl Simulation {
         report.untangle_zoned += counts.zoned;
     }
 
-    /// The ground and the pole: the paper's point contact, or the solid pole's.
+    /// The ground and the pole: the paper's point contact, or the solid pole's (which
+    /// keeps what it moved for the settling passes).
     fn stage_contacts(&mut self) {
         let capsule = self.pole_capsule();
         let (params, ws) = (&self.params, &mut self.ws);
@@ -724,7 +791,7 @@ impl Simulation {
             // cloth, which recovery catches.
             edge_reach: params.pole_radius + 3.0 * self.grid.cell,
         };
-        resolve_solid_contacts(
+        ws.pole_moved = resolve_solid_contacts(
             &mut ws.x,
             &ws.substep_start,
             &ws.weights,

@@ -202,6 +202,7 @@ pub fn panel_contents(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) 
     }
     if p.solid_pole {
         changed |= control(ui, &mut p, "pole_friction");
+        changed |= control(ui, &mut p, "pole_passes");
     }
 
     ui.separator();

@@ -969,7 +969,7 @@ fn point_triangle(
     tri: [usize; 3],
 ) -> bool {
     let pos = x.get(p);
-    let corners = tri.map(|k| x.get(k));
+    let corners = x.get_n(tri);
     let Some((bary, n)) = project(pos, corners) else {
         return false;
     };
@@ -980,7 +980,7 @@ fn point_triangle(
     let q = corners[0] * bary[0] + corners[1] * bary[1] + corners[2] * bary[2];
     let d1 = (pos - q).dot(n);
     let t = contact.thickness;
-    let (start, c0) = (x0.get(p), tri.map(|k| x0.get(k)));
+    let (start, c0) = (x0.get(p), x0.get_n(tri));
     let (side, d0) = start_side(start, c0, n, d1, t);
     let depth = t - side * d1;
     if depth <= 0.0 {

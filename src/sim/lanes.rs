@@ -176,6 +176,18 @@ impl Points {
         Vec3::new(self.x[i], self.y[i], self.z[i])
     }
 
+    /// The points `k`, for the contacts' hot loops: written out, since `[_; N]::map` over
+    /// [`Points::get`] is not always inlined there (5 % of still air's frame with both
+    /// contact stages went to the call).
+    #[inline(always)]
+    pub fn get_n<const N: usize>(&self, k: [usize; N]) -> [Vec3; N] {
+        let mut out = [Vec3::ZERO; N];
+        for (o, &i) in out.iter_mut().zip(&k) {
+            *o = self.get(i);
+        }
+        out
+    }
+
     /// Set point `i`.
     #[inline]
     pub fn set(&mut self, i: usize, p: Vec3) {

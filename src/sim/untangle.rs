@@ -483,7 +483,7 @@ fn nudge_off_planes(
     let mut moved = false;
     for group in found {
         let [p, q, a, b, c] = group.map(|k| k as usize);
-        let tri = [a, b, c].map(|k| x.get(k));
+        let tri = x.get_n([a, b, c]);
         let normal = (tri[1] - tri[0]).cross(tri[2] - tri[0]).normalize_or_zero();
         // The end nearer the plane goes to the side of the other end: then the edge cannot
         // meet the triangle, whichever side a start that lay in the plane was taken on.
@@ -665,7 +665,7 @@ fn through_pole(a: Vec3, b: Vec3, pole: &PoleCapsule) -> bool {
 
 /// The box over the four corners of the cell with top-left corner `q`.
 fn cell_box(nx: usize, x: &Points, q: usize) -> (Vec3, Vec3) {
-    let c = [q, q + 1, q + nx, q + nx + 1].map(|k| x.get(k));
+    let c = x.get_n([q, q + 1, q + nx, q + nx + 1]);
     (
         c[0].min(c[1]).min(c[2]).min(c[3]),
         c[0].max(c[1]).max(c[2]).max(c[3]),
@@ -694,7 +694,7 @@ fn new_crossings(
     found: &mut Vec<[u32; 5]>,
 ) {
     for tri in cell_triangles(nx, qb) {
-        let corners = tri.map(|k| x.get(k));
+        let corners = x.get_n(tri);
         let (lo, hi) = (
             corners[0].min(corners[1]).min(corners[2]),
             corners[0].max(corners[1]).max(corners[2]),
@@ -707,9 +707,7 @@ fn new_crossings(
             if a.max(b).cmplt(lo).any() || a.min(b).cmpgt(hi).any() {
                 continue;
             }
-            if crosses(a, b, corners)
-                && !crosses(start.get(p), start.get(q), tri.map(|k| start.get(k)))
-            {
+            if crosses(a, b, corners) && !crosses(start.get(p), start.get(q), start.get_n(tri)) {
                 found.push([p, q, tri[0], tri[1], tri[2]].map(|k| k as u32));
             }
         }

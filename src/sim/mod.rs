@@ -110,7 +110,8 @@ struct Workspace {
     /// The positions at the sub-step's start, untouched by the stages (with self-collision).
     untangle_start: Points,
     untangle: untangle::UntangleScratch,
-    /// What the solid pole's last contacts moved (points and edges).
+    /// What the last solid contacts (pole and ground) moved, points and edges: the
+    /// settling passes stop once it is nothing.
     pole_moved: usize,
     /// The positions before self-collision, while a grab needs the settling passes to know
     /// which points self-collision pushed.

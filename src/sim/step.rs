@@ -158,9 +158,9 @@ const PASS_LAST_ORDER: [Stage; 9] = [
     Untangle,
     Velocities,
 ];
-/// `pass_last` with `solid_pole`: the solid pole too must hold in every frame. After the
-/// contacts, in any order, `pole_passes` rounds of the pass and the contacts settle the
-/// springs the pole pushed long.
+/// `pass_last` with `solid_pole`: the solid pole too must hold in every frame. In every
+/// order, with `solid_pole`, the contacts are followed by `pole_passes` rounds of the pass
+/// and the contacts, which settle the springs the pole pushed long.
 const PASS_LAST_SOLID_ORDER: [Stage; 9] = [
     Forces,
     Driven,

@@ -44,12 +44,23 @@ fn main() {
     sim.set_stage_timing(true);
     let mut player = scenario.map(Player::new);
     let (mut collision, mut contacts, mut total) = (Vec::new(), Vec::new(), Vec::new());
+    let mut others: [Vec<f64>; 5] = Default::default();
     for _ in 0..frames {
         let t = match &mut player {
             Some(p) => p.step(&mut sim).expect("the scene plays").times,
             None => sim.step(&FrameInput::default()).times,
         };
         collision.push(t.self_collision * 1e3);
+        let rest = [
+            t.forces,
+            t.distribution,
+            t.integration,
+            t.constraints,
+            t.smoothing,
+        ];
+        for (v, x) in others.iter_mut().zip(rest) {
+            v.push(x * 1e3);
+        }
         contacts.push(t.contacts * 1e3);
         total.push(t.total() * 1e3);
     }
@@ -67,4 +78,15 @@ fn main() {
         median(&mut contacts),
         median(&mut total)
     );
+    let names = [
+        "forces",
+        "distribution",
+        "integration",
+        "constraints",
+        "smoothing",
+    ];
+    let rest: Vec<String> = (names.iter().zip(others.iter_mut()))
+        .map(|(name, v)| format!("{name} {:.2}", median(v)))
+        .collect();
+    println!("  other stages (ms, medians): {}", rest.join(", "));
 }

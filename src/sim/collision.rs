@@ -80,15 +80,17 @@ pub(super) struct Patch {
 /// Cells in a patch, at most.
 const PATCH_CELLS: usize = PATCH * PATCH;
 
-/// The target cells of the narrow phase: their places in the grid and their swept boxes,
-/// grown by the thickness, one lane each, so a point meets them all in a few vector
-/// compares. Lanes from `len` on hold empty boxes.
+/// Up to a patch's cells with their boxes, one lane each, so a box meets them all in a
+/// few vector compares: the narrow phase's target cells (their swept boxes grown by the
+/// thickness), and untangling's. Lanes from `len` on hold empty boxes.
 #[derive(Debug, Clone, Copy)]
-struct Cells {
-    at: [(u32, u32); PATCH_CELLS],
+pub(super) struct Cells {
+    /// Each lane's cell, as (column, row).
+    pub(super) at: [(u32, u32); PATCH_CELLS],
     lo: [[f32; PATCH_CELLS]; 3],
     hi: [[f32; PATCH_CELLS]; 3],
-    len: usize,
+    /// Lanes in use.
+    pub(super) len: usize,
 }
 
 impl Default for Cells {
@@ -103,9 +105,36 @@ impl Default for Cells {
 }
 
 impl Cells {
+    /// Start a new set, keeping the count of lanes the last one used for [`Cells::finish`].
+    #[inline(always)]
+    pub(super) fn begin(&mut self) -> usize {
+        std::mem::replace(&mut self.len, 0)
+    }
+
+    /// Add cell `at` with box `[lo, hi]` in the next lane.
+    #[inline(always)]
+    pub(super) fn push(&mut self, at: (u32, u32), lo: Vec3, hi: Vec3) {
+        let c = self.len;
+        self.at[c] = at;
+        for a in 0..3 {
+            (self.lo[a][c], self.hi[a][c]) = (lo[a], hi[a]);
+        }
+        self.len += 1;
+    }
+
+    /// Empty the lanes the last set used past this one's (`was` from [`Cells::begin`]).
+    #[inline(always)]
+    pub(super) fn finish(&mut self, was: usize) {
+        for c in self.len..was {
+            for a in 0..3 {
+                (self.lo[a][c], self.hi[a][c]) = (f32::MAX, f32::MIN);
+            }
+        }
+    }
+
     /// Which lanes' boxes meet the box `[lo, hi]`, as bits.
     #[inline(always)]
-    fn meeting(&self, lo: Vec3, hi: Vec3) -> u32 {
+    pub(super) fn meeting(&self, lo: Vec3, hi: Vec3) -> u32 {
         let mut hits = [0u32; PATCH_CELLS];
         let (l, h) = (lo.to_array(), hi.to_array());
         for (c, hit) in hits.iter_mut().enumerate() {
@@ -873,8 +902,7 @@ fn narrow_phase(
     (hull_lo, hull_hi) = (hull_lo - grow, hull_hi + grow);
     // Swept boxes of the target's cells that meet it.
     let cells = &mut scratch.cells;
-    let was = cells.len;
-    cells.len = 0;
+    let was = cells.begin();
     for j in to.c0.1..to.c1.1 {
         for i in to.c0.0..to.c1.0 {
             let q = j * nx + i;
@@ -890,19 +918,10 @@ fn narrow_phase(
             if hi.cmplt(hull_lo).any() || lo.cmpgt(hull_hi).any() {
                 continue;
             }
-            let c = cells.len;
-            cells.at[c] = (i as u32, j as u32);
-            for a in 0..3 {
-                (cells.lo[a][c], cells.hi[a][c]) = (lo[a], hi[a]);
-            }
-            cells.len += 1;
+            cells.push((i as u32, j as u32), lo, hi);
         }
     }
-    for c in cells.len..was {
-        for a in 0..3 {
-            (cells.lo[a][c], cells.hi[a][c]) = (f32::MAX, f32::MIN);
-        }
-    }
+    cells.finish(was);
     if cells.len == 0 {
         return;
     }

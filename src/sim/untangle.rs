@@ -15,7 +15,7 @@
 //! The crossing test is written apart from the metric's ([`super::intersect`]): signed
 //! volumes here, a plane hit and a 2D test there, so the metric can still judge this stage.
 
-use super::collision::{cell_triangles, patch_pairs, CollisionScratch, PATCH};
+use super::collision::{cell_triangles, patch_pairs, Cells, CollisionScratch, CONE_LIMIT, PATCH};
 use super::contact::{nearest_to_axis, PoleCapsule};
 use super::lanes::Points;
 use glam::{DVec3, Vec3};
@@ -80,10 +80,17 @@ pub struct UntangleScratch {
     /// Each cell's box at the sub-step's end.
     cell_lo: Vec<Vec3>,
     cell_hi: Vec<Vec3>,
+    /// Each cell's two triangles' unit normals at the sub-step's end, found when first
+    /// asked for: valid where `cell_seen` holds this call's `call`.
+    cell_normals: Vec<[Vec3; 2]>,
+    cell_seen: Vec<u32>,
+    call: u32,
     zones: Zones,
     /// The cells of a patch pair's one patch that meet the other's box, and the reverse.
     near_a: Vec<u32>,
     near_b: Vec<u32>,
+    /// `near_b`'s cells in lanes, so each of `near_a`'s meets them in a few compares.
+    lanes: Cells,
     /// Patches whose cells' boxes are up to date.
     boxed: Vec<bool>,
     /// This round's new crossings, as the points of edge and triangle.
@@ -328,6 +335,13 @@ pub fn untangle(
     let mut stale = false;
     s.cell_lo.resize(cells, Vec3::ZERO);
     s.cell_hi.resize(cells, Vec3::ZERO);
+    s.cell_normals.resize(cells, [Vec3::ZERO; 2]);
+    if s.cell_seen.len() != cells || s.call == u32::MAX {
+        s.cell_seen.clear();
+        s.cell_seen.resize(cells, 0);
+        s.call = 0;
+    }
+    s.call += 1;
     s.boxed.clear();
     s.boxed.resize(count, false);
     s.zones.dirty_patches.clear();
@@ -381,20 +395,42 @@ pub fn untangle(
                 continue;
             }
             near(b, a, &mut s.near_b);
-            for &ca in &s.near_a {
+            let was = s.lanes.begin();
+            let mut dirty_b = 0u32;
+            for (lane, &cb) in s.near_b.iter().enumerate() {
+                let cb = cb as usize;
+                let at = ((cb % (nx - 1)) as u32, (cb / (nx - 1)) as u32);
+                s.lanes.push(at, s.cell_lo[cb], s.cell_hi[cb]);
+                dirty_b |= u32::from(s.zones.dirty[cb]) << lane;
+            }
+            s.lanes.finish(was);
+            for (k, &ca) in s.near_a.iter().enumerate() {
                 let ca = ca as usize;
-                for &cb in &s.near_b {
-                    let cb = cb as usize;
-                    if (a == b && cb <= ca) || !(s.zones.dirty[ca] || s.zones.dirty[cb]) {
+                let mut hits = s.lanes.meeting(s.cell_lo[ca], s.cell_hi[ca]);
+                if !s.zones.dirty[ca] {
+                    hits &= dirty_b;
+                }
+                if a == b {
+                    // The same cells in the same order: each pair once, as (earlier, later).
+                    hits &= u32::MAX << (k + 1);
+                }
+                let at_a = (ca % (nx - 1), ca / (nx - 1));
+                while hits != 0 {
+                    let lane = hits.trailing_zeros() as usize;
+                    hits &= hits - 1;
+                    let at_b = s.lanes.at[lane];
+                    let at_b = (at_b.0 as usize, at_b.1 as usize);
+                    if gently_curved(
+                        nx,
+                        x,
+                        (at_a, at_b),
+                        s.call,
+                        &mut s.cell_normals,
+                        &mut s.cell_seen,
+                    ) {
                         continue;
                     }
-                    let apart = s.cell_hi[ca].cmplt(s.cell_lo[cb]).any()
-                        || s.cell_hi[cb].cmplt(s.cell_lo[ca]).any();
-                    if apart {
-                        continue;
-                    }
-                    let corner = |c: usize| (c / (nx - 1)) * nx + c % (nx - 1);
-                    let (qa, qb) = (corner(ca), corner(cb));
+                    let (qa, qb) = (at_a.1 * nx + at_a.0, at_b.1 * nx + at_b.0);
                     new_crossings(nx, x, start, qa, qb, &mut s.found);
                     new_crossings(nx, x, start, qb, qa, &mut s.found);
                 }
@@ -439,6 +475,8 @@ pub fn untangle(
             if zones.dirty[c] {
                 let (i, j) = (c % (nx - 1), c / (nx - 1));
                 (s.cell_lo[c], s.cell_hi[c]) = cell_box(nx, x, j * nx + i);
+                // Its normals too are found again when next asked for.
+                s.cell_seen[c] = 0;
             }
         }
         // A zone that moved further than the broad phase allows can leave its patch's box,
@@ -663,6 +701,54 @@ fn through_pole(a: Vec3, b: Vec3, pole: &PoleCapsule) -> bool {
     nearest_to_axis(a, b, pole).is_some_and(|(_, off)| off.length() < pole.radius * 0.999)
 }
 
+/// The unit normals of the two triangles of the cell with top-left corner `q`.
+fn cell_normals(nx: usize, x: &Points, q: usize) -> [Vec3; 2] {
+    cell_triangles(nx, q).map(|tri| {
+        let c = x.get_n(tri);
+        (c[1] - c[0]).cross(c[2] - c[0]).normalize_or_zero()
+    })
+}
+
+/// Whether cells `(ia, ja)` and `(ib, jb)` (column, row) share a corner, and the block of
+/// cells round both (the two, or for cells that share only a corner the four round it)
+/// turns so little that it cannot meet itself: the broad phase's test for touching patches
+/// ([`CONE_LIMIT`]), made on the cells. It spares the crossing tests of neighbouring cells,
+/// nine in ten of those a curved patch paired with itself or its neighbour asks for. The
+/// block's normals must all lie within the limit of their sum.
+fn gently_curved(
+    nx: usize,
+    x: &Points,
+    ((ia, ja), (ib, jb)): ((usize, usize), (usize, usize)),
+    call: u32,
+    normals: &mut [[Vec3; 2]],
+    seen: &mut [u32],
+) -> bool {
+    let across = nx - 1;
+    if ia.abs_diff(ib) > 1 || ja.abs_diff(jb) > 1 {
+        return false;
+    }
+    let block = [(ia, ja), (ib, jb), (ia, jb), (ib, ja)];
+    // Cells that share a side give the block's two other entries as themselves again.
+    let mut all = [Vec3::ZERO; 8];
+    for (k, &(i, j)) in block.iter().enumerate() {
+        let c = j * across + i;
+        if seen[c] != call {
+            normals[c] = cell_normals(nx, x, j * nx + i);
+            seen[c] = call;
+        }
+        [all[2 * k], all[2 * k + 1]] = normals[c];
+    }
+    // Each normal within the limit of the sum's direction, without a square root: its dot
+    // with the sum at least cos(limit) times the sum's length.
+    let sum = all.iter().copied().sum::<Vec3>();
+    let least = CONE_LIMIT.cos() * CONE_LIMIT.cos() * sum.length_squared();
+    sum != Vec3::ZERO
+        && all.iter().all(|n| {
+            let d = n.dot(sum);
+            d > 0.0 && d * d >= least
+        })
+}
+
 /// The box over the four corners of the cell with top-left corner `q`.
 fn cell_box(nx: usize, x: &Points, q: usize) -> (Vec3, Vec3) {
     let c = x.get_n([q, q + 1, q + nx, q + nx + 1]);
@@ -747,5 +833,44 @@ mod tests {
         assert!(crosses(through.1, through.0, tri));
         assert!(!crosses(beside.0, beside.1, tri));
         assert!(!crosses(above.0, above.1, tri));
+    }
+
+    /// Whether cells `a` and `b` of a 4 x 4 grid laid at `at` count as gently curved.
+    fn gentle(at: &[Vec3], a: (usize, usize), b: (usize, usize)) -> bool {
+        let mut x = Points::zeros(at.len());
+        x.load(at);
+        let cells = 9;
+        let (mut normals, mut seen) = (vec![[Vec3::ZERO; 2]; cells], vec![0; cells]);
+        gently_curved(4, &x, (a, b), 1, &mut normals, &mut seen)
+    }
+
+    #[test]
+    fn only_neighbouring_cells_whose_block_turns_little_are_spared() {
+        let flat: Vec<Vec3> = (0..16)
+            .map(|k| Vec3::new((k % 4) as f32, -((k / 4) as f32), 0.0) * 0.1)
+            .collect();
+        // Flat: cells sharing a side or a corner are spared, cells further apart are not.
+        assert!(gentle(&flat, (0, 0), (1, 0)));
+        assert!(gentle(&flat, (0, 0), (1, 1)));
+        assert!(gentle(&flat, (1, 0), (0, 1)));
+        assert!(!gentle(&flat, (0, 0), (2, 0)));
+        assert!(!gentle(&flat, (0, 0), (2, 2)));
+        // Folded back over itself between columns 1 and 2: the cells across the fold are
+        // tested, the cells on one side still spared.
+        let mut folded = flat.clone();
+        for k in [2, 3, 6, 7, 10, 11, 14, 15] {
+            let p = flat[k];
+            folded[k] = Vec3::new(0.2 - (p.x - 0.2), p.y, 0.01 * (p.x - 0.1));
+        }
+        assert!(!gentle(&folded, (1, 0), (2, 0)));
+        assert!(gentle(&folded, (0, 0), (1, 0)));
+        assert!(gentle(&folded, (0, 0), (0, 1)));
+        // A corner pair counts the two cells round their corner: one of them turned over
+        // (its corner (2, 0) pulled across to the far side of (1, 1)-(2, 1)) is tested,
+        // though the pair itself lies flat.
+        let mut pleat = flat.clone();
+        pleat[2] = Vec3::new(0.15, -0.15, 0.0);
+        assert!(!gentle(&pleat, (0, 0), (1, 1)));
+        assert!(gentle(&pleat, (0, 1), (1, 1)));
     }
 }

@@ -169,6 +169,7 @@ pub struct CollisionScratch {
     grid: HashGrid,
     pairs: Vec<[u32; 2]>,
     cells: Cells,
+    paths: PathBoxes,
     refit: RefitScratch,
     /// What the last broad phase saw and allows for: the grid, the positions, the
     /// thickness, and how far points may move from `seen` before it no longer holds.
@@ -176,6 +177,70 @@ pub struct CollisionScratch {
     seen: Points,
     seen_thickness: f32,
     margin: f32,
+}
+
+/// The boxes each point's and each cell's corners' paths span this sub-step (from `x0` to
+/// `x`), kept up to date as contacts move points: the narrow phase meets a patch pair's
+/// points and cells against them, hundreds of times a sub-step for a folded flag, where
+/// reading the corners anew each time was most of its cost.
+#[derive(Debug, Clone, Default)]
+struct PathBoxes {
+    /// Per point: least and greatest corner of its path's box.
+    point: Vec<[Vec3; 2]>,
+    /// Per cell: the box over its four corners' paths.
+    cell: Vec<[Vec3; 2]>,
+}
+
+impl PathBoxes {
+    /// Every point's and cell's box.
+    fn fill(&mut self, (nx, ny): (usize, usize), x: &Points, x0: &Points) {
+        self.point.clear();
+        self.point.extend((0..nx * ny).map(|p| {
+            let (a, b) = (x.get(p), x0.get(p));
+            [a.min(b), a.max(b)]
+        }));
+        self.cell.clear();
+        for j in 0..ny - 1 {
+            for i in 0..nx - 1 {
+                let cell = self.cell_of(nx, j * nx + i);
+                self.cell.push(cell);
+            }
+        }
+    }
+
+    /// The box over the paths of the corners of the cell with top-left point `q`.
+    #[inline(always)]
+    fn cell_of(&self, nx: usize, q: usize) -> [Vec3; 2] {
+        let c = [q, q + 1, q + nx, q + nx + 1].map(|k| self.point[k]);
+        [
+            c[0][0].min(c[1][0]).min(c[2][0]).min(c[3][0]),
+            c[0][1].max(c[1][1]).max(c[2][1]).max(c[3][1]),
+        ]
+    }
+
+    /// Point `p`'s path box where it meets patch `to`'s box.
+    #[inline(always)]
+    fn meeting(&self, p: usize, to: &Patch) -> Option<(Vec3, Vec3)> {
+        let [lo, hi] = self.point[p];
+        let apart = hi.cmplt(to.lo).any() || lo.cmpgt(to.hi).any();
+        (!apart).then_some((lo, hi))
+    }
+
+    /// The boxes again after a contact moved `points`: theirs and their cells'.
+    fn moved(&mut self, (nx, ny): (usize, usize), x: &Points, x0: &Points, points: [usize; 4]) {
+        for p in points {
+            let (a, b) = (x.get(p), x0.get(p));
+            self.point[p] = [a.min(b), a.max(b)];
+        }
+        for p in points {
+            let (i, j) = (p % nx, p / nx);
+            for cj in j.saturating_sub(1)..j.min(ny - 2) + 1 {
+                for ci in i.saturating_sub(1)..i.min(nx - 2) + 1 {
+                    self.cell[cj * (nx - 1) + ci] = self.cell_of(nx, cj * nx + ci);
+                }
+            }
+        }
+    }
 }
 
 fn patches_of(nx: usize, ny: usize) -> Vec<Patch> {
@@ -226,6 +291,9 @@ pub fn resolve_self_collisions(
     }
     counts.patch_pairs = scratch.pairs.len() as u32;
     let pairs = std::mem::take(&mut scratch.pairs);
+    if !pairs.is_empty() {
+        scratch.paths.fill((nx, ny), x, x0);
+    }
     // A tangled cloth can make every patch meet every other: past this budget the sub-step
     // stops resolving rather than freezing the viewer for seconds.
     let budget = (CANDIDATES_PER_POINT * nx * ny) as u32;
@@ -863,14 +931,6 @@ struct Layers<'a> {
     contact: SelfContact,
 }
 
-/// The box point `p`'s path spans this sub-step, where it meets patch `to`'s box.
-fn path_meeting(x: &Points, x0: &Points, p: usize, to: &Patch) -> Option<(Vec3, Vec3)> {
-    let (a, b) = (x.get(p), x0.get(p));
-    let (lo, hi) = (a.min(b), a.max(b));
-    let apart = hi.cmplt(to.lo).any() || lo.cmpgt(to.hi).any();
-    (!apart).then_some((lo, hi))
-}
-
 /// The points of patch `from` against the triangles of patch `to`.
 fn narrow_phase(
     cloth: &mut Layers,
@@ -889,7 +949,7 @@ fn narrow_phase(
     for j in owned(from.c0.1, from.c1.1, ny - 1) {
         for i in owned(from.c0.0, from.c1.0, nx - 1) {
             let p = j * nx + i;
-            let Some((plo, phi)) = path_meeting(x, x0, p, to) else {
+            let Some((plo, phi)) = scratch.paths.meeting(p, to) else {
                 continue;
             };
             hull_lo = hull_lo.min(plo);
@@ -905,15 +965,7 @@ fn narrow_phase(
     let was = cells.begin();
     for j in to.c0.1..to.c1.1 {
         for i in to.c0.0..to.c1.0 {
-            let q = j * nx + i;
-            let corners = [q, q + 1, q + nx, q + nx + 1];
-            let (mut lo, mut hi) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
-            for c in corners {
-                for p in [x.get(c), x0.get(c)] {
-                    lo = lo.min(p);
-                    hi = hi.max(p);
-                }
-            }
+            let [lo, hi] = scratch.paths.cell[j * (nx - 1) + i];
             let (lo, hi) = (lo - grow, hi + grow);
             if hi.cmplt(hull_lo).any() || lo.cmpgt(hull_hi).any() {
                 continue;
@@ -928,14 +980,17 @@ fn narrow_phase(
     for j in owned(from.c0.1, from.c1.1, ny - 1) {
         for i in owned(from.c0.0, from.c1.0, nx - 1) {
             let p = j * nx + i;
-            let Some((plo, phi)) = path_meeting(x, x0, p, to) else {
+            let Some((plo, phi)) = scratch.paths.meeting(p, to) else {
                 continue;
             };
-            let mut hits = cells.meeting(plo, phi);
+            let mut hits = scratch.cells.meeting(plo, phi);
             while hits != 0 {
                 let c = hits.trailing_zeros() as usize;
                 hits &= hits - 1;
-                let (ci, cj) = (cells.at[c].0 as usize, cells.at[c].1 as usize);
+                let (ci, cj) = (
+                    scratch.cells.at[c].0 as usize,
+                    scratch.cells.at[c].1 as usize,
+                );
                 // Cells with a corner within one point of p are its own neighbourhood
                 // (pushing those apart fights the springs and pumps energy in).
                 if ci + 2 >= i && ci <= i + 1 && cj + 2 >= j && cj <= j + 1 {
@@ -946,6 +1001,8 @@ fn narrow_phase(
                     counts.candidates += 1;
                     if point_triangle(x, x0, weights, contact, p, tri) {
                         counts.contacts += 1;
+                        let moved = [p, tri[0], tri[1], tri[2]];
+                        scratch.paths.moved((nx, ny), x, x0, moved);
                     }
                 }
             }
@@ -1169,5 +1226,30 @@ mod tests {
             assert!(!swept.is_empty(), "{name} folded: no pairs");
             assert_eq!(swept, hashed, "{name} folded");
         }
+    }
+
+    #[test]
+    fn path_boxes_kept_up_to_date_match_boxes_made_anew() {
+        let (nx, ny) = (7, 5);
+        let at = |k: usize, lift: f32| Vec3::new((k % nx) as f32, (k / nx) as f32, lift);
+        let (mut x, mut x0) = (Points::default(), Points::default());
+        x.load(&(0..nx * ny).map(|k| at(k, 0.1)).collect::<Vec<_>>());
+        x0.load(&(0..nx * ny).map(|k| at(k, 0.0)).collect::<Vec<_>>());
+        let mut kept = PathBoxes::default();
+        kept.fill((nx, ny), &x, &x0);
+        let before = kept.cell.clone();
+        // A contact's four points, a corner and an edge among them, moved in x and x0.
+        let points = [0, 9, 10, 34];
+        for (m, &k) in points.iter().enumerate() {
+            x.set(k, x.get(k) + Vec3::new(0.3, -0.2, 0.5 * m as f32));
+            x0.set(k, x0.get(k) - Vec3::splat(0.25));
+        }
+        kept.moved((nx, ny), &x, &x0, points);
+        let mut anew = PathBoxes::default();
+        anew.fill((nx, ny), &x, &x0);
+        assert_eq!(kept.point, anew.point);
+        assert_eq!(kept.cell, anew.cell);
+        // The moves did change the boxes (so the two agree on new values).
+        assert_ne!(kept.cell, before);
     }
 }

@@ -132,6 +132,14 @@ impl Cells {
         }
     }
 
+    /// Give lane `c`, already in use, the box `[lo, hi]`.
+    #[inline(always)]
+    pub(super) fn set(&mut self, c: usize, lo: Vec3, hi: Vec3) {
+        for a in 0..3 {
+            (self.lo[a][c], self.hi[a][c]) = (lo[a], hi[a]);
+        }
+    }
+
     /// Which lanes' boxes meet the box `[lo, hi]`, as bits.
     #[inline(always)]
     pub(super) fn meeting(&self, lo: Vec3, hi: Vec3) -> u32 {

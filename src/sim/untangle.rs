@@ -86,11 +86,9 @@ pub struct UntangleScratch {
     cell_seen: Vec<u32>,
     call: u32,
     zones: Zones,
-    /// The cells of a patch pair's one patch that meet the other's box, and the reverse.
-    near_a: Vec<u32>,
-    near_b: Vec<u32>,
-    /// `near_b`'s cells in lanes, so each of `near_a`'s meets them in a few compares.
-    lanes: Cells,
+    /// Each patch's cells and their boxes in lanes, in the patch's row order (valid where
+    /// `boxed`), so a box meets all of a patch's cells in a few compares.
+    lanes: Vec<Cells>,
     /// Patches whose cells' boxes are up to date.
     boxed: Vec<bool>,
     /// This round's new crossings, as the points of edge and triangle.
@@ -344,6 +342,7 @@ pub fn untangle(
     s.call += 1;
     s.boxed.clear();
     s.boxed.resize(count, false);
+    s.lanes.resize(count, Cells::default());
     s.zones.dirty_patches.clear();
     s.zones.dirty_patches.resize(count, true);
     for round in 0..MAX_ROUNDS {
@@ -368,45 +367,44 @@ pub fn untangle(
             for p in [a, b] {
                 if !std::mem::replace(&mut s.boxed[p], true) {
                     let ((i0, j0), (i1, j1)) = patches[p].cells();
+                    let lanes = &mut s.lanes[p];
+                    let was = lanes.begin();
                     for j in j0..j1 {
                         for i in i0..i1 {
                             let c = j * (nx - 1) + i;
                             (s.cell_lo[c], s.cell_hi[c]) = cell_box(nx, x, j * nx + i);
+                            lanes.push((i as u32, j as u32), s.cell_lo[c], s.cell_hi[c]);
                         }
                     }
+                    lanes.finish(was);
                 }
             }
-            // The cells of each patch that meet the other's box.
-            let near = |from: usize, to: usize, list: &mut Vec<u32>| {
-                let ((i0, j0), (i1, j1)) = patches[from].cells();
-                let (lo, hi) = patches[to].bounds();
-                list.clear();
-                for j in j0..j1 {
-                    for i in i0..i1 {
-                        let c = j * (nx - 1) + i;
-                        if !(s.cell_hi[c].cmplt(lo).any() || s.cell_lo[c].cmpgt(hi).any()) {
-                            list.push(c as u32);
-                        }
-                    }
-                }
-            };
-            near(a, b, &mut s.near_a);
-            if s.near_a.is_empty() {
+            // The cells of each patch that meet the other's box, as lanes.
+            let (lanes_a, lanes_b) = (&s.lanes[a], &s.lanes[b]);
+            let near_a = lanes_a.meeting(patches[b].bounds().0, patches[b].bounds().1);
+            if near_a == 0 {
                 continue;
             }
-            near(b, a, &mut s.near_b);
-            let was = s.lanes.begin();
+            let near_b = lanes_b.meeting(patches[a].bounds().0, patches[a].bounds().1);
+            let cell_of = |lanes: &Cells, lane: usize| {
+                let (i, j) = lanes.at[lane];
+                (i as usize, j as usize)
+            };
             let mut dirty_b = 0u32;
-            for (lane, &cb) in s.near_b.iter().enumerate() {
-                let cb = cb as usize;
-                let at = ((cb % (nx - 1)) as u32, (cb / (nx - 1)) as u32);
-                s.lanes.push(at, s.cell_lo[cb], s.cell_hi[cb]);
-                dirty_b |= u32::from(s.zones.dirty[cb]) << lane;
+            let mut left = near_b;
+            while left != 0 {
+                let lane = left.trailing_zeros() as usize;
+                left &= left - 1;
+                let (i, j) = cell_of(lanes_b, lane);
+                dirty_b |= u32::from(s.zones.dirty[j * (nx - 1) + i]) << lane;
             }
-            s.lanes.finish(was);
-            for (k, &ca) in s.near_a.iter().enumerate() {
-                let ca = ca as usize;
-                let mut hits = s.lanes.meeting(s.cell_lo[ca], s.cell_hi[ca]);
+            let mut left_a = near_a;
+            while left_a != 0 {
+                let k = left_a.trailing_zeros() as usize;
+                left_a &= left_a - 1;
+                let at_a = cell_of(lanes_a, k);
+                let ca = at_a.1 * (nx - 1) + at_a.0;
+                let mut hits = lanes_b.meeting(s.cell_lo[ca], s.cell_hi[ca]) & near_b;
                 if !s.zones.dirty[ca] {
                     hits &= dirty_b;
                 }
@@ -414,12 +412,10 @@ pub fn untangle(
                     // The same cells in the same order: each pair once, as (earlier, later).
                     hits &= u32::MAX << (k + 1);
                 }
-                let at_a = (ca % (nx - 1), ca / (nx - 1));
                 while hits != 0 {
                     let lane = hits.trailing_zeros() as usize;
                     hits &= hits - 1;
-                    let at_b = s.lanes.at[lane];
-                    let at_b = (at_b.0 as usize, at_b.1 as usize);
+                    let at_b = cell_of(lanes_b, lane);
                     if gently_curved(
                         nx,
                         x,
@@ -477,6 +473,11 @@ pub fn untangle(
                 (s.cell_lo[c], s.cell_hi[c]) = cell_box(nx, x, j * nx + i);
                 // Its normals too are found again when next asked for.
                 s.cell_seen[c] = 0;
+                let p = (j / PATCH) * across + i / PATCH;
+                if s.boxed[p] {
+                    let width = PATCH.min(nx - 1 - (i / PATCH) * PATCH);
+                    s.lanes[p].set((j % PATCH) * width + i % PATCH, s.cell_lo[c], s.cell_hi[c]);
+                }
             }
         }
         // A zone that moved further than the broad phase allows can leave its patch's box,

@@ -90,7 +90,7 @@ pub(super) struct Cells {
     lo: [[f32; PATCH_CELLS]; 3],
     hi: [[f32; PATCH_CELLS]; 3],
     /// Lanes in use.
-    pub(super) len: usize,
+    len: usize,
 }
 
 impl Default for Cells {
@@ -114,11 +114,8 @@ impl Cells {
     /// Add cell `at` with box `[lo, hi]` in the next lane.
     #[inline(always)]
     pub(super) fn push(&mut self, at: (u32, u32), lo: Vec3, hi: Vec3) {
-        let c = self.len;
-        self.at[c] = at;
-        for a in 0..3 {
-            (self.lo[a][c], self.hi[a][c]) = (lo[a], hi[a]);
-        }
+        self.at[self.len] = at;
+        self.set(self.len, lo, hi);
         self.len += 1;
     }
 
@@ -126,13 +123,11 @@ impl Cells {
     #[inline(always)]
     pub(super) fn finish(&mut self, was: usize) {
         for c in self.len..was {
-            for a in 0..3 {
-                (self.lo[a][c], self.hi[a][c]) = (f32::MAX, f32::MIN);
-            }
+            self.set(c, Vec3::MAX, Vec3::MIN);
         }
     }
 
-    /// Give lane `c`, already in use, the box `[lo, hi]`.
+    /// Give lane `c` the box `[lo, hi]`.
     #[inline(always)]
     pub(super) fn set(&mut self, c: usize, lo: Vec3, hi: Vec3) {
         for a in 0..3 {

@@ -475,8 +475,11 @@ pub fn untangle(
                 s.cell_seen[c] = 0;
                 let p = (j / PATCH) * across + i / PATCH;
                 if s.boxed[p] {
+                    // Lanes go row by row over the patch, as `patches_of` cuts them.
                     let width = PATCH.min(nx - 1 - (i / PATCH) * PATCH);
-                    s.lanes[p].set((j % PATCH) * width + i % PATCH, s.cell_lo[c], s.cell_hi[c]);
+                    let lane = (j % PATCH) * width + i % PATCH;
+                    debug_assert_eq!(s.lanes[p].at[lane], (i as u32, j as u32));
+                    s.lanes[p].set(lane, s.cell_lo[c], s.cell_hi[c]);
                 }
             }
         }

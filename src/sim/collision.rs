@@ -83,7 +83,7 @@ const PATCH_CELLS: usize = PATCH * PATCH;
 /// Up to a patch's cells with their boxes, one lane each, so a box meets them all in a
 /// few vector compares: the narrow phase's target cells (their swept boxes grown by the
 /// thickness), and untangling's. Lanes from `len` on hold empty boxes.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) struct Cells {
     /// Each lane's cell, as (column, row).
     pub(super) at: [(u32, u32); PATCH_CELLS],
@@ -171,7 +171,6 @@ pub struct CollisionScratch {
     order_axis: usize,
     grid: HashGrid,
     pairs: Vec<[u32; 2]>,
-    cells: Cells,
     paths: PathBoxes,
     refit: RefitScratch,
     /// What the last broad phase saw and allows for: the grid, the positions, the
@@ -185,18 +184,98 @@ pub struct CollisionScratch {
 /// The boxes each point's and each cell's corners' paths span this sub-step (from `x0` to
 /// `x`), kept up to date as contacts move points: the narrow phase meets a patch pair's
 /// points and cells against them, hundreds of times a sub-step for a folded flag, where
-/// reading the corners anew each time was most of its cost.
+/// reading the corners anew each time was most of its cost. A patch's boxes are also kept
+/// as lanes, once a pair first asks for them, so a pair's points and cells meet a box in a
+/// few vector compares rather than a loop over each.
 #[derive(Debug, Clone, Default)]
 struct PathBoxes {
     /// Per point: least and greatest corner of its path's box.
     point: Vec<[Vec3; 2]>,
     /// Per cell: the box over its four corners' paths.
     cell: Vec<[Vec3; 2]>,
+    /// Per patch: its owned points' boxes and its cells' boxes grown by `grow`, as lanes;
+    /// current where `built` holds this call's stamp.
+    lanes: Vec<PatchLanes>,
+    built: Vec<u32>,
+    call: u32,
+    /// How far cell boxes are grown in the lanes (the thickness), m.
+    grow: f32,
+    grid: (usize, usize),
+}
+
+/// One patch's boxes as lanes: the points it owns ([`owned`], row by row) and its cells
+/// grown by the thickness (row by row, as [`patches_of`] cuts them).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+struct PatchLanes {
+    points: PointLanes,
+    cells: Cells,
+}
+
+/// Lanes of [`PointLanes`]: the most points a patch owns (its cells' corners where it ends
+/// the grid), rounded up to whole vectors, and no more than a `u32` has bits.
+const POINT_LANES: usize = 32;
+const _: () = assert!((PATCH + 1) * (PATCH + 1) <= POINT_LANES);
+
+/// A patch's points' path boxes, one lane each; unused lanes hold empty boxes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct PointLanes {
+    lo: [[f32; POINT_LANES]; 3],
+    hi: [[f32; POINT_LANES]; 3],
+}
+
+impl Default for PointLanes {
+    fn default() -> Self {
+        PointLanes {
+            lo: [[f32::MAX; POINT_LANES]; 3],
+            hi: [[f32::MIN; POINT_LANES]; 3],
+        }
+    }
+}
+
+impl PointLanes {
+    /// Give lane `c` the box `[lo, hi]`.
+    #[inline(always)]
+    fn set(&mut self, c: usize, [lo, hi]: [Vec3; 2]) {
+        for a in 0..3 {
+            (self.lo[a][c], self.hi[a][c]) = (lo[a], hi[a]);
+        }
+    }
+
+    /// Which lanes' boxes are not apart from the box `[lo, hi]`, as bits.
+    #[inline(always)]
+    fn meeting(&self, lo: Vec3, hi: Vec3) -> u32 {
+        let mut hits = [0u32; POINT_LANES];
+        let (l, h) = (lo.to_array(), hi.to_array());
+        for (c, hit) in hits.iter_mut().enumerate() {
+            let mut apart = false;
+            for a in 0..3 {
+                apart |= (self.hi[a][c] < l[a]) | (self.lo[a][c] > h[a]);
+            }
+            *hit = (!apart as u32) << c;
+        }
+        hits.iter().fold(0, |m, &b| m | b)
+    }
+
+    /// The box round the lanes in `mask`.
+    #[inline(always)]
+    fn union(&self, mask: u32) -> (Vec3, Vec3) {
+        let (mut lo, mut hi) = ([f32::MAX; 3], [f32::MIN; 3]);
+        let mut left = mask;
+        while left != 0 {
+            let c = left.trailing_zeros() as usize;
+            left &= left - 1;
+            for a in 0..3 {
+                lo[a] = lo[a].min(self.lo[a][c]);
+                hi[a] = hi[a].max(self.hi[a][c]);
+            }
+        }
+        (Vec3::from_array(lo), Vec3::from_array(hi))
+    }
 }
 
 impl PathBoxes {
-    /// Every point's and cell's box.
-    fn fill(&mut self, (nx, ny): (usize, usize), x: &Points, x0: &Points) {
+    /// Every point's and cell's box, for cell lanes grown by `grow`; no patch's lanes yet.
+    fn fill(&mut self, (nx, ny): (usize, usize), x: &Points, x0: &Points, grow: f32) {
         self.point.clear();
         self.point.extend((0..nx * ny).map(|p| {
             let (a, b) = (x.get(p), x0.get(p));
@@ -209,6 +288,63 @@ impl PathBoxes {
                 self.cell.push(cell);
             }
         }
+        let patches = (nx - 1).div_ceil(PATCH) * (ny - 1).div_ceil(PATCH);
+        if self.built.len() != patches || self.call == u32::MAX {
+            self.built.clear();
+            self.built.resize(patches, 0);
+            self.call = 0;
+        }
+        self.lanes.resize(patches, PatchLanes::default());
+        self.call += 1;
+        (self.grow, self.grid) = (grow, (nx, ny));
+    }
+
+    /// The lanes of patch `k` (`patch`), made from the boxes if this call has not yet.
+    #[inline(always)]
+    fn patch_lanes(&mut self, k: usize, patch: &Patch) -> &PatchLanes {
+        if self.built[k] != self.call {
+            self.built[k] = self.call;
+            let (nx, ny) = self.grid;
+            let grow = Vec3::splat(self.grow);
+            let lanes = &mut self.lanes[k];
+            lanes.points = PointLanes::default();
+            let mut lane = 0;
+            for j in owned(patch.c0.1, patch.c1.1, ny - 1) {
+                for i in owned(patch.c0.0, patch.c1.0, nx - 1) {
+                    lanes.points.set(lane, self.point[j * nx + i]);
+                    lane += 1;
+                }
+            }
+            let was = lanes.cells.begin();
+            for j in patch.c0.1..patch.c1.1 {
+                for i in patch.c0.0..patch.c1.0 {
+                    let [lo, hi] = self.cell[j * (nx - 1) + i];
+                    lanes.cells.push((i as u32, j as u32), lo - grow, hi + grow);
+                }
+            }
+            lanes.cells.finish(was);
+        }
+        &self.lanes[k]
+    }
+
+    /// The patch owning point `(i, j)`, and its lane there.
+    fn point_lane(&self, (i, j): (usize, usize)) -> (usize, usize) {
+        let (nx, ny) = self.grid;
+        let (cx, cy) = (nx - 1, ny - 1);
+        let (cols, rows) = (cx.div_ceil(PATCH), cy.div_ceil(PATCH));
+        let (pi, pj) = ((i / PATCH).min(cols - 1), (j / PATCH).min(rows - 1));
+        let width = owned(pi * PATCH, ((pi + 1) * PATCH).min(cx), cx).len();
+        (pj * cols + pi, (j - pj * PATCH) * width + (i - pi * PATCH))
+    }
+
+    /// The patch holding cell `(i, j)`, and its lane there.
+    fn cell_lane(&self, (i, j): (usize, usize)) -> (usize, usize) {
+        let cx = self.grid.0 - 1;
+        let width = PATCH.min(cx - (i / PATCH) * PATCH);
+        (
+            (j / PATCH) * cx.div_ceil(PATCH) + i / PATCH,
+            (j % PATCH) * width + i % PATCH,
+        )
     }
 
     /// The box over the paths of the corners of the cell with top-left point `q`.
@@ -221,25 +357,28 @@ impl PathBoxes {
         ]
     }
 
-    /// Point `p`'s path box where it meets patch `to`'s box.
-    #[inline(always)]
-    fn meeting(&self, p: usize, to: &Patch) -> Option<(Vec3, Vec3)> {
-        let [lo, hi] = self.point[p];
-        let apart = hi.cmplt(to.lo).any() || lo.cmpgt(to.hi).any();
-        (!apart).then_some((lo, hi))
-    }
-
-    /// The boxes again after a contact moved `points`: theirs and their cells'.
+    /// The boxes again after a contact moved `points`: theirs and their cells', and the
+    /// lanes made this call that hold them.
     fn moved(&mut self, (nx, ny): (usize, usize), x: &Points, x0: &Points, points: [usize; 4]) {
+        let grow = Vec3::splat(self.grow);
         for p in points {
             let (a, b) = (x.get(p), x0.get(p));
             self.point[p] = [a.min(b), a.max(b)];
+            let (k, lane) = self.point_lane((p % nx, p / nx));
+            if self.built[k] == self.call {
+                self.lanes[k].points.set(lane, self.point[p]);
+            }
         }
         for p in points {
             let (i, j) = (p % nx, p / nx);
             for cj in j.saturating_sub(1)..j.min(ny - 2) + 1 {
                 for ci in i.saturating_sub(1)..i.min(nx - 2) + 1 {
-                    self.cell[cj * (nx - 1) + ci] = self.cell_of(nx, cj * nx + ci);
+                    let [lo, hi] = self.cell_of(nx, cj * nx + ci);
+                    self.cell[cj * (nx - 1) + ci] = [lo, hi];
+                    let (k, lane) = self.cell_lane((ci, cj));
+                    if self.built[k] == self.call {
+                        self.lanes[k].cells.set(lane, lo - grow, hi + grow);
+                    }
                 }
             }
         }
@@ -295,7 +434,7 @@ pub fn resolve_self_collisions(
     counts.patch_pairs = scratch.pairs.len() as u32;
     let pairs = std::mem::take(&mut scratch.pairs);
     if !pairs.is_empty() {
-        scratch.paths.fill((nx, ny), x, x0);
+        scratch.paths.fill((nx, ny), x, x0, contact.thickness);
     }
     // A tangled cloth can make every patch meet every other: past this budget the sub-step
     // stops resolving rather than freezing the viewer for seconds.
@@ -305,7 +444,7 @@ pub fn resolve_self_collisions(
             counts.over_budget = true;
             break;
         }
-        let (pa, pb) = (scratch.patches[a as usize], scratch.patches[b as usize]);
+        let (a, b) = (a as usize, b as usize);
         let mut cloth = Layers {
             nx,
             ny,
@@ -314,9 +453,9 @@ pub fn resolve_self_collisions(
             weights,
             contact,
         };
-        narrow_phase(&mut cloth, &pa, &pb, scratch, &mut counts);
+        narrow_phase(&mut cloth, a, b, scratch, &mut counts);
         if a != b {
-            narrow_phase(&mut cloth, &pb, &pa, scratch, &mut counts);
+            narrow_phase(&mut cloth, b, a, scratch, &mut counts);
         }
     }
     scratch.pairs = pairs;
@@ -934,81 +1073,76 @@ struct Layers<'a> {
     contact: SelfContact,
 }
 
-/// The points of patch `from` against the triangles of patch `to`.
+/// The points of patch `from` against the triangles of patch `to` (indices into the
+/// patches).
 fn narrow_phase(
     cloth: &mut Layers,
-    from: &Patch,
-    to: &Patch,
+    from: usize,
+    to: usize,
     scratch: &mut CollisionScratch,
     counts: &mut CollisionCounts,
 ) {
     let (nx, ny, weights, contact) = (cloth.nx, cloth.ny, cloth.weights, cloth.contact);
     let (x, x0) = (&mut *cloth.x, &mut *cloth.x0);
-    let t = contact.thickness;
-    let grow = Vec3::splat(t);
-    // The box round the source's points whose paths meet the target's box, grown by the
-    // thickness once more: contacts in this call move a point by about that at most.
-    let (mut hull_lo, mut hull_hi) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
-    for j in owned(from.c0.1, from.c1.1, ny - 1) {
-        for i in owned(from.c0.0, from.c1.0, nx - 1) {
-            let p = j * nx + i;
-            let Some((plo, phi)) = scratch.paths.meeting(p, to) else {
-                continue;
-            };
-            hull_lo = hull_lo.min(plo);
-            hull_hi = hull_hi.max(phi);
-        }
+    let (patch_from, patch_to) = (scratch.patches[from], scratch.patches[to]);
+    let (to_lo, to_hi) = (patch_to.lo, patch_to.hi);
+    let grow = Vec3::splat(contact.thickness);
+    let paths = &mut scratch.paths;
+    // The source's points whose paths meet the target's box, and the box round them grown
+    // by the thickness once more: contacts in this call move a point by about that at most.
+    let meet = paths
+        .patch_lanes(from, &patch_from)
+        .points
+        .meeting(to_lo, to_hi);
+    if meet == 0 {
+        return;
     }
+    let (hull_lo, hull_hi) = paths.lanes[from].points.union(meet);
     if hull_lo.x > hull_hi.x {
         return;
     }
-    (hull_lo, hull_hi) = (hull_lo - grow, hull_hi + grow);
-    // Swept boxes of the target's cells that meet it.
-    let cells = &mut scratch.cells;
-    let was = cells.begin();
-    for j in to.c0.1..to.c1.1 {
-        for i in to.c0.0..to.c1.0 {
-            let [lo, hi] = scratch.paths.cell[j * (nx - 1) + i];
-            let (lo, hi) = (lo - grow, hi + grow);
-            if hi.cmplt(hull_lo).any() || lo.cmpgt(hull_hi).any() {
-                continue;
-            }
-            cells.push((i as u32, j as u32), lo, hi);
-        }
-    }
-    cells.finish(was);
-    if cells.len == 0 {
+    let (hull_lo, hull_hi) = (hull_lo - grow, hull_hi + grow);
+    // The target's cells as they are now (contacts in this call do not move them here),
+    // and those whose swept boxes (grown by the thickness) meet that box.
+    let cells = paths.patch_lanes(to, &patch_to).cells;
+    let near = cells.meeting(hull_lo, hull_hi);
+    if near == 0 {
         return;
     }
-    for j in owned(from.c0.1, from.c1.1, ny - 1) {
-        for i in owned(from.c0.0, from.c1.0, nx - 1) {
-            let p = j * nx + i;
-            let Some((plo, phi)) = scratch.paths.meeting(p, to) else {
+    let (i0, j0) = (patch_from.c0.0, patch_from.c0.1);
+    let width = owned(patch_from.c0.0, patch_from.c1.0, nx - 1).len();
+    let mut todo = meet;
+    while todo != 0 {
+        let k = todo.trailing_zeros() as usize;
+        todo &= todo - 1;
+        let (i, j) = (i0 + k % width, j0 + k / width);
+        let p = j * nx + i;
+        let [plo, phi] = paths.point[p];
+        let mut hits = cells.meeting(plo, phi) & near;
+        let mut moved_any = false;
+        while hits != 0 {
+            let c = hits.trailing_zeros() as usize;
+            hits &= hits - 1;
+            let (ci, cj) = (cells.at[c].0 as usize, cells.at[c].1 as usize);
+            // Cells with a corner within one point of p are its own neighbourhood
+            // (pushing those apart fights the springs and pumps energy in).
+            if ci + 2 >= i && ci <= i + 1 && cj + 2 >= j && cj <= j + 1 {
                 continue;
-            };
-            let mut hits = scratch.cells.meeting(plo, phi);
-            while hits != 0 {
-                let c = hits.trailing_zeros() as usize;
-                hits &= hits - 1;
-                let (ci, cj) = (
-                    scratch.cells.at[c].0 as usize,
-                    scratch.cells.at[c].1 as usize,
-                );
-                // Cells with a corner within one point of p are its own neighbourhood
-                // (pushing those apart fights the springs and pumps energy in).
-                if ci + 2 >= i && ci <= i + 1 && cj + 2 >= j && cj <= j + 1 {
-                    continue;
-                }
-                let q = cj * nx + ci;
-                for tri in cell_triangles(nx, q) {
-                    counts.candidates += 1;
-                    if point_triangle(x, x0, weights, contact, p, tri) {
-                        counts.contacts += 1;
-                        let moved = [p, tri[0], tri[1], tri[2]];
-                        scratch.paths.moved((nx, ny), x, x0, moved);
-                    }
+            }
+            let q = cj * nx + ci;
+            for tri in cell_triangles(nx, q) {
+                counts.candidates += 1;
+                if point_triangle(x, x0, weights, contact, p, tri) {
+                    counts.contacts += 1;
+                    paths.moved((nx, ny), x, x0, [p, tri[0], tri[1], tri[2]]);
+                    moved_any = true;
                 }
             }
+        }
+        if moved_any {
+            // The later points are taken where their paths now are.
+            let later = u32::MAX.checked_shl(k as u32 + 1).unwrap_or(0);
+            todo = paths.lanes[from].points.meeting(to_lo, to_hi) & later;
         }
     }
 }
@@ -1238,8 +1372,14 @@ mod tests {
         let (mut x, mut x0) = (Points::default(), Points::default());
         x.load(&(0..nx * ny).map(|k| at(k, 0.1)).collect::<Vec<_>>());
         x0.load(&(0..nx * ny).map(|k| at(k, 0.0)).collect::<Vec<_>>());
+        let patches = patches_of(nx, ny);
         let mut kept = PathBoxes::default();
-        kept.fill((nx, ny), &x, &x0);
+        kept.fill((nx, ny), &x, &x0, 0.1);
+        // Every patch's lanes made before the move but one's, which is made after it.
+        let late = 1;
+        for (k, patch) in patches.iter().enumerate().filter(|&(k, _)| k != late) {
+            kept.patch_lanes(k, patch);
+        }
         let before = kept.cell.clone();
         // A contact's four points, a corner and an edge among them, moved in x and x0.
         let points = [0, 9, 10, 34];
@@ -1249,9 +1389,13 @@ mod tests {
         }
         kept.moved((nx, ny), &x, &x0, points);
         let mut anew = PathBoxes::default();
-        anew.fill((nx, ny), &x, &x0);
+        anew.fill((nx, ny), &x, &x0, 0.1);
         assert_eq!(kept.point, anew.point);
         assert_eq!(kept.cell, anew.cell);
+        for (k, patch) in patches.iter().enumerate() {
+            let fresh = *anew.patch_lanes(k, patch);
+            assert_eq!(*kept.patch_lanes(k, patch), fresh, "patch {k}");
+        }
         // The moves did change the boxes (so the two agree on new values).
         assert_ne!(kept.cell, before);
     }

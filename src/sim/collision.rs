@@ -658,7 +658,9 @@ fn normals_and_turns(
             let change = 2.0 * reach * (l1 + l2) + 4.0 * reach * reach;
             // `change >= area2` (a degenerate triangle included) reads as 1: any turn.
             let sine = if change < area2 { change / area2 } else { 1.0 };
-            out[i] = most(out[i], sine);
+            // `f32::max`, not `most`: a select of the stored value compiles to a masked store
+            // (`vmaskmovps`), slow on AMD. Neither is NaN or −0 here, so the two agree.
+            out[i] = out[i].max(sine);
         }
     }
 }

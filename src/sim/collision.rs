@@ -337,16 +337,6 @@ impl PathBoxes {
         (pj * cols + pi, (j - pj * PATCH) * width + (i - pi * PATCH))
     }
 
-    /// The patch holding cell `(i, j)`, and its lane there.
-    fn cell_lane(&self, (i, j): (usize, usize)) -> (usize, usize) {
-        let cx = self.grid.0 - 1;
-        let width = PATCH.min(cx - (i / PATCH) * PATCH);
-        (
-            (j / PATCH) * cx.div_ceil(PATCH) + i / PATCH,
-            (j % PATCH) * width + i % PATCH,
-        )
-    }
-
     /// The box over the paths of the corners of the cell with top-left point `q`.
     #[inline(always)]
     fn cell_of(&self, nx: usize, q: usize) -> [Vec3; 2] {
@@ -375,7 +365,7 @@ impl PathBoxes {
                 for ci in i.saturating_sub(1)..i.min(nx - 2) + 1 {
                     let [lo, hi] = self.cell_of(nx, cj * nx + ci);
                     self.cell[cj * (nx - 1) + ci] = [lo, hi];
-                    let (k, lane) = self.cell_lane((ci, cj));
+                    let (k, lane) = cell_lane(nx, (ci, cj));
                     if self.built[k] == self.call {
                         self.lanes[k].cells.set(lane, lo - grow, hi + grow);
                     }
@@ -383,6 +373,17 @@ impl PathBoxes {
             }
         }
     }
+}
+
+/// The patch holding cell `(i, j)` of a grid `nx` points across, and the cell's lane in
+/// that patch's [`Cells`] (row by row over the patch, as [`patches_of`] cuts it).
+pub(super) fn cell_lane(nx: usize, (i, j): (usize, usize)) -> (usize, usize) {
+    let cx = nx - 1;
+    let width = PATCH.min(cx - (i / PATCH) * PATCH);
+    (
+        (j / PATCH) * cx.div_ceil(PATCH) + i / PATCH,
+        (j % PATCH) * width + i % PATCH,
+    )
 }
 
 fn patches_of(nx: usize, ny: usize) -> Vec<Patch> {

@@ -15,7 +15,9 @@
 //! The crossing test is written apart from the metric's ([`super::intersect`]): signed
 //! volumes here, a plane hit and a 2D test there, so the metric can still judge this stage.
 
-use super::collision::{cell_triangles, patch_pairs, Cells, CollisionScratch, CONE_LIMIT, PATCH};
+use super::collision::{
+    cell_lane, cell_triangles, patch_pairs, Cells, CollisionScratch, CONE_LIMIT, PATCH,
+};
 use super::contact::{nearest_to_axis, PoleCapsule};
 use super::lanes::Points;
 use glam::{DVec3, Vec3};
@@ -473,11 +475,8 @@ pub fn untangle(
                 (s.cell_lo[c], s.cell_hi[c]) = cell_box(nx, x, j * nx + i);
                 // Its normals too are found again when next asked for.
                 s.cell_seen[c] = 0;
-                let p = (j / PATCH) * across + i / PATCH;
+                let (p, lane) = cell_lane(nx, (i, j));
                 if s.boxed[p] {
-                    // Lanes go row by row over the patch, as `patches_of` cuts them.
-                    let width = PATCH.min(nx - 1 - (i / PATCH) * PATCH);
-                    let lane = (j % PATCH) * width + i % PATCH;
                     debug_assert_eq!(s.lanes[p].at[lane], (i as u32, j as u32));
                     s.lanes[p].set(lane, s.cell_lo[c], s.cell_hi[c]);
                 }

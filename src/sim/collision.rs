@@ -36,6 +36,12 @@ pub const CANDIDATES_PER_POINT: usize = 20;
 /// slowly swaying flag pays for one broad phase every few sub-steps, not every one.
 pub const REUSE_MARGIN: f32 = 0.1;
 
+/// The margin (a share of the thickness) self-collision's broad phase first tries while its
+/// last found no patch pair: a cloth that meets nothing of itself (a streaming flag) keeps
+/// it twice as long, and one that meets something is found by it all the same (its boxes
+/// and cones allow for the wider motion), then gets the usual margin.
+pub const WIDE_REUSE_MARGIN: f32 = 0.2;
+
 /// How much more than the point's motion against a triangle its distance to the triangle's
 /// plane may change for a sign change to count as a crossing (the rest is the triangle
 /// turning).
@@ -61,8 +67,11 @@ pub struct CollisionCounts {
     pub contacts: u32,
     /// The narrow phase stopped at its budget ([`CANDIDATES_PER_POINT`]).
     pub over_budget: bool,
-    /// The last sub-step's broad phase still held (no point moved past [`REUSE_MARGIN`]).
+    /// The last sub-step's broad phase still held (no point moved past its margin).
     pub reused: bool,
+    /// Broad phases made this sub-step: none when one held, two when a wide try met
+    /// something.
+    pub broad_phases: u32,
 }
 
 #[derive(Debug, Clone, Copy, Default)]
@@ -178,7 +187,16 @@ pub struct CollisionScratch {
     seen_grid: (usize, usize),
     seen: Points,
     seen_thickness: f32,
+    /// The margin broad phases are made with here (untangling's own takes it too).
     margin: f32,
+    /// How far points may move from `seen` while the last broad phase holds: `margin`, or
+    /// the wide margin it was made with when that found no pair.
+    keep: f32,
+    /// The last broad phase found no patch pair.
+    met_nothing: bool,
+    /// The last broad phase tried the wide margin, met something, and with the usual
+    /// margin met nothing.
+    wide_failed: bool,
 }
 
 /// The boxes each point's and each cell's corners' paths span this sub-step (from `x0` to
@@ -429,7 +447,22 @@ pub fn resolve_self_collisions(
         scratch.seen_thickness == contact.thickness && scratch.covers((nx, ny), &[x, x0]);
     if !counts.reused {
         let margin = REUSE_MARGIN * contact.thickness;
-        patch_pairs((nx, ny), (x, x0), (contact.thickness, margin), scratch);
+        let wide = WIDE_REUSE_MARGIN * contact.thickness;
+        // A wide try that met something where the usual margin then met nothing is not
+        // made again at the next broad phase: a flag fluttering hard enough to widen its
+        // cones past the limit would pay for two broad phases each time.
+        let tried = scratch.met_nothing && !scratch.wide_failed;
+        let kept_wide = tried && {
+            patch_pairs((nx, ny), (x, x0), (contact.thickness, wide), scratch);
+            counts.broad_phases += 1;
+            scratch.pairs.is_empty()
+        };
+        if !kept_wide {
+            patch_pairs((nx, ny), (x, x0), (contact.thickness, margin), scratch);
+            counts.broad_phases += 1;
+        }
+        (scratch.margin, scratch.met_nothing) = (margin, scratch.pairs.is_empty());
+        scratch.wide_failed = tried && !kept_wide && scratch.met_nothing;
         scratch.seen_thickness = contact.thickness;
     }
     counts.patch_pairs = scratch.pairs.len() as u32;
@@ -485,7 +518,7 @@ pub(super) fn patch_pairs<'s>(
         &mut scratch.patches,
         &mut scratch.refit,
     );
-    scratch.margin = margin;
+    (scratch.margin, scratch.keep) = (margin, margin);
     scratch.seen.copy_from(x);
     scratch.seen_grid = (nx, ny);
     broad_phase(scratch);
@@ -501,10 +534,10 @@ impl CollisionScratch {
             && self.seen.len() == n
             && at
                 .iter()
-                .all(|x| x.len() == n && within(x, &self.seen, self.margin))
+                .all(|x| x.len() == n && within(x, &self.seen, self.keep))
     }
 
-    /// How far points may move from where the last broad phase saw them, m.
+    /// The margin this stage's broad phases are made with, m: what untangling's own allows.
     pub(super) fn margin(&self) -> f32 {
         self.margin
     }
@@ -1294,43 +1327,120 @@ mod tests {
         let at: Vec<Vec3> = (0..nx * ny).map(|p| crumpled(p % nx, p / nx)).collect();
         let mut x = Points::default();
         x.load(&at);
-        let margin = REUSE_MARGIN * t;
-        let mut kept = CollisionScratch::default();
-        patch_pairs((nx, ny), (&x, &x), (t, margin), &mut kept);
-        kept.seen.copy_from(&x);
-        kept.seen_grid = (nx, ny);
-        let kept_pairs = kept.pairs.clone();
-        // Each point moved in its own direction, by 0.99 of the margin at the end and by
-        // a little less at the start: a cloth that has crept the most a kept broad phase allows.
-        let moved = |reach: f32, seed: f32| {
-            let shifted: Vec<Vec3> = at
+        for margin in [REUSE_MARGIN * t, WIDE_REUSE_MARGIN * t] {
+            let mut kept = CollisionScratch::default();
+            patch_pairs((nx, ny), (&x, &x), (t, margin), &mut kept);
+            kept.seen.copy_from(&x);
+            kept.seen_grid = (nx, ny);
+            let kept_pairs = kept.pairs.clone();
+            // Each point moved in its own direction, by 0.99 of the margin at the end and by
+            // a little less at the start: a cloth that has crept the most a kept broad phase allows.
+            let moved = |reach: f32, seed: f32| {
+                let shifted: Vec<Vec3> = at
+                    .iter()
+                    .enumerate()
+                    .map(|(k, &p)| {
+                        let a = k as f32 * seed;
+                        let dir = Vec3::new(a.sin(), (a * 1.7).cos(), (a * 2.3).sin()).normalize();
+                        p + dir * reach
+                    })
+                    .collect();
+                let mut out = Points::default();
+                out.load(&shifted);
+                out
+            };
+            let (now, then) = (moved(0.99 * margin, 0.37), moved(0.8 * margin, 0.91));
+            assert!(kept.covers((nx, ny), &[&now, &then]));
+            let mut fresh = CollisionScratch::default();
+            patch_pairs((nx, ny), (&now, &then), (t, 0.0), &mut fresh);
+            assert!(fresh.pairs.len() > 20, "only {} pairs", fresh.pairs.len());
+            let missed: Vec<_> = fresh
+                .pairs
                 .iter()
-                .enumerate()
-                .map(|(k, &p)| {
-                    let a = k as f32 * seed;
-                    let dir = Vec3::new(a.sin(), (a * 1.7).cos(), (a * 2.3).sin()).normalize();
-                    p + dir * reach
-                })
+                .filter(|p| kept_pairs.binary_search(p).is_err())
                 .collect();
-            let mut out = Points::default();
-            out.load(&shifted);
-            out
+            assert!(missed.is_empty(), "the kept pairs miss {missed:?}");
+            // Past the margin the broad phase is made again.
+            let far = moved(1.01 * margin, 0.37);
+            assert!(!kept.covers((nx, ny), &[&far, &then]));
+            assert!(!kept.covers((nx, ny + 1), &[&now, &then]));
+        }
+    }
+
+    #[test]
+    fn a_broad_phase_that_met_nothing_is_kept_over_the_wide_margin_and_one_that_met_something_over_the_usual(
+    ) {
+        let (nx, ny, cell, t) = (20, 20, 0.02, 0.01);
+        let (usual, wide) = (REUSE_MARGIN * t, WIDE_REUSE_MARGIN * t);
+        let weights = vec![1.0; nx * ny];
+        let contact = SelfContact {
+            thickness: t,
+            friction: 0.0,
         };
-        let (now, then) = (moved(0.99 * margin, 0.37), moved(0.8 * margin, 0.91));
-        assert!(kept.covers((nx, ny), &[&now, &then]));
-        let mut fresh = CollisionScratch::default();
-        patch_pairs((nx, ny), (&now, &then), (t, 0.0), &mut fresh);
-        assert!(fresh.pairs.len() > 20, "only {} pairs", fresh.pairs.len());
-        let missed: Vec<_> = fresh
-            .pairs
-            .iter()
-            .filter(|p| kept_pairs.binary_search(p).is_err())
+        // One sub-step of self-collision on `at` moved by `shift` along x, at rest.
+        let step = |at: &[Vec3], shift: f32, scratch: &mut CollisionScratch| {
+            let moved: Vec<Vec3> = at.iter().map(|&p| p + Vec3::X * shift).collect();
+            let (mut x, mut x0) = (Points::default(), Points::default());
+            x.load(&moved);
+            x0.load(&moved);
+            resolve_self_collisions((nx, ny), &mut x, &mut x0, &weights, contact, scratch)
+        };
+        let flat: Vec<Vec3> = (0..nx * ny)
+            .map(|p| {
+                let (u, v) = ((p % nx) as f32 * cell, (p / nx) as f32 * cell);
+                Vec3::new(u, v, 0.01 * (u * 4.0).sin())
+            })
             .collect();
-        assert!(missed.is_empty(), "the kept pairs miss {missed:?}");
-        // Past the margin the broad phase is made again.
-        let far = moved(1.01 * margin, 0.37);
-        assert!(!kept.covers((nx, ny), &[&far, &then]));
-        assert!(!kept.covers((nx, ny + 1), &[&now, &then]));
+        // Folded across the middle row onto itself, 6 mm apart.
+        let folded: Vec<Vec3> = (0..nx * ny)
+            .map(|p| {
+                let (i, j) = (p % nx, p / nx);
+                let u = i as f32 * cell;
+                match j.checked_sub(ny / 2) {
+                    None => Vec3::new(u, j as f32 * cell, 0.0),
+                    Some(k) => Vec3::new(u, (ny / 2 - 1 - k) as f32 * cell, 0.006),
+                }
+            })
+            .collect();
+        let mut s = CollisionScratch::default();
+        let first = step(&flat, 0.0, &mut s);
+        assert!(!first.reused && first.patch_pairs == 0);
+        assert_eq!(first.broad_phases, 1);
+        let held = step(&flat, 0.5 * usual, &mut s);
+        assert!(held.reused && held.broad_phases == 0);
+        // Past the usual margin it is made again, with the wide one since nothing met.
+        let wide_one = step(&flat, 1.5 * usual, &mut s);
+        assert!(!wide_one.reused && wide_one.broad_phases == 1);
+        assert!(step(&flat, 1.5 * usual + 0.9 * wide, &mut s).reused);
+        assert!(!step(&flat, 1.5 * usual + 1.1 * wide, &mut s).reused);
+        // Waved so that the wide margin's cones pass the limit but the usual's do not: the
+        // wide try meets something, the usual margin nothing, and the next broad phase
+        // skips the try.
+        let waved: Vec<Vec3> = (0..nx * ny)
+            .map(|p| {
+                let (u, v) = ((p % nx) as f32 * cell, (p / nx) as f32 * cell);
+                Vec3::new(u, v, 0.03 * (u * 20.0).sin())
+            })
+            .collect();
+        let mut s = CollisionScratch::default();
+        assert_eq!(step(&flat, 0.0, &mut s).broad_phases, 1);
+        let failed = step(&waved, 0.0, &mut s);
+        assert!(failed.broad_phases == 2 && failed.patch_pairs == 0);
+        assert_eq!(step(&waved, 1.5 * usual, &mut s).broad_phases, 1);
+        assert_eq!(step(&waved, 3.0 * usual, &mut s).broad_phases, 2);
+        // A cloth that then meets itself is found by the wide try, and gets the broad phase
+        // of the usual margin: the pairs one made afresh finds, kept over that margin.
+        let mut x = Points::default();
+        x.load(&folded);
+        let mut fresh = CollisionScratch::default();
+        patch_pairs((nx, ny), (&x, &x), (t, usual), &mut fresh);
+        assert!(!fresh.pairs.is_empty());
+        let met = step(&folded, 0.0, &mut s);
+        assert!(!met.reused);
+        assert_eq!(met.patch_pairs as usize, fresh.pairs.len());
+        assert_eq!(s.pairs, fresh.pairs);
+        assert!(step(&folded, 0.5 * usual, &mut s).reused);
+        assert!(!step(&folded, 1.5 * usual, &mut s).reused);
     }
 
     #[test]

@@ -42,6 +42,11 @@ pub const REUSE_MARGIN: f32 = 0.1;
 /// and cones allow for the wider motion), then gets the usual margin.
 pub const WIDE_REUSE_MARGIN: f32 = 0.2;
 
+/// Most broad phases made without the wide try after it failed: a cloth whose wide cones
+/// pass the limit while the usual ones do not would otherwise pay for two broad phases
+/// every other time (the default flag at frame 60 with the stages off does).
+const WIDE_BACKOFF_MAX: u32 = 16;
+
 /// How much more than the point's motion against a triangle its distance to the triangle's
 /// plane may change for a sign change to count as a crossing (the rest is the triangle
 /// turning).
@@ -192,11 +197,10 @@ pub struct CollisionScratch {
     /// How far points may move from `seen` while the last broad phase holds: `margin`, or
     /// the wide margin it was made with when that found no pair.
     keep: f32,
-    /// The last broad phase found no patch pair.
-    met_nothing: bool,
-    /// The last broad phase tried the wide margin, met something, and with the usual
-    /// margin met nothing.
-    wide_failed: bool,
+    /// Broad phases still to make without the wide try, and how many the last failed try
+    /// set (doubled on each failure in a row, from 1 to [`WIDE_BACKOFF_MAX`]).
+    wide_skip: u32,
+    wide_backoff: u32,
 }
 
 /// The boxes each point's and each cell's corners' paths span this sub-step (from `x0` to
@@ -448,10 +452,11 @@ pub fn resolve_self_collisions(
     if !counts.reused {
         let margin = REUSE_MARGIN * contact.thickness;
         let wide = WIDE_REUSE_MARGIN * contact.thickness;
-        // A wide try that met something where the usual margin then met nothing is not
-        // made again at the next broad phase: a flag fluttering hard enough to widen its
-        // cones past the limit would pay for two broad phases each time.
-        let tried = scratch.met_nothing && !scratch.wide_failed;
+        // `pairs` still holds the last broad phase's (the narrow phase puts them back); a
+        // first call, or one on a new mesh, has none to go by.
+        let met_nothing = scratch.seen_grid == (nx, ny) && scratch.pairs.is_empty();
+        let tried = met_nothing && scratch.wide_skip == 0;
+        scratch.wide_skip = scratch.wide_skip.saturating_sub(1);
         let kept_wide = tried && {
             patch_pairs((nx, ny), (x, x0), (contact.thickness, wide), scratch);
             counts.broad_phases += 1;
@@ -461,8 +466,15 @@ pub fn resolve_self_collisions(
             patch_pairs((nx, ny), (x, x0), (contact.thickness, margin), scratch);
             counts.broad_phases += 1;
         }
-        (scratch.margin, scratch.met_nothing) = (margin, scratch.pairs.is_empty());
-        scratch.wide_failed = tried && !kept_wide && scratch.met_nothing;
+        scratch.margin = margin;
+        // A wide try that met something where the usual margin then meets nothing is not
+        // made again for the next 1, 2, 4, ... broad phases; one that held starts over.
+        if kept_wide {
+            scratch.wide_backoff = 0;
+        } else if tried && scratch.pairs.is_empty() {
+            scratch.wide_backoff = (scratch.wide_backoff * 2).clamp(1, WIDE_BACKOFF_MAX);
+            scratch.wide_skip = scratch.wide_backoff;
+        }
         scratch.seen_thickness = contact.thickness;
     }
     counts.patch_pairs = scratch.pairs.len() as u32;
@@ -1428,6 +1440,11 @@ mod tests {
         assert!(failed.broad_phases == 2 && failed.patch_pairs == 0);
         assert_eq!(step(&waved, 1.5 * usual, &mut s).broad_phases, 1);
         assert_eq!(step(&waved, 3.0 * usual, &mut s).broad_phases, 2);
+        // Failing again in a row, it waits twice as long, then four times.
+        let made: Vec<u32> = (0..8)
+            .map(|k| step(&waved, (4.5 + 1.5 * k as f32) * usual, &mut s).broad_phases)
+            .collect();
+        assert_eq!(made, [1, 1, 2, 1, 1, 1, 1, 2]);
         // A cloth that then meets itself is found by the wide try, and gets the broad phase
         // of the usual margin: the pairs one made afresh finds, kept over that margin.
         let mut x = Points::default();

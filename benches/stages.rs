@@ -7,7 +7,7 @@ use drape::bench::prepared;
 use drape::sim::cloth::{stiffness_by_kind, ClothGrid};
 use drape::sim::collision::{resolve_self_collisions, CollisionScratch, SelfContact};
 use drape::sim::constraints::{strain_limit, ConstraintScratch};
-use drape::sim::contact::{resolve_contacts, PoleCapsule};
+use drape::sim::contact::{resolve_contacts, resolve_solid_contacts, PoleCapsule, SolidContact};
 use drape::sim::context::StepContext;
 use drape::sim::forces::{add_external_forces, add_spring_forces, ForceScratch};
 use drape::sim::integrate::{kang_step, KangScratch};
@@ -70,6 +70,46 @@ fn hanging(n: usize) -> (Points, Vec<f32>) {
         weights[s as usize] = 0.0;
     }
     (points(sim.positions()), weights)
+}
+
+/// A `drape` flag of `n` x `n` points hanging in still air against the solid pole after 1.5 s
+/// (50 x 50 only: a 256 x 256 flag takes a minute of solver time to fall that far): its
+/// positions pressed 2 mm further toward the pole's axis (what a sub-step's other stages
+/// hand the contacts), the positions as they were, its weights, grid and pole.
+fn against_pole(n: usize) -> (Points, Points, Vec<f32>, ClothGrid, PoleCapsule) {
+    let params = Params {
+        nx: n,
+        ny: n,
+        threads: 1,
+        wind_speed: 0.0,
+        solid_pole: true,
+        ..Params::default()
+    };
+    let mut sim = drape::sim::Simulation::new(params).expect("valid parameters");
+    for _ in 0..90 {
+        sim.step(&drape::sim::FrameInput::default());
+    }
+    let pole = sim.pole_capsule();
+    let pressed: Vec<Vec3> = sim
+        .positions()
+        .iter()
+        .map(|&p| {
+            let out = Vec3::new(p.x - pole.foot.x, 0.0, p.z - pole.foot.z);
+            p - out.normalize_or_zero() * 0.002
+        })
+        .collect();
+    let mut weights = vec![1.0; n * n];
+    for &s in &sim.grid().attached {
+        weights[s as usize] = 0.0;
+    }
+    let grid = sim.grid().clone();
+    (
+        points(&pressed),
+        points(sim.positions()),
+        weights,
+        grid,
+        pole,
+    )
 }
 
 fn points(v: &[Vec3]) -> Points {
@@ -186,6 +226,34 @@ fn stages(c: &mut Criterion) {
                 BatchSize::SmallInput,
             )
         });
+
+        // The solid pole's contacts, points and swept edges, on a flag hanging against it.
+        if n == 50 {
+            let (pressed, start, held, grid, pole) = against_pole(n);
+            let solid = SolidContact {
+                ground_friction: 0.3,
+                pole_friction: 0.3,
+                pole_shift: Vec3::ZERO,
+                edge_reach: pole.radius + 3.0 * grid.cell,
+            };
+            g.bench_function(BenchmarkId::new("solid_contacts", n), |b| {
+                b.iter_batched_ref(
+                    || pressed.clone(),
+                    |xx| {
+                        black_box(resolve_solid_contacts(
+                            xx,
+                            &start,
+                            &held,
+                            &grid.edges,
+                            0.0,
+                            &pole,
+                            solid,
+                        ))
+                    },
+                    BatchSize::SmallInput,
+                )
+            });
+        }
 
         // Self-collision on a drape flag streaming in the wind, which touches nothing (the
         // stretched paper flag above is crumpled into hundreds of contacts): with the broad

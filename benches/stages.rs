@@ -65,11 +65,16 @@ fn hanging(n: usize) -> (Points, Vec<f32>) {
     for _ in 0..if n > 128 { 8 } else { 60 } {
         sim.step(&drape::sim::FrameInput::default());
     }
-    let mut weights = vec![1.0; n * n];
+    (points(sim.positions()), held_weights(&sim))
+}
+
+/// The points' weights of `sim`'s cloth: 0 where held, 1 elsewhere.
+fn held_weights(sim: &drape::sim::Simulation) -> Vec<f32> {
+    let mut weights = vec![1.0; sim.grid().len()];
     for &s in &sim.grid().attached {
         weights[s as usize] = 0.0;
     }
-    (points(sim.positions()), weights)
+    weights
 }
 
 /// A `drape` flag of `n` x `n` points hanging in still air against the solid pole after 1.5 s
@@ -98,15 +103,11 @@ fn against_pole(n: usize) -> (Points, Points, Vec<f32>, ClothGrid, PoleCapsule) 
             p - out.normalize_or_zero() * 0.002
         })
         .collect();
-    let mut weights = vec![1.0; n * n];
-    for &s in &sim.grid().attached {
-        weights[s as usize] = 0.0;
-    }
     let grid = sim.grid().clone();
     (
         points(&pressed),
         points(sim.positions()),
-        weights,
+        held_weights(&sim),
         grid,
         pole,
     )

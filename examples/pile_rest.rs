@@ -33,38 +33,35 @@ fn main() {
             params.set(k, v).expect("a valid parameter");
         }
         let mut sim = Simulation::new(params).expect("valid");
-        for f in 1..=420u32 {
-            if f == release {
-                sim.release();
-            }
-            sim.step(&FrameInput::default());
-            if f == 360 {
-                let lying = sim.positions().to_vec();
-                for _ in 361..=420 {
-                    sim.step(&FrameInput::default());
+        let mut frame = 0;
+        let mut run_to = |sim: &mut Simulation, last: u32| {
+            while frame < last {
+                frame += 1;
+                if frame == release {
+                    sim.release();
                 }
-                let now = sim.positions();
-                let (most, at) = now
-                    .iter()
-                    .zip(&lying)
-                    .map(|(a, b)| a.distance(*b))
-                    .enumerate()
-                    .fold((0.0f32, 0), |m, (i, d)| if d > m.0 { (d, i) } else { m });
-                let v = sim.velocities();
-                let (fast, fi) = v
-                    .iter()
-                    .map(|v| v.length())
-                    .enumerate()
-                    .fold((0.0f32, 0), |m, (i, s)| if s > m.0 { (s, i) } else { m });
-                println!(
-                    "{n:2}: moved {most:.4} m (point {:?} at {:.3?}), fastest {fast:.4} m/s (point {:?} at {:.3?})",
-                    (at % n, at / n),
-                    now[at],
-                    (fi % n, fi / n),
-                    now[fi]
-                );
-                break;
+                sim.step(&FrameInput::default());
             }
-        }
+        };
+        run_to(&mut sim, 360);
+        let lying = sim.positions().to_vec();
+        run_to(&mut sim, 420);
+        let now = sim.positions();
+        let (most, at) = largest(now.iter().zip(&lying).map(|(a, b)| a.distance(*b)));
+        let (fast, fi) = largest(sim.velocities().iter().map(|v| v.length()));
+        println!(
+            "{n:2}: moved {most:.4} m (point {:?} at {:.3?}), fastest {fast:.4} m/s (point {:?} at {:.3?})",
+            (at % n, at / n),
+            now[at],
+            (fi % n, fi / n),
+            now[fi]
+        );
     }
+}
+
+/// The largest of `values` and its index (0 for none).
+fn largest(values: impl Iterator<Item = f32>) -> (f32, usize) {
+    values
+        .enumerate()
+        .fold((0.0, 0), |m, (i, v)| if v > m.0 { (v, i) } else { m })
 }

@@ -5,9 +5,9 @@
 use criterion::{criterion_group, criterion_main, BatchSize, BenchmarkId, Criterion};
 use drape::bench::prepared;
 use drape::sim::cloth::{stiffness_by_kind, ClothGrid};
-use drape::sim::collision::{resolve_self_collisions, CollisionScratch, SelfContact};
+use drape::sim::collide::{resolve_contacts, resolve_solid_contacts, PoleCapsule, SolidContact};
+use drape::sim::collide::{resolve_self_collisions, CollisionScratch, SelfContact};
 use drape::sim::constraints::{strain_limit, ConstraintScratch};
-use drape::sim::contact::{resolve_contacts, resolve_solid_contacts, PoleCapsule, SolidContact};
 use drape::sim::context::StepContext;
 use drape::sim::forces::{add_external_forces, add_spring_forces, ForceScratch};
 use drape::sim::integrate::{kang_step, KangScratch};

@@ -1,7 +1,7 @@
 //! Self-collision, the solid pole and the intersection metric, on hand-made cloth.
 
 use drape::sim::cloth::ClothGrid;
-use drape::sim::collision::{resolve_self_collisions, CollisionScratch, SelfContact};
+use drape::sim::collide::{resolve_self_collisions, CollisionScratch, SelfContact};
 use drape::sim::intersect::{segment_hits_triangle, self_intersections};
 use drape::sim::lanes::Points;
 use drape::sim::Params;
@@ -274,7 +274,7 @@ fn one_edge_through_one_triangle_counts_exactly_one() {
     assert_eq!(self_intersections(&g, &x), 0);
 }
 
-use drape::sim::contact::{resolve_solid_contacts, PoleCapsule, SolidContact};
+use drape::sim::collide::{resolve_solid_contacts, PoleCapsule, SolidContact};
 
 fn pole() -> PoleCapsule {
     PoleCapsule {
@@ -479,8 +479,8 @@ fn cloth_wrapped_tight_round_the_pole_has_no_edge_left_through_it() {
 
 #[test]
 fn untangling_leaves_no_new_crossing_keeps_momentum_and_moves_no_held_point() {
+    use drape::sim::collide::{untangle, UntangleScratch, ZoneLimits};
     use drape::sim::intersect::intersecting_pairs;
-    use drape::sim::untangle::{untangle, UntangleScratch, ZoneLimits};
     let g = grid(12, 12, 0.24);
     let start = folded(&g, 0.01, 0.0);
     assert_eq!(self_intersections(&g, &start), 0);
@@ -549,7 +549,7 @@ fn untangling_leaves_no_new_crossing_keeps_momentum_and_moves_no_held_point() {
 
 #[test]
 fn untangling_without_crossings_moves_nothing() {
-    use drape::sim::untangle::{untangle, UntangleScratch, ZoneLimits};
+    use drape::sim::collide::{untangle, UntangleScratch, ZoneLimits};
     let g = grid(12, 12, 0.24);
     let start = folded(&g, 0.01, 0.0);
     // Both layers pressed to 2 mm apart: closer, but not through.
@@ -580,7 +580,7 @@ fn untangling_without_crossings_moves_nothing() {
 fn block_through(
     g: &ClothGrid,
     lying: bool,
-    limits: &drape::sim::untangle::ZoneLimits,
+    limits: &drape::sim::collide::ZoneLimits,
 ) -> (Vec<Vec3>, Vec<Vec3>, Vec<Vec3>) {
     // Lying: the lower layer on the ground (y = 0), the upper one above it.
     let turn = |p: Vec3| {
@@ -612,9 +612,9 @@ fn untangled(
     g: &ClothGrid,
     (start, end): (&[Vec3], &[Vec3]),
     weights: &[f32],
-    limits: &drape::sim::untangle::ZoneLimits,
-) -> (Vec<Vec3>, drape::sim::untangle::UntangleCounts, Vec<u32>) {
-    use drape::sim::untangle::{untangle, UntangleScratch};
+    limits: &drape::sim::collide::ZoneLimits,
+) -> (Vec<Vec3>, drape::sim::collide::UntangleCounts, Vec<u32>) {
+    use drape::sim::collide::{untangle, UntangleScratch};
     let (mut x, mut x0) = (Points::default(), Points::default());
     x.load(end);
     x0.load(start);
@@ -651,7 +651,7 @@ fn stretched_by_untangling(
 
 #[test]
 fn an_impact_zone_stretches_no_spring_that_ties_it_to_the_rest_of_the_cloth() {
-    use drape::sim::untangle::{ZoneLimits, ZoneSprings};
+    use drape::sim::collide::{ZoneLimits, ZoneSprings};
     let g = grid(12, 12, 0.24);
     let stretch = 1.05;
     let springs = ZoneLimits {
@@ -671,7 +671,7 @@ fn an_impact_zone_stretches_no_spring_that_ties_it_to_the_rest_of_the_cloth() {
 
 #[test]
 fn an_impact_zone_never_takes_a_point_below_the_ground() {
-    use drape::sim::untangle::ZoneLimits;
+    use drape::sim::collide::ZoneLimits;
     let g = grid(12, 12, 0.24);
     let below = |x: &[Vec3]| x.iter().filter(|p| p.y < 0.0).count();
     // The block is driven through the layer lying on the ground: its zone's mean motion
@@ -762,7 +762,7 @@ fn a_dropped_flag_piles_on_itself_with_no_crossing_of_itself_or_the_pole_on_any_
 
 #[test]
 fn a_grabbed_point_gives_way_in_an_impact_zone_and_drives_none() {
-    use drape::sim::untangle::{UntangleCounts, ZoneLimits};
+    use drape::sim::collide::{UntangleCounts, ZoneLimits};
     let g = grid(12, 12, 0.24);
     let start = folded(&g, 0.01, 0.0);
     // A 3 x 3 block of the upper layer driven 3 cm down, through the lower one, its far
@@ -882,7 +882,7 @@ fn the_contacts_keep_at_most_half_a_cell_of_thickness() {
 
 #[test]
 fn a_zone_moved_with_its_driven_corner_leaves_no_crossing_that_rounding_made() {
-    use drape::sim::untangle::ZoneLimits;
+    use drape::sim::collide::ZoneLimits;
     // The flag's bottom hoist corner crumpled against the pole (`wrap` at 28 contact
     // sub-steps, frame 56, cells (0..2, 47..50)): the edge (0, 47)-(0, 48) ends within
     // 1e-10 m of the plane of the triangle (1, 48), (0, 49), (1, 49), whose corner (0, 49)

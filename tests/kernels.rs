@@ -2,10 +2,11 @@
 //! determinism across thread counts.
 
 use drape::sim::cloth::{stiffness_by_kind, ClothGrid};
+use drape::sim::collide::{resolve_contacts, PoleCapsule};
 use drape::sim::constraints::{strain_limit, ConstraintScratch, STRAIN_TOLERANCE};
-use drape::sim::contact::{resolve_contacts, velocity_from_positions, PoleCapsule};
 use drape::sim::context::StepContext;
 use drape::sim::forces::{add_external_forces, add_spring_forces, wind_at, ForceScratch};
+use drape::sim::integrate::velocity_from_positions;
 use drape::sim::integrate::{explicit_step, kang_step, KangScratch, Prescribed};
 use drape::sim::lanes::{Exec, Points};
 use drape::sim::smoothing::smooth_angles;

@@ -4,8 +4,8 @@
 use drape::model::camera::{pick_triangle, OrbitCamera};
 use drape::render::mesh::cloth_vertices;
 use drape::sim::cloth::ClothGrid;
+use drape::sim::collide::{resolve_contacts, resolve_contacts_gripping, PoleCapsule};
 use drape::sim::constraints::tether;
-use drape::sim::contact::{resolve_contacts, resolve_contacts_gripping, PoleCapsule};
 use drape::sim::forces::wind_at;
 use drape::sim::lanes::Points;
 use drape::sim::{Attachment, Params};

@@ -4,7 +4,7 @@
 
 use super::camera::OrbitCamera;
 use crate::sim::cloth::ClothGrid;
-use crate::sim::contact::PoleCapsule;
+use crate::sim::collide::PoleCapsule;
 use crate::sim::Simulation;
 use glam::Vec3;
 use serde::{Deserialize, Serialize};

@@ -2,7 +2,7 @@
 //! markers of S and the shadow's plane, named in one place.
 
 use crate::sim::cloth::POLE_LENGTH;
-use crate::sim::contact::PoleCapsule;
+use crate::sim::collide::PoleCapsule;
 use glam::{Mat4, Vec3, Vec4};
 
 /// Direction toward the sun.

@@ -3,7 +3,7 @@
 //! stages, so they can tell whether those work.
 
 use super::cloth::ClothGrid;
-use super::contact::PoleCapsule;
+use super::collide::PoleCapsule;
 use glam::{DVec3, Vec3};
 
 /// Every edge of these triangles once, as point pairs with `a < b` (for the grid: the rows,

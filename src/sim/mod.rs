@@ -5,9 +5,8 @@
 //! Provot's constraint pass → angle smoothing → contacts → velocities made consistent.
 
 pub mod cloth;
-pub mod collision;
+pub mod collide;
 pub mod constraints;
-pub mod contact;
 pub mod context;
 pub mod distribute;
 pub mod forces;
@@ -21,13 +20,11 @@ pub mod params;
 pub mod reference;
 pub mod smoothing;
 pub mod step;
-pub mod untangle;
 pub mod xpbd;
 
 use cloth::{stiffness_by_kind, ClothGrid, POLE_LENGTH};
-use collision::CollisionScratch;
+use collide::{CollisionScratch, PoleCapsule};
 use constraints::ConstraintScratch;
-use contact::PoleCapsule;
 use distribute::DrivenForce;
 use forces::ForceScratch;
 use glam::Vec3;
@@ -109,7 +106,7 @@ struct Workspace {
     collision: CollisionScratch,
     /// The positions at the sub-step's start, untouched by the stages (with self-collision).
     untangle_start: Points,
-    untangle: untangle::UntangleScratch,
+    untangle: collide::UntangleScratch,
     /// What the last solid contacts (pole and ground) moved, points and edges: the
     /// settling passes stop once it is nothing.
     pole_moved: usize,

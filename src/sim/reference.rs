@@ -3,8 +3,8 @@
 //! against it, and the benches time both in one run.
 
 use super::cloth::ClothGrid;
+use super::collide::{push_out_of_pole, PoleCapsule};
 use super::constraints::{ConstraintReport, STRAIN_TOLERANCE};
-use super::contact::{push_out_of_pole, PoleCapsule};
 use super::context::StepContext;
 use super::forces::SKIN_FRICTION;
 use super::integrate::Prescribed;

@@ -1,16 +1,17 @@
 //! One frame of the solver: its sub-steps, each the stages called in a fixed order, with
 //! the frame's input shared out over them and a non-finite frame undone.
 
-use super::collision::{resolve_self_collisions, SelfContact};
+use super::collide::{
+    resolve_contacts_gripping, resolve_self_collisions, resolve_solid_contacts, untangle,
+    PoleGuard, SelfContact, SolidContact, ZoneLimits, ZoneSprings,
+};
 use super::constraints::{strain_limit_budget, tether, Budget, RowOrder};
-use super::contact::{self, resolve_contacts_gripping, resolve_solid_contacts, SolidContact};
 use super::context::StepContext;
 use super::distribute::{distribute_force, DrivenForce};
 use super::forces;
-use super::integrate::{explicit_step, kang_step_split, Prescribed};
+use super::integrate::{explicit_step, kang_step_split, velocity_from_positions, Prescribed};
 use super::lanes::{self, banded_points};
 use super::params::Integrator;
-use super::untangle::{PoleGuard, ZoneLimits, ZoneSprings};
 use super::{xpbd, FrameInput, Grab, Pole, PoleDrive, Simulation, BLOWUP_DISTANCE};
 use glam::Vec3;
 use serde::Serialize;
@@ -755,7 +756,7 @@ impl Simulation {
             yielding: grab.map(|g| g.point),
         };
         let ws = &mut self.ws;
-        let counts = super::untangle::untangle(
+        let counts = untangle(
             (self.grid.nx, self.grid.ny),
             &mut ws.x,
             &ws.untangle_start,
@@ -811,13 +812,7 @@ impl Simulation {
         let inv_h = 1.0 / h;
         let (x, x0, w) = (&ws.x, &ws.substep_start, &ws.weights);
         banded_points(&self.exec, grid.nx, grid.ny, &mut ws.v, |part, r| {
-            contact::velocity_from_positions(
-                part,
-                x.slice(r.clone()),
-                x0.slice(r.clone()),
-                &w[r],
-                inv_h,
-            )
+            velocity_from_positions(part, x.slice(r.clone()), x0.slice(r.clone()), &w[r], inv_h)
         });
         if let Some(g) = grab {
             let i = g.point as usize;

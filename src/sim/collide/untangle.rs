@@ -12,14 +12,14 @@
 //! would otherwise drag the cloth at its border ever further (the wave, wrapped round the
 //! solid pole, reached a strain of 1.29 so).
 //!
-//! The crossing test is written apart from the metric's ([`super::intersect`]): signed
+//! The crossing test is written apart from the metric's ([`crate::sim::intersect`]): signed
 //! volumes here, a plane hit and a 2D test there, so the metric can still judge this stage.
 
-use super::collision::{
+use super::layers::{
     cell_lane, cell_triangles, patch_pairs, Cells, CollisionScratch, CONE_LIMIT, PATCH,
 };
-use super::contact::{nearest_to_axis, PoleCapsule};
-use super::lanes::Points;
+use super::pole::{nearest_to_axis, PoleCapsule};
+use crate::sim::lanes::Points;
 use glam::{DVec3, Vec3};
 
 /// Rounds of finding crossings and growing zones before the stage gives up on a sub-step.

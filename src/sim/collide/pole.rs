@@ -1,6 +1,6 @@
 //! Contacts: cloth points never end below the ground plane or inside the pole's capsule.
 
-use super::lanes::{simd_kernel, Points, Xyz, XyzMut};
+use crate::sim::lanes::{simd_kernel, Points, Xyz};
 use glam::Vec3;
 
 /// The flagpole as a vertical capsule (segment from `foot` up `length`, with `radius`).
@@ -142,26 +142,6 @@ simd_kernel! {
             let apart = ax.min(bx) > r || ax.max(bx) < -r || az.min(bz) > r || az.max(bz) < -r;
             flags[i] = (w[i] > 0.0 && (below || (in_height && !apart))) as u32;
         }
-    }
-}
-
-simd_kernel! {
-    wide
-    /// `v = (x − x0) / h` for the free points, so velocities match the corrected positions.
-    pub fn velocity_from_positions(v: XyzMut<'_>, x: Xyz<'_>, x0: Xyz<'_>, w: &[f32], inv_h: f32) {
-        let n = v.x.len();
-        let w = &w[..n];
-        macro_rules! axis {
-            ($v:expr, $x:expr, $x0:expr) => {{
-                let (v, x, x0) = (&mut $v[..n], &$x[..n], &$x0[..n]);
-                for i in 0..n {
-                    v[i] = if w[i] > 0.0 { (x[i] - x0[i]) * inv_h } else { v[i] };
-                }
-            }};
-        }
-        axis!(v.x, x.x, x0.x);
-        axis!(v.y, x.y, x0.y);
-        axis!(v.z, x.z, x0.z);
     }
 }
 

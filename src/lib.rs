@@ -9,6 +9,7 @@
 
 pub mod app;
 pub mod bench;
+pub mod contact_bench;
 pub mod model;
 pub mod plot;
 pub mod quality;

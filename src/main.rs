@@ -130,6 +130,9 @@ enum FigureArg {
     /// Quality against time: paper, provot, xpbd and drape over a sweep of sub-steps and
     /// passes, in the hang, wave and fall scenes.
     Quality,
+    /// Contact with the defaults: time, contact time, crossings and strain in hang, wave,
+    /// yank, fold, wrap, drop and still air.
+    Contact,
 }
 
 #[derive(clap::Args, Debug)]
@@ -157,12 +160,19 @@ struct BenchArgs {
     /// the drape preset's sub-steps and stiffness.
     #[arg(long, value_enum, default_value_t = SceneArg::PaperFrame)]
     scene: SceneArg,
-    /// Grid points per side for `quality`, 4..=512.
+    /// Grid points per side for `quality` and `contact`, 4..=512.
     #[arg(long, default_value_t = 50, value_parser = clap::value_parser!(u32).range(4..=512))]
     mesh: u32,
+    /// For `contact`: set a parameter on top of the defaults before each scene's own, e.g.
+    /// --set self_collision=true (repeatable).
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    set: Vec<String>,
 }
 
 fn run_bench(args: &BenchArgs) -> Result<()> {
+    if !args.set.is_empty() && !matches!(args.figure, FigureArg::Contact) {
+        return Err(UsageError("--set goes with contact".into()).into());
+    }
     if args.scene != SceneArg::PaperFrame
         && !matches!(args.figure, FigureArg::Fig4a | FigureArg::Fig4b)
     {
@@ -174,6 +184,7 @@ fn run_bench(args: &BenchArgs) -> Result<()> {
         FigureArg::Render => return run_render_bench(args),
         FigureArg::Scale => return run_scale_bench(args),
         FigureArg::Quality => return run_quality_bench(args),
+        FigureArg::Contact => return run_contact_bench(args),
     };
     let frames = args.frames as usize;
     let scene = match args.scene {
@@ -300,6 +311,49 @@ fn run_quality_bench(args: &BenchArgs) -> Result<()> {
         write_plot(path, args.json, "writing the quality plot", |p| {
             drape::plot::quality_plot(&report, p)
         })?;
+    }
+    Ok(())
+}
+
+fn run_contact_bench(args: &BenchArgs) -> Result<()> {
+    refuse_tethers(
+        args,
+        "--tethers goes with fig4a or fig4b; contact runs the defaults",
+    )?;
+    if args.plot.is_some() {
+        return Err(UsageError("--plot does not go with contact: it prints a table".into()).into());
+    }
+    let mut base = Params {
+        nx: args.mesh as usize,
+        ny: args.mesh as usize,
+        threads: args.threads,
+        ..Params::default()
+    };
+    for s in &args.set {
+        let (name, value) = s
+            .split_once('=')
+            .ok_or_else(|| UsageError(format!("--set '{s}' must look like name=value")))?;
+        base.set(name.trim(), value)
+            .map_err(|e| UsageError(format!("--set {s}: {e}")))?;
+    }
+    let report = drape::contact_bench::run_contact(&base, |row| {
+        if !args.json {
+            eprint!("\r{} done     ", row.scene);
+            let _ = std::io::stderr().flush();
+        }
+    })
+    .map_err(|e| UsageError(e.to_string()))?;
+    if args.json {
+        println!("{}", serde_json::to_string(&report)?);
+    } else {
+        eprintln!();
+        println!(
+            "{0}x{0} cloth, {1} thread(s), the defaults{2}; crossings counted exactly every frame\n",
+            report.n,
+            report.threads,
+            if args.set.is_empty() { String::new() } else { format!(" with {}", args.set.join(", ")) }
+        );
+        print!("{}", drape::contact_bench::contact_table(&report));
     }
     Ok(())
 }

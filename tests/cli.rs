@@ -100,6 +100,62 @@ fn bench_json_is_exactly_one_object_with_the_rows_fields() {
 }
 
 #[test]
+fn bench_contact_plays_every_scene_and_with_both_stages_crosses_nothing() {
+    let o = drape(&[
+        "bench",
+        "contact",
+        "--mesh",
+        "12",
+        "--json",
+        "--set",
+        "self_collision=true",
+        "--set",
+        "solid_pole=true",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8(o.stdout).unwrap();
+    assert_eq!(out.trim().lines().count(), 1, "one line of JSON");
+    let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    assert_eq!(v["n"], 12);
+    let rows = v["rows"].as_array().unwrap();
+    let scenes: Vec<&str> = rows.iter().map(|r| r["scene"].as_str().unwrap()).collect();
+    assert_eq!(
+        scenes,
+        ["hang", "wave", "yank", "fold", "wrap", "drop", "still"]
+    );
+    for r in rows {
+        assert!(r["frames"].as_u64().unwrap() > 0);
+        assert!(r["ms_mean"].as_f64().unwrap() > 0.0);
+        assert!(r["ms_p95"].as_f64().unwrap() >= r["ms_mean"].as_f64().unwrap() * 0.5);
+        assert!(r["max_strain"].as_f64().unwrap().is_finite());
+        // `yank` is the paper's `provot` preset, which has no contact stages.
+        if r["scene"] != "yank" {
+            assert!(r["contact_ms_mean"].as_f64().unwrap() > 0.0, "{r}");
+            assert_eq!(r["frames_with_crossings"], 0, "{r}");
+            assert_eq!(r["max_self_intersections"], 0, "{r}");
+            assert_eq!(r["max_pole_crossings"], 0, "{r}");
+        }
+    }
+    for (args, says) in [
+        (&["bench", "contact", "--set", "alpha=2"][..], "0 ..= 1"),
+        (&["bench", "contact", "--set", "alpha"], "name=value"),
+        (
+            &["bench", "quality", "--set", "alpha=1"],
+            "goes with contact",
+        ),
+    ] {
+        let o = drape(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        let err = stderr(&o);
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(
+            err.starts_with("error:") && err.contains(says),
+            "{args:?}: {err}"
+        );
+    }
+}
+
+#[test]
 fn bench_scale_reports_each_size_with_per_stage_times() {
     let o = drape(&[
         "bench",

@@ -31,7 +31,7 @@ fn main() {
     let mut sim = Simulation::new(params).expect("valid parameters");
     sim.set_stage_timing(true);
     let mut player = Player::new(scenario);
-    println!("frame ms contact_ms gathered pushes crossings held_back strain self pole energy");
+    println!("frame ms contact_ms contacts zoned strain self pole energy");
     for frame in 1..=to {
         let t = Instant::now();
         let r = player.step(&mut sim).expect("the scene plays");
@@ -41,12 +41,10 @@ fn main() {
         }
         let m = sim.metrics();
         println!(
-            "{frame} {ms:.2} {:.2} {} {} {} {} {:.3} {} {} {:.2e}",
-            (r.times.collide + r.times.contacts) * 1e3,
-            r.gathered,
+            "{frame} {ms:.2} {:.2} {} {} {:.3} {} {} {:.2e}",
+            (r.times.self_collision + r.times.contacts) * 1e3,
             r.self_contacts,
-            r.crossings,
-            r.held_back,
+            r.untangle_zoned,
             m.max_strain,
             m.self_intersections,
             m.pole_crossings,

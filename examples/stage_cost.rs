@@ -40,14 +40,13 @@ fn main() {
     }
     let ms = |s: f64| s * 1e3 / frames;
     println!(
-        "ms a frame: forces {:.2} distr {:.2} integ {:.2} constr {:.2} smooth {:.2} contacts {:.2} velocities {:.2} contact step {:.2}",
+        "ms a frame: forces {:.2} distr {:.2} integ {:.2} constr {:.2} smooth {:.2} contacts {:.2} self {:.2}",
         ms(t.forces),
         ms(t.distribution),
         ms(t.integration),
         ms(t.constraints),
         ms(t.smoothing),
         ms(t.contacts),
-        ms(t.velocities),
-        ms(t.collide)
+        ms(t.self_collision)
     );
 }

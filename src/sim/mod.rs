@@ -2,8 +2,7 @@
 //! windows or GPUs, so it can be tested, benchmarked and reused alone.
 //!
 //! One frame runs, per sub-step: forces → force distribution → Kang's implicit step →
-//! Provot's constraint pass → angle smoothing → point contacts → velocities made
-//! consistent; then, once a frame, the contact step ([`collide`]) over the frame's path.
+//! Provot's constraint pass → angle smoothing → contacts → velocities made consistent.
 
 pub mod cloth;
 pub mod collide;
@@ -24,7 +23,7 @@ pub mod step;
 pub mod xpbd;
 
 use cloth::{stiffness_by_kind, ClothGrid, POLE_LENGTH};
-use collide::{ContactScratch, PoleCapsule};
+use collide::{CollisionScratch, PoleCapsule};
 use constraints::ConstraintScratch;
 use distribute::DrivenForce;
 use forces::ForceScratch;
@@ -104,20 +103,20 @@ struct Workspace {
     driven: Vec<DrivenForce>,
     prescribed: Vec<Prescribed>,
     xpbd: xpbd::XpbdScratch,
-    contact: ContactScratch,
-    /// The positions at the last contact step, untouched since (with a contact stage on):
-    /// where the next sweeps from.
-    contact_from: Points,
-    /// The positions the sub-steps ended at, before the frame's contact step.
-    before_contact: Points,
+    collision: CollisionScratch,
+    /// The positions at the sub-step's start, untouched by the stages (with self-collision).
+    untangle_start: Points,
+    untangle: collide::UntangleScratch,
+    /// What the last solid contacts (pole and ground) moved, points and edges: the
+    /// settling passes stop once it is nothing.
+    pole_moved: usize,
+    /// The positions before self-collision, while a grab needs the settling passes to know
+    /// which points self-collision pushed.
+    before_collision: Points,
+    /// The weights of the settling passes under a grab: 0 where self-collision pushed.
     settle_weights: Vec<f32>,
-    /// The pole's offset at the last contact step.
-    pole_start: Vec3,
     /// The pole's offset at the sub-step's start.
-    pole_sub: Vec3,
-    /// The positions and the pole's offset at the last gathering of layers.
-    gathered_at: Points,
-    pole_gathered: Vec3,
+    pole_start: Vec3,
     /// The pole's prescribed velocity this sub-step in follow mode.
     pole_velocity: Option<Vec3>,
 }

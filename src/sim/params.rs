@@ -152,6 +152,11 @@ pub const DEFAULT_THICKNESS: f32 = 0.01;
 pub const DRAPE_SUBSTEPS: u32 = 12;
 /// Constraint iterations per sub-step of the `drape` preset.
 pub const DRAPE_ITERATIONS: u32 = 2;
+/// Least sub-steps of the `drape` preset while the contact stages are on.
+pub const DRAPE_CONTACT_SUBSTEPS: u32 = 30;
+/// Times the `drape` preset's pass and the solid pole's contacts run again after the
+/// contacts.
+pub const DRAPE_POLE_PASSES: u32 = 3;
 /// Extra constraint passes of the `drape` preset, taken while a spring is past τc.
 pub const DRAPE_EXTRA_ITERATIONS: u32 = 1;
 /// Structural stiffness (stretch modulus) of the `drape` preset, N/m.
@@ -332,10 +337,15 @@ declare_params! {
         /// correction crosses the width in one sweep (instead of two colours).
         [Solver] outward: bool = false,
             widget Widget::new("outward", "The pass takes the springs along rows from the hoist out, so a correction crosses the width in one sweep");
-        /// Layers keep `thickness` apart and the cloth never passes through itself (an
-        /// addition, once a frame; on in `drape` and `xpbd`).
+        /// Sub-steps a frame at least while self-collision or the solid pole is on (at 50
+        /// points across with mesh scaling; 0: no minimum): the contact stages hold layers
+        /// apart only while a sub-step moves a point less than about the thickness.
+        [Solver] contact_substeps: u32 = 0, range range::CONTACT_SUBSTEPS,
+            widget Widget::new("contact substeps", "Steps per frame at least while self-collision or the solid pole is on: contact holds layers apart only in small steps").span(0.0, 64.0);
+        /// Layers keep `thickness` apart, against the cloth passing through itself (an
+        /// addition; experimental, off in every preset: README, "Self-collision").
         [Contact] self_collision: bool = false,
-            widget Widget::new("self-collision", "Layers keep the thickness apart and the cloth never passes through itself (an addition)");
+            widget Widget::new("self-collision", "Layers keep the thickness apart, so the cloth does not pass through itself (an addition; experimental, see the README)");
         /// The cloth's thickness, m (half a cell of the default flag): the least distance
         /// between layers, at most half a cell of the mesh.
         [Contact] thickness: f32 = DEFAULT_THICKNESS, range range::THICKNESS,
@@ -352,6 +362,11 @@ declare_params! {
         /// ground get friction.
         [Contact] solid_pole: bool = false,
             widget Widget::new("solid pole", "The cloth's edges are held out of the pole too, not only its points; pole and ground get friction");
+        /// Times Provot's pass and the solid pole's contacts run again after the contacts
+        /// (with `solid_pole`): the pole's push stretches the springs wrapped round it, and
+        /// another pass, with the pole holding again after it, lets them settle within τc.
+        [Contact] pole_passes: u32 = 0, range range::POLE_PASSES,
+            widget Widget::new("pole passes", "Times the constraint pass and the solid pole run again after the contacts: springs wrapped round the pole settle within τc instead of staying stretched by its push").span(0.0, 4.0);
         /// Coulomb friction on the pole (with `solid_pole`): low lets a wrapped flag unwind.
         [Contact] pole_friction: f32 = 0.1, range range::FRICTION,
             widget Widget::new("pole friction", "Coulomb friction on the pole: low lets a flag wrapped round the pole unwind in the wind");
@@ -473,6 +488,10 @@ pub mod range {
     pub const PASS_MARGIN: RangeInclusive<f32> = 0.0..=0.9;
     /// Constraint iteration cap.
     pub const MAX_ITERATIONS: RangeInclusive<u32> = 1..=1000;
+    /// Least sub-steps per frame with the contact stages (0: no minimum).
+    pub const CONTACT_SUBSTEPS: RangeInclusive<u32> = 0..=64;
+    /// Passes of the constraint pass and the solid pole after the contacts.
+    pub const POLE_PASSES: RangeInclusive<u32> = 0..=8;
     /// Extra constraint passes per sub-step.
     pub const EXTRA_ITERATIONS: RangeInclusive<u32> = 0..=100;
     /// Smoothing weight α.
@@ -524,6 +543,8 @@ impl Params {
         self.smoothing_never_speeds = false;
         self.extra_iterations = 0;
         self.ground_friction = false;
+        self.contact_substeps = 0;
+        self.pole_passes = 0;
         match method {
             Method::Paper => {
                 self.integrator = Integrator::Kang;
@@ -563,8 +584,8 @@ impl Params {
                 self.extra_iterations = DRAPE_EXTRA_ITERATIONS;
                 self.alpha = DRAPE_ALPHA;
                 self.ground_friction = true;
-                self.self_collision = true;
-                self.solid_pole = true;
+                self.contact_substeps = DRAPE_CONTACT_SUBSTEPS;
+                self.pole_passes = DRAPE_POLE_PASSES;
             }
             Method::Xpbd => {
                 self.integrator = Integrator::Xpbd;
@@ -575,8 +596,6 @@ impl Params {
                 self.mesh_scaling = true;
                 self.substeps = XPBD_SUBSTEPS;
                 self.max_iterations = 1;
-                self.self_collision = true;
-                self.solid_pole = true;
             }
         }
     }
@@ -592,11 +611,15 @@ impl Params {
         self.tau_c * (1.0 - self.pass_margin)
     }
 
-    /// Sub-steps this frame really takes: `substeps`, times the points across over 50 with
-    /// `mesh_scaling` (so each sub-step's stretch and Kang's damping stay the same as cells
-    /// shrink).
+    /// Sub-steps this frame really takes: `substeps` (at least `contact_substeps` with a
+    /// contact stage on), times the points across over 50 with `mesh_scaling` (so each
+    /// sub-step's stretch and Kang's damping stay the same as cells shrink).
     pub fn effective_substeps(&self) -> u32 {
-        let substeps = self.substeps;
+        let substeps = if self.self_collision || self.solid_pole {
+            self.substeps.max(self.contact_substeps)
+        } else {
+            self.substeps
+        };
         if !self.mesh_scaling {
             return substeps;
         }
@@ -704,13 +727,5 @@ impl Params {
     /// frame then took seconds and minutes).
     pub fn contact_thickness(&self) -> f32 {
         self.thickness.min(0.5 * self.cell_size())
-    }
-
-    /// How layers touch: the contact thickness and the friction between them.
-    pub fn self_contact(&self) -> crate::sim::collide::SelfContact {
-        crate::sim::collide::SelfContact {
-            thickness: self.contact_thickness(),
-            friction: self.friction,
-        }
     }
 }

@@ -2,8 +2,8 @@
 //! the frame's input shared out over them and a non-finite frame undone.
 
 use super::collide::{
-    gather, guard, hold_off_pole, MARGIN, hold_radius, repel, resolve_contacts_gripping, GuardLimits,
-    PoleCapsule, SolidContact,
+    resolve_contacts_gripping, resolve_self_collisions, resolve_solid_contacts, untangle,
+    PoleGuard, SelfContact, SolidContact, ZoneLimits, ZoneSprings,
 };
 use super::constraints::{strain_limit_budget, tether, Budget, RowOrder};
 use super::context::StepContext;
@@ -31,13 +31,10 @@ pub struct StageTimes {
     pub constraints: f64,
     /// Angle smoothing (eq. 7).
     pub smoothing: f64,
-    /// The sub-steps' contacts: ground, pole and the gathered pairs of layers.
+    /// Contacts and velocity update.
     pub contacts: f64,
-    /// Velocities made consistent with the corrected positions.
-    pub velocities: f64,
-    /// The frame's contact step: the gathering at its start, the solid pole and the guard
-    /// at its end.
-    pub collide: f64,
+    /// Self-collision.
+    pub self_collision: f64,
 }
 
 impl StageTimes {
@@ -49,8 +46,7 @@ impl StageTimes {
         self.constraints += other.constraints;
         self.smoothing += other.smoothing;
         self.contacts += other.contacts;
-        self.velocities += other.velocities;
-        self.collide += other.collide;
+        self.self_collision += other.self_collision;
     }
 
     /// Sum of all stages, s.
@@ -61,8 +57,7 @@ impl StageTimes {
             + self.constraints
             + self.smoothing
             + self.contacts
-            + self.velocities
-            + self.collide
+            + self.self_collision
     }
 
     fn slot(&mut self, stage: Stage) -> &mut f64 {
@@ -72,8 +67,8 @@ impl StageTimes {
             Stage::Integrate => &mut self.integration,
             Stage::Constraints => &mut self.constraints,
             Stage::Smoothing => &mut self.smoothing,
-            Stage::Contacts => &mut self.contacts,
-            Stage::Velocities => &mut self.velocities,
+            Stage::SelfCollision | Stage::Untangle => &mut self.self_collision,
+            Stage::Contacts | Stage::Velocities => &mut self.contacts,
         }
     }
 }
@@ -94,17 +89,10 @@ pub struct StepReport {
     pub times: StageTimes,
     /// True when the frame went non-finite and the last good state was restored.
     pub recovered: bool,
-    /// Pushes of gathered pairs apart, summed over the sub-steps.
+    /// Self-contacts resolved, summed over the sub-steps.
     pub self_contacts: u32,
-    /// Points the guard held back (took part or all of their motion over the frame from).
-    pub held_back: u32,
-    /// Point–triangle pairs of other layers gathered, summed over the frame's gatherings.
-    pub gathered: u32,
-    /// Gatherings the frame took: one at its start, and one more each time a point had
-    /// moved half the margin since the last.
-    pub gatherings: u32,
-    /// Crossings the frame's end had before the guard took motion back.
-    pub crossings: u32,
+    /// Points untangling put in impact zones, summed over the sub-steps.
+    pub untangle_zoned: u32,
     /// Sub-steps the frame took to the end: fewer than it has when one blew the cloth up,
     /// since the frame stops there and is rolled back.
     pub substeps_completed: u32,
@@ -134,7 +122,11 @@ enum Stage {
     Constraints,
     /// Angle smoothing.
     Smoothing,
-    /// Points out of the ground and the pole.
+    /// Cloth against cloth.
+    SelfCollision,
+    /// Self-collision's fail-safe: no new crossing of the cloth through itself.
+    Untangle,
+    /// Ground and pole.
     Contacts,
     /// Velocities consistent with the corrected positions.
     Velocities,
@@ -143,24 +135,42 @@ enum Stage {
 use Stage::*;
 
 /// The paper's order: the pass, then smoothing, then contacts.
-const PAPER_ORDER: [Stage; 7] = [
+const PAPER_ORDER: [Stage; 9] = [
     Forces,
     Driven,
     Integrate,
     Constraints,
     Smoothing,
+    SelfCollision,
     Contacts,
+    Untangle,
     Velocities,
 ];
-/// `pass_last`: the pass has the last word on every spring, after smoothing and the point
-/// contacts.
-const PASS_LAST_ORDER: [Stage; 7] = [
+/// `pass_last`: the pass has the last word on every spring (after smoothing and the paper's
+/// point contacts), but for the layers, which must hold in every frame.
+const PASS_LAST_ORDER: [Stage; 9] = [
     Forces,
     Driven,
     Integrate,
     Smoothing,
     Contacts,
     Constraints,
+    SelfCollision,
+    Untangle,
+    Velocities,
+];
+/// `pass_last` with `solid_pole`: the solid pole too must hold in every frame. In every
+/// order, with `solid_pole`, the contacts are followed by `pole_passes` rounds of the pass
+/// and the contacts, which settle the springs the pole pushed long.
+const PASS_LAST_SOLID_ORDER: [Stage; 9] = [
+    Forces,
+    Driven,
+    Integrate,
+    Smoothing,
+    Constraints,
+    SelfCollision,
+    Contacts,
+    Untangle,
     Velocities,
 ];
 
@@ -214,16 +224,7 @@ impl Simulation {
         self.ws.x.load(&self.positions);
         self.ws.v.load(&self.velocities);
         let exec = self.exec.clone();
-        let contacts = self.params.self_collision || self.params.solid_pole;
-        if contacts {
-            self.begin_contacts(&mut report);
-        }
-        exec.install(|| {
-            self.substeps(n, h, input.pole, grab, &mut report);
-            if contacts && report.substeps_completed == n && self.is_finite() {
-                self.collide(grab.map(|g| g.point), &mut report);
-            }
-        });
+        exec.install(|| self.substeps(n, h, input.pole, grab, &mut report));
         self.ws.x.store(&mut self.positions);
         self.ws.v.store(&mut self.velocities);
         self.frame += 1;
@@ -304,22 +305,19 @@ impl Simulation {
                 }
                 break;
             }
-            if self.params.self_collision && index + 1 < n && self.travelled_past_margin() {
-                self.gather_layers(report);
-            }
         }
     }
 
     /// One sub-step: the stages in their order, each timed when asked. False when, with a
     /// contact stage on, the integrator blew the cloth up (non-finite, or a point past
-    /// [`BLOWUP_DISTANCE`]): the stages after it are skipped, since the frame's contact
-    /// step on such a cloth costs minutes at 512 x 512, and the frame is rolled back.
+    /// [`BLOWUP_DISTANCE`]): the stages after it are skipped, since contacts and untangling
+    /// on such a cloth cost minutes a frame at 512 x 512, and the frame is rolled back.
     fn substep(&mut self, h: f32, sub: &SubstepInput, report: &mut StepReport) -> bool {
         self.begin_substep(sub.grab);
-        let order = if self.params.pass_last {
-            &PASS_LAST_ORDER
-        } else {
-            &PAPER_ORDER
+        let order = match (self.params.pass_last, self.params.solid_pole) {
+            (false, _) => &PAPER_ORDER,
+            (true, false) => &PASS_LAST_ORDER,
+            (true, true) => &PASS_LAST_SOLID_ORDER,
         };
         let contacts = self.params.self_collision || self.params.solid_pole;
         let mut clock = StageClock::start(self.stage_timing);
@@ -329,6 +327,9 @@ impl Simulation {
             clock.lap(times.slot(stage));
             if stage == Integrate && contacts && !self.is_finite() {
                 return false;
+            }
+            if stage == Contacts {
+                self.settle_on_pole(h, sub.grab.is_some(), report, &mut clock, &mut times);
             }
         }
         self.time += f64::from(h);
@@ -344,7 +345,9 @@ impl Simulation {
             Integrate => self.stage_integrate(h, sub),
             Constraints => self.stage_constraints(h, sub.drive, report),
             Smoothing => self.stage_smoothing(sub.grab.is_none()),
-            Contacts => self.stage_contacts(report),
+            SelfCollision => self.stage_self_collision(sub.grab, report),
+            Untangle => self.stage_untangle(sub.grab, report),
+            Contacts => self.stage_contacts(),
             Velocities => self.stage_velocities(h, sub.grab),
         }
     }
@@ -354,7 +357,9 @@ impl Simulation {
     fn begin_substep(&mut self, grab: Option<Grab>) {
         let ws = &mut self.ws;
         ws.substep_start.copy_from(&ws.x);
-        ws.pole_sub = self.pole.offset;
+        if self.params.self_collision {
+            ws.untangle_start.copy_from(&ws.x);
+        }
         ws.weights.clear();
         ws.weights.resize(self.grid.len(), 1.0);
         if !self.released {
@@ -362,6 +367,7 @@ impl Simulation {
                 ws.weights[s as usize] = 0.0;
             }
         }
+        ws.pole_start = self.pole.offset;
         if let Some(g) = grab {
             ws.weights[g.point as usize] = 0.0;
         }
@@ -534,6 +540,58 @@ impl Simulation {
         self.provot_pass(h, report);
     }
 
+    /// Whether the solid pole's contacts are followed by settling passes.
+    fn settles_on_pole(&self) -> bool {
+        self.params.solid_pole && self.params.constraints && self.params.pole_passes > 0
+    }
+
+    /// With the solid pole, Provot's pass and the solid contacts again, `pole_passes`
+    /// times: the pole pushes the springs wrapped round it long, the pass takes them back
+    /// (pulling them into the pole), and the pole holds again, until the two agree.
+    ///
+    /// While a point is `grabbed`, the points self-collision pushed this sub-step stay
+    /// where it put them in these passes: the pass would drag the cloth round the grab back
+    /// through the layer it was just held off (`fold` at 21 to 28 contact sub-steps tore to
+    /// strains of 1.1 to 8.7 so, as untangling's zones grew over the whole cloth).
+    fn settle_on_pole(
+        &mut self,
+        h: f32,
+        grabbed: bool,
+        report: &mut StepReport,
+        clock: &mut StageClock,
+        times: &mut StageTimes,
+    ) {
+        if !self.settles_on_pole() {
+            return;
+        }
+        let hold_pressed = grabbed && self.params.self_collision;
+        if hold_pressed {
+            let ws = &mut self.ws;
+            ws.settle_weights.clone_from(&ws.weights);
+            for (i, w) in ws.settle_weights.iter_mut().enumerate() {
+                if ws.x.get(i) != ws.before_collision.get(i) {
+                    *w = 0.0;
+                }
+            }
+        }
+        for _ in 0..self.params.pole_passes {
+            // Nothing pushed, nothing to settle.
+            if self.ws.pole_moved == 0 {
+                break;
+            }
+            if hold_pressed {
+                std::mem::swap(&mut self.ws.weights, &mut self.ws.settle_weights);
+            }
+            self.provot_pass(h, report);
+            if hold_pressed {
+                std::mem::swap(&mut self.ws.weights, &mut self.ws.settle_weights);
+            }
+            clock.lap(times.slot(Constraints));
+            self.stage_contacts();
+            clock.lap(times.slot(Contacts));
+        }
+    }
+
     /// Tethers and Provot's pass (with `constraints`).
     fn provot_pass(&mut self, h: f32, report: &mut StepReport) {
         let ws = &mut self.ws;
@@ -640,82 +698,109 @@ impl Simulation {
         }
     }
 
-    /// The frame's start for contact: positions and pole kept, and with `self_collision`
-    /// the pairs of other layers within reach gathered.
-    fn begin_contacts(&mut self, report: &mut StepReport) {
-        let mut clock = StageClock::start(self.stage_timing);
-        let ws = &mut self.ws;
-        ws.contact_from.copy_from(&ws.x);
-        ws.pole_start = self.pole.offset;
-        clock.lap(&mut report.times.collide);
-        if self.params.self_collision {
-            self.gather_layers(report);
-        }
-    }
-
-    /// Gather the pairs of other layers within reach at the positions now, and keep those
-    /// positions and the pole's to measure travel from.
-    fn gather_layers(&mut self, report: &mut StepReport) {
-        let mut clock = StageClock::start(self.stage_timing);
-        let ws = &mut self.ws;
-        let dims = (self.grid.nx, self.grid.ny);
-        gather(dims, &ws.x, self.params.self_contact(), &mut ws.contact);
-        ws.gathered_at.copy_from(&ws.x);
-        ws.pole_gathered = self.pole.offset;
-        report.gathered += ws.contact.gathered() as u32;
-        report.gatherings += 1;
-        clock.lap(&mut report.times.collide);
-    }
-
-    /// Whether a point has moved, relative to the pole, more than half the gathering's
-    /// margin since it: two layers may then have come within the thickness from beyond the
-    /// gathering's reach, so the pairs are gathered again.
-    fn travelled_past_margin(&self) -> bool {
-        let reach = 0.5 * MARGIN * self.params.contact_thickness();
-        let shift = self.pole.offset - self.ws.pole_gathered;
-        let (x, from) = (&self.ws.x, &self.ws.gathered_at);
-        let reach2 = reach * reach;
-        (0..x.len()).any(|i| (x.get(i) - from.get(i) - shift).length_squared() > reach2)
-    }
-
-    /// The sub-step's contacts: no point below the ground or inside the pole (swept from
-    /// the sub-step's start), with ground friction where asked, and with `self_collision`
-    /// the gathered pairs pushed apart to the thickness.
-    fn stage_contacts(&mut self, report: &mut StepReport) {
-        let capsule = self.pole_capsule();
-        let (params, ws) = (&self.params, &mut self.ws);
-        let ground = params.ground_height;
-        let grip = if params.ground_friction || params.solid_pole {
-            params.friction
-        } else {
-            0.0
-        };
-        if params.self_collision {
-            let (x, x0, w) = (&mut ws.x, &mut ws.substep_start, &ws.weights);
-            report.self_contacts += repel(x, x0, w, params.self_contact(), &ws.contact);
-        }
-        if params.solid_pole {
-            let solid = SolidContact {
-                ground_friction: params.friction,
-                pole_friction: params.pole_friction,
-                pole_shift: if std::env::var("NOSHIFT").is_ok() { glam::Vec3::ZERO } else { self.pole.offset - ws.pole_sub },
-            };
-            // The longest edge the pass allows: a cell's diagonal at τc.
-            let longest = (1.0 + params.tau_c) * std::f32::consts::SQRT_2 * self.grid.cell;
-            let fat = PoleCapsule {
-                radius: hold_radius(capsule.radius, longest),
-                ..capsule
-            };
-            let (x, x0, w) = (&mut ws.x, &ws.substep_start, &ws.weights);
-            if std::env::var("GRIP").is_ok() {
-                resolve_contacts_gripping(x, x0, w, ground, grip, &fat);
-            } else {
-                hold_off_pole(x, x0, w, ground, &fat, solid);
-            }
+    /// Self-collision (with `self_collision`).
+    fn stage_self_collision(&mut self, grab: Option<Grab>, report: &mut StepReport) {
+        if !self.params.self_collision {
             return;
         }
-        let (x, x0, w) = (&mut ws.x, &ws.substep_start, &ws.weights);
-        resolve_contacts_gripping(x, x0, w, ground, grip, &capsule);
+        let settles = self.settles_on_pole();
+        let ws = &mut self.ws;
+        // A grabbed point gives way to the cloth it presses into: held still, it would
+        // plough the points ahead of it along until their springs tear (`fold` at 18
+        // sub-steps).
+        let grabbed = grab.map(|g| g.point as usize);
+        if let Some(k) = grabbed {
+            ws.weights[k] = 1.0;
+            if settles {
+                ws.before_collision.copy_from(&ws.x);
+            }
+        }
+        let contact = SelfContact {
+            thickness: self.params.contact_thickness(),
+            friction: self.params.friction,
+        };
+        let counts = resolve_self_collisions(
+            (self.grid.nx, self.grid.ny),
+            &mut ws.x,
+            &mut ws.substep_start,
+            &ws.weights,
+            contact,
+            &mut ws.collision,
+        );
+        if let Some(k) = grabbed {
+            ws.weights[k] = 0.0;
+        }
+        report.self_contacts += counts.contacts;
+    }
+
+    /// Untangling (with `self_collision`): the points of each new crossing moved as one
+    /// impact zone, so the sub-step ends with no crossing its start did not have.
+    fn stage_untangle(&mut self, grab: Option<Grab>, report: &mut StepReport) {
+        self.ws.untangle.clear_zones();
+        if !self.params.self_collision {
+            return;
+        }
+        let limits = ZoneLimits {
+            ground: self.params.ground_height,
+            pole: self.params.solid_pole.then(|| PoleGuard {
+                capsule: self.pole_capsule(),
+                shift: self.pole.offset - self.ws.pole_start,
+            }),
+            // The limit is Provot's pass's: XPBD's springs have none.
+            springs: (self.params.constraints && self.params.integrator != Integrator::Xpbd)
+                .then_some(ZoneSprings {
+                    cell: self.grid.cell,
+                    stretch: 1.0 + self.params.tau_c,
+                }),
+            // A grab gives way to the cloth it would drag through itself.
+            yielding: grab.map(|g| g.point),
+        };
+        let ws = &mut self.ws;
+        let counts = untangle(
+            (self.grid.nx, self.grid.ny),
+            &mut ws.x,
+            &ws.untangle_start,
+            &ws.weights,
+            &limits,
+            &ws.collision,
+            &mut ws.untangle,
+        );
+        report.untangle_zoned += counts.zoned;
+    }
+
+    /// The ground and the pole: the paper's point contact, or the solid pole's (which
+    /// keeps what it moved for the settling passes).
+    fn stage_contacts(&mut self) {
+        let capsule = self.pole_capsule();
+        let (params, ws) = (&self.params, &mut self.ws);
+        if !params.solid_pole {
+            let ground = params.ground_height;
+            let grip = if params.ground_friction {
+                params.friction
+            } else {
+                0.0
+            };
+            let (x, x0, w) = (&mut ws.x, &ws.substep_start, &ws.weights);
+            resolve_contacts_gripping(x, x0, w, ground, grip, &capsule);
+            return;
+        }
+        let solid = SolidContact {
+            ground_friction: params.friction,
+            pole_friction: params.pole_friction,
+            pole_shift: self.pole.offset - ws.pole_start,
+            // An edge longer than three cells (a diagonal at 112 % strain) is a blown-up
+            // cloth, which recovery catches.
+            edge_reach: params.pole_radius + 3.0 * self.grid.cell,
+        };
+        ws.pole_moved = resolve_solid_contacts(
+            &mut ws.x,
+            &ws.substep_start,
+            &ws.weights,
+            &self.grid.edges,
+            params.ground_height,
+            &capsule,
+            solid,
+        );
     }
 
     /// Velocities consistent with the sub-step's corrected positions.
@@ -733,87 +818,10 @@ impl Simulation {
             let i = g.point as usize;
             ws.v.set(i, (g.target - ws.substep_start.get(i)) * inv_h);
         }
+        // A point in an impact zone moves with its zone.
+        for &k in ws.untangle.zoned_points() {
+            let k = k as usize;
+            ws.v.set(k, (ws.x.get(k) - ws.untangle_start.get(k)) * inv_h);
+        }
     }
-
-    /// The frame's contact step, from the positions at its start to the sub-steps' end:
-    /// with `solid_pole` every edge held out of the pole on the side it started on, then the
-    /// guard, so the frame ends with no crossing of the cloth through itself or the pole.
-    /// What the pole moves changes the velocities by that motion over the frame; a point
-    /// the guard held back moves at its motion over the frame.
-    fn collide(&mut self, grabbed: Option<u32>, report: &mut StepReport) {
-        let mut clock = StageClock::start(self.stage_timing);
-        let ws = &mut self.ws;
-        ws.before_contact.copy_from(&ws.x);
-        let capsule = self.pole_capsule();
-        let ws = &mut self.ws;
-        // A grabbed point gives way to the cloth it would drag through itself.
-        if let Some(k) = grabbed {
-            ws.weights[k as usize] = 1.0;
-        }
-        let limits = GuardLimits {
-            layers: self.params.self_collision,
-            pole: self.params.solid_pole.then_some(&capsule),
-            pole_shift: self.pole.offset - ws.pole_start,
-        };
-        let counts = guard(
-            (self.grid.nx, self.grid.ny),
-            &self.grid.edges,
-            &mut ws.x,
-            &ws.contact_from,
-            &ws.weights,
-            limits,
-            &mut ws.contact,
-        );
-        report.crossings += counts.crossings;
-        report.held_back += counts.held_back;
-        let settles: u32 = std::env::var("SETTLE").ok().and_then(|v| v.parse().ok()).unwrap_or(0);
-        let mut held: Vec<usize> = ws.contact.held_back().collect();
-        for _ in 0..settles {
-            if held.is_empty() {
-                break;
-            }
-            let ws = &mut self.ws;
-            ws.settle_weights.clone_from(&ws.weights);
-            for &k in &held {
-                ws.weights[k] = 0.0;
-            }
-            let h = self.params.time_step / self.params.effective_substeps() as f32;
-            self.provot_pass(h, report);
-            let ws = &mut self.ws;
-            std::mem::swap(&mut ws.weights, &mut ws.settle_weights);
-            let c = guard(
-                (self.grid.nx, self.grid.ny),
-                &self.grid.edges,
-                &mut ws.x,
-                &ws.contact_from,
-                &ws.weights,
-                limits,
-                &mut ws.contact,
-            );
-            let more: Vec<usize> = ws.contact.held_back().collect();
-            report.held_back += c.held_back;
-            held.extend(more);
-            held.sort_unstable();
-            held.dedup();
-            if c.held_back == 0 {
-                break;
-            }
-        }
-        let ws = &mut self.ws;
-        let inv_frame = 1.0 / self.params.time_step;
-        for i in 0..ws.x.len() {
-            let push = ws.x.get(i) - ws.before_contact.get(i);
-            if ws.weights[i] > 0.0 && push != Vec3::ZERO {
-                ws.v.set(i, ws.v.get(i) + push * inv_frame);
-            }
-        }
-        for &k in &held {
-            ws.v.set(k, (ws.x.get(k) - ws.contact_from.get(k)) * inv_frame);
-        }
-        if let Some(k) = grabbed {
-            ws.weights[k as usize] = 0.0;
-        }
-        clock.lap(&mut report.times.collide);
-    }
-
 }

@@ -194,11 +194,15 @@ pub fn panel_contents(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) 
     if p.self_collision {
         changed |= control(ui, &mut p, "thickness");
     }
+    if p.self_collision || p.solid_pole {
+        changed |= control(ui, &mut p, "contact_substeps");
+    }
     if p.self_collision || p.solid_pole || p.ground_friction {
         changed |= control(ui, &mut p, "friction");
     }
     if p.solid_pole {
         changed |= control(ui, &mut p, "pole_friction");
+        changed |= control(ui, &mut p, "pole_passes");
     }
 
     ui.separator();
@@ -414,7 +418,7 @@ fn stats(ui: &mut Ui, viewer: &Viewer) {
         }
     ));
     ui.label(format!(
-        "solver {:.2} ms: forces {:.2}, distribution {:.2}, integration {:.2}, constraints {:.2}, smoothing {:.2}, contacts {:.2}, velocities {:.2}, contact step {:.2}",
+        "solver {:.2} ms: forces {:.2}, distribution {:.2}, integration {:.2}, constraints {:.2}, smoothing {:.2}, contacts {:.2}, self-collision {:.2}",
         t.total() * 1e3,
         t.forces * 1e3,
         t.distribution * 1e3,
@@ -422,8 +426,7 @@ fn stats(ui: &mut Ui, viewer: &Viewer) {
         t.constraints * 1e3,
         t.smoothing * 1e3,
         t.contacts * 1e3,
-        t.velocities * 1e3,
-        t.collide * 1e3
+        t.self_collision * 1e3
     ));
     ui.label(format!(
         "self-intersections {}, pole crossings {}",

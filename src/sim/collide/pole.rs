@@ -189,15 +189,37 @@ pub(crate) fn push_out_of_pole(x: &mut Vec3, x0: Vec3, pole: &PoleCapsule) -> bo
     true
 }
 
-/// Friction coefficients and motion of the solid pole's contact (`solid_pole`).
+/// Friction coefficients and motion of the solid contacts (`solid_pole`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SolidContact {
     /// Friction of the cloth on the ground.
     pub ground_friction: f32,
     /// Friction of the cloth on the pole.
     pub pole_friction: f32,
-    /// How far the pole moved this sub-step, m: the cloth's path is seen relative to it.
+    /// How far the pole moved this sub-step, m (friction acts on motion relative to it).
     pub pole_shift: Vec3,
+    /// Horizontal distance from the axis beyond which both ends of an edge put it out of the
+    /// pole's reach: the radius plus the longest edge, m.
+    pub edge_reach: f32,
+}
+
+simd_kernel! {
+    wide
+    /// Flag the points whose path this sub-step comes within `reach` of the pole's axis
+    /// (horizontally, by bounding box).
+    fn near_axis(x: Xyz<'_>, x0: Xyz<'_>, foot: Vec3, reach: f32, flags: &mut [u32]) {
+        let n = flags.len();
+        let (px, pz, qx, qz) = (&x.x[..n], &x.z[..n], &x0.x[..n], &x0.z[..n]);
+        for i in 0..n {
+            let (ax, bx) = (px[i] - foot.x, qx[i] - foot.x);
+            let (az, bz) = (pz[i] - foot.z, qz[i] - foot.z);
+            let apart = ax.min(bx) > reach
+                || ax.max(bx) < -reach
+                || az.min(bz) > reach
+                || az.max(bz) < -reach;
+            flags[i] = (!apart) as u32;
+        }
+    }
 }
 
 /// Cut the sliding `slide` (motion relative to the surface, normal part removed) by Coulomb
@@ -210,39 +232,29 @@ fn friction_cut(slide: Vec3, depth: f32, mu: f32) -> Vec3 {
     slide * (mu * depth / len).min(1.0)
 }
 
-/// The radius points keep from the pole's axis so that no edge up to `longest` long between
-/// two of them passes through a pole of `radius`: the pole grown by half such an edge.
-pub fn hold_radius(radius: f32, longest: f32) -> f32 {
-    let half = 0.5 * longest;
-    (radius * radius + half * half).sqrt()
-}
+/// Sweeps over the edges near the pole in a sub-step, at most.
+const EDGE_SWEEPS: usize = 8;
 
-/// The solid pole's sub-step contact: free points kept `pole.radius` from its axis (a pole
-/// grown by [`hold_radius`], so edges stay out of the real one) on the side they came
-/// from, their path seen relative to the pole, with friction on the pole and the ground.
-/// Returns how many points moved.
-pub fn hold_off_pole(
+/// Contacts with a solid pole and a ground with friction: points as [`resolve_contacts`]
+/// (swept), then every cloth edge held out of the pole's cylinder on the side it started
+/// on, so no edge passes through the pole however fast either moves. Returns how many
+/// points or edges were moved.
+pub fn resolve_solid_contacts(
     positions: &mut Points,
     previous: &Points,
     weights: &[f32],
+    edges: &[[u32; 2]],
     ground: f32,
     pole: &PoleCapsule,
     solid: SolidContact,
 ) -> usize {
     let top = pole.foot.y + pole.length;
-    let shift = solid.pole_shift;
-    // The candidates' test sees the path in the world: grown by the pole's motion, it
-    // covers the path relative to the pole.
-    let reach = PoleCapsule {
-        radius: pole.radius + shift.length(),
-        ..*pole
-    };
-    for_each_candidate(
+    let mut moved = for_each_candidate(
         positions,
         previous,
         weights,
         ground,
-        &reach,
+        pole,
         |positions, i| {
             let mut x = positions.get(i);
             let x0 = previous.get(i);
@@ -256,12 +268,9 @@ pub fn hold_off_pole(
             }
             if x.y <= top && x.y >= pole.foot.y {
                 let before = x;
-                let from = x0 + shift;
-                if push_out_of_pole(&mut x, from, pole) {
+                if let Some(normal) = push_out_of_solid_pole(&mut x, x0, pole) {
                     let depth = (x - before).length();
-                    let out = Vec3::new(x.x - pole.foot.x, 0.0, x.z - pole.foot.z);
-                    let normal = out.normalize_or(Vec3::X);
-                    let rel = x - from;
+                    let rel = x - x0 - solid.pole_shift;
                     let slide = rel - normal * rel.dot(normal);
                     x -= friction_cut(slide, depth, solid.pole_friction);
                     // Nor into the ground: its slide may point up, out of the ground.
@@ -281,7 +290,64 @@ pub fn hold_off_pole(
             }
             touched
         },
-    )
+    );
+    // Edges: only those with both ends near the axis can reach the pole.
+    let n = positions.len();
+    let mut near = vec![0u32; n];
+    near_axis(
+        positions.slice(0..n),
+        previous.slice(0..n),
+        pole.foot,
+        solid.edge_reach,
+        &mut near,
+    );
+    let mut close = Vec::new();
+    let mut first = 0;
+    for a in (0..n).filter(|&a| near[a] != 0) {
+        first = first_edge_from(edges, first, a);
+        for &[_, b] in edges[first..].iter().take_while(|e| e[0] as usize == a) {
+            if near[b as usize] != 0 {
+                close.push([a, b as usize]);
+            }
+        }
+    }
+    // Edges wrapped round the pole share points: a push on one can put its neighbour back
+    // in, so sweep again while anything moves, each time only the edges with a point moved
+    // since their last test. `near` now holds the sweep (from 2) a point last moved in.
+    let mut pushed = vec![false; close.len()];
+    for sweep in 2..EDGE_SWEEPS as u32 + 2 {
+        let mut any = false;
+        for (&[a, b], p) in close.iter().zip(&mut pushed) {
+            if sweep > 2 && near[a] + 1 < sweep && near[b] + 1 < sweep {
+                continue;
+            }
+            if pole_edge(positions, previous, weights, [a, b], (pole, ground), solid) {
+                (near[a], near[b]) = (sweep, sweep);
+                *p = true;
+                any = true;
+            }
+        }
+        if !any {
+            break;
+        }
+    }
+    moved += pushed.iter().filter(|&&p| p).count();
+    moved
+}
+
+/// The first of `edges` (sorted by their first point) from `from` on whose first point is
+/// `a` or later. It gallops from `from`: the points near the pole come in increasing order,
+/// a few edges apart, and a binary search over all edges for each of them missed the cache
+/// (a fifth of a hanging flag's frame with the settling passes).
+fn first_edge_from(edges: &[[u32; 2]], from: usize, a: usize) -> usize {
+    let (mut lo, mut hi, mut step) = (from, from, 1);
+    while hi < edges.len() && (edges[hi][0] as usize) < a {
+        lo = hi + 1;
+        hi = from + step;
+        step *= 2;
+    }
+    let hi = hi.min(edges.len());
+    lo + edges[lo..hi].partition_point(|e| (e[0] as usize) < a)
 }
 
 /// Put a point inside the pole back on its surface, straight out from the axis on the side
@@ -324,4 +390,136 @@ fn push_out_of_solid_pole(x: &mut Vec3, x0: Vec3, pole: &PoleCapsule) -> Option<
     x.x = pole.foot.x + target.x;
     x.z = pole.foot.z + target.y;
     Some(Vec3::new(target.x, 0.0, target.y).normalize_or(Vec3::X))
+}
+
+/// The point of segment `pq` nearest the pole's axis within its height: `(t, horizontal
+/// offset from the axis)`, or `None` when the segment misses the pole's height.
+pub(super) fn nearest_to_axis(p: Vec3, q: Vec3, pole: &PoleCapsule) -> Option<(f32, glam::Vec2)> {
+    let top = pole.foot.y + pole.length;
+    let d = q - p;
+    let (mut t0, mut t1) = (0.0f32, 1.0f32);
+    if d.y.abs() < 1.0e-12 {
+        if p.y < pole.foot.y || p.y > top {
+            return None;
+        }
+    } else {
+        let (ta, tb) = ((pole.foot.y - p.y) / d.y, (top - p.y) / d.y);
+        t0 = t0.max(ta.min(tb));
+        t1 = t1.min(ta.max(tb));
+        if t0 > t1 {
+            return None;
+        }
+    }
+    let a = glam::Vec2::new(p.x - pole.foot.x, p.z - pole.foot.z);
+    let dd = glam::Vec2::new(d.x, d.z);
+    let len2 = dd.length_squared();
+    let t = if len2 > 0.0 {
+        (-a.dot(dd) / len2).clamp(t0, t1)
+    } else {
+        t0
+    };
+    Some((t, a + dd * t))
+}
+
+/// Hold one cloth edge out of the pole's cylinder. Returns whether it moved.
+fn pole_edge(
+    x: &mut Points,
+    x0: &Points,
+    weights: &[f32],
+    [a, b]: [usize; 2],
+    (pole, ground): (&PoleCapsule, f32),
+    solid: SolidContact,
+) -> bool {
+    let r = pole.radius;
+    let (pa, pb) = (x.get(a), x.get(b));
+    // Cheap reject: the edge's horizontal box (now and at the start) misses the pole's.
+    let (qa, qb) = (x0.get(a), x0.get(b));
+    let f = pole.foot;
+    let lo = pa.min(pb).min(qa).min(qb);
+    let hi = pa.max(pb).max(qa).max(qb);
+    if lo.x > f.x + r || hi.x < f.x - r || lo.z > f.z + r || hi.z < f.z - r {
+        return false;
+    }
+    let Some((t, off)) = nearest_to_axis(pa, pb, pole) else {
+        return false;
+    };
+    let dist = off.length();
+    // The side the edge was on at the start: where its nearest point was, and whether the
+    // axis has since passed between its ends.
+    let start = nearest_to_axis(qa, qb, pole).map(|(_, o)| o);
+    let cross = |p: Vec3, q: Vec3| {
+        let (u, v) = (
+            glam::Vec2::new(q.x - p.x, q.z - p.z),
+            glam::Vec2::new(f.x - p.x, f.z - p.z),
+        );
+        u.perp_dot(v)
+    };
+    let flipped = cross(pa, pb) * cross(qa, qb) < 0.0 && t > 0.0 && t < 1.0;
+    let dir = match start {
+        Some(o) if o.length_squared() > 1.0e-14 && (flipped || o.dot(off) < 0.0) => o.normalize(),
+        _ if dist > 1.0e-7 => off / dist,
+        // Right through the axis: back out on the side it started on.
+        Some(o) if o.length_squared() > 1.0e-14 => o.normalize(),
+        _ => return false,
+    };
+    let along = off.dot(dir);
+    let depth = r - along;
+    let crossed = flipped || off.dot(dir) < 0.0;
+    if depth <= 0.0 || (!crossed && dist >= r) {
+        return false;
+    }
+    let (wa, wb) = (weights[a], weights[b]);
+    let denom = wa * (1.0 - t) * (1.0 - t) + wb * t * t;
+    if denom <= 0.0 {
+        return false;
+    }
+    let normal = Vec3::new(dir.x, 0.0, dir.y);
+    let lambda = depth / denom;
+    let (da, db) = (
+        normal * (wa * (1.0 - t) * lambda),
+        normal * (wb * t * lambda),
+    );
+    let (mut na, mut nb) = (pa + da, pb + db);
+    // Friction on the nearest point's motion relative to the pole.
+    let c_now = na.lerp(nb, t);
+    let c_start = qa.lerp(qb, t);
+    let rel = c_now - c_start - solid.pole_shift;
+    let slide = rel - normal * rel.dot(normal);
+    let cut = friction_cut(slide, depth, solid.pole_friction);
+    if cut != Vec3::ZERO {
+        let mu = 1.0 / denom;
+        na -= cut * (wa * (1.0 - t) * mu);
+        nb -= cut * (wb * t * mu);
+        // Friction undoes a slide, which may be a climb out of the ground: it must not put
+        // an end back under it (an edge under the pole's foot passes beneath the pole).
+        na.y = na.y.max(pa.y.min(ground));
+        nb.y = nb.y.max(pb.y.min(ground));
+    }
+    x.set(a, na);
+    x.set(b, nb);
+    true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::first_edge_from;
+
+    #[test]
+    fn galloping_finds_what_a_binary_search_over_all_edges_finds() {
+        // A cloth's edges, sorted by their first point, with runs of every length and gaps.
+        let edges: Vec<[u32; 2]> = (0..60u32)
+            .flat_map(|a| (0..(a * 7 % 5)).map(move |k| [a, a + k + 1]))
+            .collect();
+        for from_point in 0..62 {
+            let from = edges.partition_point(|e| e[0] < from_point);
+            for a in from_point as usize..64 {
+                let all = edges.partition_point(|e| (e[0] as usize) < a);
+                assert_eq!(
+                    first_edge_from(&edges, from, a),
+                    all,
+                    "from {from}, point {a}"
+                );
+            }
+        }
+    }
 }

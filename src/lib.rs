@@ -16,3 +16,4 @@ pub mod quality;
 pub mod render;
 pub mod sim;
 pub mod ui;
+pub mod weather;

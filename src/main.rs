@@ -133,6 +133,9 @@ enum FigureArg {
     /// Contact with the defaults: time, contact time, crossings and strain in hang, wave,
     /// yank, fold, wrap, drop and still air.
     Contact,
+    /// The flag in winds of 0 to 20 m/s and the wave, per method (drape, xpbd, paper):
+    /// strain, time, effort and how the flag streams.
+    Weather,
 }
 
 #[derive(clap::Args, Debug)]
@@ -185,6 +188,7 @@ fn run_bench(args: &BenchArgs) -> Result<()> {
         FigureArg::Scale => return run_scale_bench(args),
         FigureArg::Quality => return run_quality_bench(args),
         FigureArg::Contact => return run_contact_bench(args),
+        FigureArg::Weather => return run_weather_bench(args),
     };
     let frames = args.frames as usize;
     let scene = match args.scene {
@@ -354,6 +358,43 @@ fn run_contact_bench(args: &BenchArgs) -> Result<()> {
             if args.set.is_empty() { String::new() } else { format!(" with {}", args.set.join(", ")) }
         );
         print!("{}", drape::contact_bench::contact_table(&report));
+    }
+    Ok(())
+}
+
+fn run_weather_bench(args: &BenchArgs) -> Result<()> {
+    refuse_tethers(
+        args,
+        "--tethers goes with fig4a or fig4b; each method sets its own",
+    )?;
+    let base = Params {
+        nx: args.mesh as usize,
+        ny: args.mesh as usize,
+        threads: if args.threads == 0 { 1 } else { args.threads },
+        ..Params::default()
+    };
+    let report = drape::weather::run_weather(&base, |row| {
+        if !args.json {
+            eprint!("\r{} {} {} m/s done     ", row.method, row.scene, row.wind);
+            let _ = std::io::stderr().flush();
+        }
+    })
+    .map_err(|e| UsageError(e.to_string()))?;
+    if args.json {
+        println!("{}", serde_json::to_string(&report)?);
+    } else {
+        eprintln!();
+        println!(
+            "hang: gusts 0.3, heading -20°, frames 90-150 measured; wave: the wave scenario, \
+             120 frames; {0}x{0} cloth, {1} thread(s)\n",
+            report.n, report.threads
+        );
+        print!("{}", drape::weather::weather_table(&report));
+    }
+    if let Some(path) = &args.plot {
+        write_plot(path, args.json, "writing the weather plot", |p| {
+            drape::plot::weather_plot(&report, p)
+        })?;
     }
     Ok(())
 }

@@ -261,6 +261,86 @@ pub fn quality_plot(report: &crate::quality::QualityReport, path: &Path) -> Resu
     Ok(())
 }
 
+/// `drape bench weather`'s plot: for the hanging rows, the largest strain and the solver
+/// time against the wind, one line per method.
+pub fn weather_plot(report: &crate::weather::WeatherReport, path: &Path) -> Result<(), PlotError> {
+    let err = |e: &dyn std::fmt::Display| PlotError::Draw {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    };
+    register_bundled_font().map_err(|_| err(&"bundled font is invalid"))?;
+    let root = BitMapBackend::new(path, (1200, 520)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let panels = root.split_evenly((1, 2));
+    let hang: Vec<_> = report.rows.iter().filter(|r| r.scene == "hang").collect();
+    let mut methods: Vec<&str> = Vec::new();
+    for r in &hang {
+        if !methods.contains(&r.method.as_str()) {
+            methods.push(&r.method);
+        }
+    }
+    let wind_max = hang.iter().fold(1.0f64, |m, r| m.max(f64::from(r.wind)));
+    type Measure = fn(&crate::weather::WeatherRow) -> f64;
+    let measures: [(&str, Measure); 2] = [
+        ("max strain (log)", |r| f64::from(r.max_strain)),
+        ("solver ms per frame (log)", |r| r.ms_mean),
+    ];
+    for (panel, (label, measure)) in panels.iter().zip(measures) {
+        let (lo, hi) = hang.iter().fold((f64::MAX, f64::MIN), |a, &r| {
+            let v = measure(r).max(1e-3);
+            (a.0.min(v), a.1.max(v))
+        });
+        let mut chart = ChartBuilder::on(panel)
+            .caption(
+                format!(
+                    "hang: {label} vs wind ({}x{}, {} thread)",
+                    report.n, report.n, report.threads
+                ),
+                ("sans-serif", 18),
+            )
+            .margin(14)
+            .x_label_area_size(44)
+            .y_label_area_size(64)
+            .build_cartesian_2d(0.0..wind_max * 1.05, (lo * 0.8..hi * 1.25).log_scale())
+            .map_err(|e| err(&e))?;
+        chart
+            .configure_mesh()
+            .x_desc("wind, m/s")
+            .y_desc(label)
+            .label_style(("sans-serif", 14))
+            .draw()
+            .map_err(|e| err(&e))?;
+        for &m in &methods {
+            let points: Vec<(f64, f64)> = hang
+                .iter()
+                .filter(|r| r.method == m)
+                .map(|&r| (f64::from(r.wind), measure(r).max(1e-3)))
+                .collect();
+            let c = quality_colour(m);
+            chart
+                .draw_series(LineSeries::new(points.clone(), c.stroke_width(3)))
+                .map_err(|e| err(&e))?
+                .label(m.to_string())
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(3))
+                });
+            chart
+                .draw_series(points.into_iter().map(|p| Circle::new(p, 4, c.filled())))
+                .map_err(|e| err(&e))?;
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .background_style(WHITE.mix(0.9))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 15))
+            .draw()
+            .map_err(|e| err(&e))?;
+    }
+    root.present().map_err(|e| err(&e))?;
+    Ok(())
+}
+
 fn quality_colour(method: &str) -> RGBColor {
     match method {
         "drape" => RGBColor(46, 139, 87),

@@ -156,6 +156,38 @@ fn bench_contact_plays_every_scene_and_with_both_stages_crosses_nothing() {
 }
 
 #[test]
+fn bench_weather_has_a_row_per_wind_and_the_wave_for_each_method() {
+    let o = drape(&["bench", "weather", "--mesh", "8", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8(o.stdout).unwrap();
+    let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 3 * 8, "7 winds and the wave, for 3 methods");
+    let winds: Vec<f64> = rows[..7]
+        .iter()
+        .map(|r| r["wind"].as_f64().unwrap())
+        .collect();
+    assert_eq!(winds, [0.0, 3.0, 6.0, 9.0, 12.0, 15.0, 20.0]);
+    assert_eq!(rows[7]["scene"], "wave");
+    for r in rows {
+        for key in ["superelastic_fraction", "max_strain", "ms_mean", "ms_p95"] {
+            assert!(r[key].as_f64().unwrap().is_finite(), "{key}: {r}");
+        }
+        assert!(r["substeps_mean"].as_f64().unwrap() >= 1.0, "{r}");
+        let angle = r["plane_angle_deg"].as_f64().unwrap();
+        assert!((0.0..=90.0).contains(&angle), "{r}");
+        assert!(r["flutter_amplitude_m"].as_f64().unwrap() >= 0.0, "{r}");
+        assert!(r["flutter_hz"].as_f64().unwrap() >= 0.0, "{r}");
+    }
+    let methods: Vec<&str> = rows
+        .iter()
+        .step_by(8)
+        .map(|r| r["method"].as_str().unwrap())
+        .collect();
+    assert_eq!(methods, ["drape", "xpbd", "paper"]);
+}
+
+#[test]
 fn bench_scale_reports_each_size_with_per_stage_times() {
     let o = drape(&[
         "bench",

@@ -3,7 +3,6 @@
 //! wind and its mean plane, the fly edge's flutter amplitude and frequency).
 
 use crate::model::scenario::{Player, Scenario, ScenarioError};
-use crate::quality::WAVE_SCENARIO;
 use crate::sim::{Method, Params, Simulation};
 use glam::Vec3;
 use serde::Serialize;
@@ -119,7 +118,7 @@ fn run_row(
         let m = sim.strain_metrics();
         tau += f64::from(m.superelastic_fraction);
         strain = strain.max(m.max_strain);
-        let steps = p.effective_substeps();
+        let steps = report.substeps.max(1);
         substeps += f64::from(steps);
         passes += f64::from(report.constraint_iterations) / f64::from(steps);
         let w = wind_direction(p.wind_direction);
@@ -190,7 +189,8 @@ pub fn run_weather(
             progress(&row);
             rows.push(row);
         }
-        let wave = Scenario::parse(WAVE_SCENARIO, "wave.ron").expect("the bundled wave parses");
+        let wave = Scenario::parse(include_str!("../assets/scenarios/wave.ron"), "wave.ron")
+            .expect("the bundled wave parses");
         let row = run_row(base, method, "wave", wave, 1)?;
         progress(&row);
         rows.push(row);

@@ -1090,3 +1090,102 @@ fn smoothing_cannot_move_a_free_cloths_centre_so_a_dropped_pile_comes_to_rest() 
     assert!(most < 5.0e-3, "a point of the pile moved {most} m in 2 s");
     assert!(crept < 1.0e-3, "the pile's centre crept {crept} m in 2 s");
 }
+
+/// The `drape` defaults hanging in a wind of `speed` m/s (gusts 0.3, heading −20°) on
+/// `threads` threads.
+fn in_wind(speed: f32, threads: u32) -> Simulation {
+    let p = Params {
+        wind_speed: speed,
+        wind_gust: 0.3,
+        wind_direction: -20.0,
+        threads,
+        ..Params::default()
+    };
+    Simulation::new(p).unwrap()
+}
+
+#[test]
+fn a_15_m_s_gale_holds_tau_c_with_the_defaults() {
+    let mut sim = in_wind(15.0, 1);
+    let (mut over, mut worst, mut most) = (0.0f32, 0.0f32, 0u32);
+    for frame in 1..=150 {
+        let report = sim.step(&FrameInput::default());
+        most = most.max(report.substeps);
+        if frame >= 90 {
+            let m = sim.strain_metrics();
+            over += m.superelastic_fraction / 61.0;
+            worst = worst.max(m.max_strain);
+        }
+    }
+    assert!(over <= 0.01, "{:.2} % of springs over τc", 100.0 * over);
+    assert!(worst <= 0.15, "max strain {worst}");
+    // It took more effort than the preset's own to get there, within the budget.
+    let (base, budget) = (sim.params().effective_substeps(), sim.substep_budget().1);
+    assert!(most > base && most <= budget, "{most} of {base}..={budget}");
+    // The same gale at the preset's fixed effort does not hold.
+    let mut fixed = in_wind(15.0, 1);
+    let mut p = fixed.params().clone();
+    p.effort_follows_load = false;
+    fixed.set_params(p).unwrap();
+    let mut worst_fixed = 0.0f32;
+    for frame in 1..=150 {
+        fixed.step(&FrameInput::default());
+        if frame >= 90 {
+            worst_fixed = worst_fixed.max(fixed.strain_metrics().max_strain);
+        }
+    }
+    assert!(worst_fixed > 0.2, "fixed effort: max strain {worst_fixed}");
+}
+
+#[test]
+fn the_effort_chosen_is_the_same_on_one_two_and_three_threads() {
+    let run = |threads: u32| {
+        let mut sim = in_wind(12.0, threads);
+        let substeps: Vec<u32> = (0..90)
+            .map(|_| sim.step(&FrameInput::default()).substeps)
+            .collect();
+        (substeps, sim.positions().to_vec())
+    };
+    let one = run(1);
+    assert!(
+        one.0.iter().any(|&n| n > one.0[0]),
+        "the gale raised the effort"
+    );
+    for threads in [2, 3] {
+        let other = run(threads);
+        assert_eq!(one.0, other.0, "{threads} threads");
+        assert!(
+            one.1
+                .iter()
+                .zip(&other.1)
+                .all(|(a, b)| a.to_array() == b.to_array()),
+            "{threads} threads: positions differ"
+        );
+    }
+}
+
+#[test]
+fn effort_comes_back_once_the_wind_drops_and_does_not_flicker_in_a_steady_gale() {
+    let mut p = in_wind(12.0, 1).params().clone();
+    p.wind_gust = 0.0;
+    let mut sim = Simulation::new(p.clone()).unwrap();
+    let taken: Vec<u32> = (0..150)
+        .map(|_| sim.step(&FrameInput::default()).substeps)
+        .collect();
+    let changes = taken.windows(2).filter(|w| w[0] != w[1]).count();
+    assert!(
+        changes <= 8,
+        "{changes} changes of effort in a steady gale: {taken:?}"
+    );
+    let base = sim.params().effective_substeps();
+    assert!(taken[149] > base, "the gale still needs more: {taken:?}");
+    p.wind_speed = 0.0;
+    sim.set_params(p).unwrap();
+    let calm: Vec<u32> = (0..200)
+        .map(|_| sim.step(&FrameInput::default()).substeps)
+        .collect();
+    assert_eq!(
+        calm[199], base,
+        "back to the preset's own in still air: {calm:?}"
+    );
+}

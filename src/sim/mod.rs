@@ -137,6 +137,15 @@ pub struct Simulation {
     last_good: Snapshot,
     released: bool,
     stage_timing: bool,
+    effort: Effort,
+}
+
+/// How hard the solver works this frame when effort follows the load: a level of
+/// [`params::EFFORT_LEVELS`], and the frames in a row the cloth has stayed within τc.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+struct Effort {
+    level: usize,
+    calm: u32,
 }
 
 impl Simulation {
@@ -160,6 +169,7 @@ impl Simulation {
             last_good: Snapshot::default(),
             released: false,
             stage_timing: false,
+            effort: Effort::default(),
         };
         sim.reset();
         Ok(sim)
@@ -173,6 +183,7 @@ impl Simulation {
         self.time = 0.0;
         self.frame = 0;
         self.released = false;
+        self.effort = Effort::default();
     }
 
     /// Let go of the cloth: S leaves the pole and falls with the rest (until `reset`).
@@ -270,6 +281,13 @@ impl Simulation {
     /// Mass of one point, kg.
     pub fn point_mass(&self) -> f32 {
         self.params.mass / self.grid.len() as f32
+    }
+
+    /// Sub-steps the next frame takes, and the most the budget allows (the same unless
+    /// effort follows the load).
+    pub fn substep_budget(&self) -> (u32, u32) {
+        let (now, top) = self.params.effort_substeps(self.effort.level);
+        (now, self.params.effort_substeps(top).0)
     }
 
     /// Threads the solver's kernels run on.

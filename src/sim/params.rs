@@ -145,11 +145,18 @@ named_enum!(
     ]
 );
 
+/// Effort levels when effort follows the load, in halves of `substeps`: 1, 1.5, 2, 3 and
+/// 4 times.
+pub const EFFORT_LEVELS: [u32; 5] = [2, 3, 4, 6, 8];
+
 /// Default cloth thickness, m: about half a cell of the default 50 x 50 flag, 1 m wide.
 pub const DEFAULT_THICKNESS: f32 = 0.01;
 
 /// Sub-steps per frame of the `drape` preset at 50 points across (README, "The drape preset").
 pub const DRAPE_SUBSTEPS: u32 = 12;
+/// Most sub-steps a frame of the `drape` preset at 50 points across, as effort follows the
+/// load: a 20 m/s gale holds τc at 36.
+pub const DRAPE_SUBSTEPS_MAX: u32 = 48;
 /// Constraint iterations per sub-step of the `drape` preset.
 pub const DRAPE_ITERATIONS: u32 = 2;
 /// Least sub-steps of the `drape` preset while the contact stages are on.
@@ -264,6 +271,16 @@ declare_params! {
         /// step per frame. More is stiffer and more accurate, and costs more.
         [Solver] substeps: u32 = 1, range range::SUBSTEPS,
             widget Widget::new("substeps", "Steps per frame (at 50 points across with mesh scaling): more is stiffer and more accurate, and costs time");
+        /// Sub-steps follow the load: while the cloth's worst spring ends a frame past τc the
+        /// next takes more sub-steps (1.5, 2, 3, 4 times `substeps`, at most
+        /// `substeps_max`), and a second within τc takes one level back. The choice depends
+        /// only on the cloth's state, so it is the same on any machine and thread count.
+        [Solver] effort_follows_load: bool = false,
+            widget Widget::new("effort follows load", "More sub-steps while springs are past τc (a gale, a fast pole), back to the set count once the cloth is calm");
+        /// Most sub-steps a frame when effort follows the load (at 50 points across with
+        /// mesh scaling, like `substeps`): the budget of time a frame may take.
+        [Solver] substeps_max: u32 = 48, range range::SUBSTEPS,
+            widget Widget::new("sub-step budget", "Most sub-steps a frame may take when effort follows the load: the frame's time budget");
         /// The time integrator: Kang's approximate implicit step (paper eq. 4), symplectic
         /// Euler, or XPBD.
         [Solver] integrator: Integrator = Integrator::Kang;
@@ -543,6 +560,7 @@ impl Params {
         self.smoothing_never_speeds = false;
         self.extra_iterations = 0;
         self.ground_friction = false;
+        self.effort_follows_load = false;
         self.contact_substeps = 0;
         self.pole_passes = 0;
         match method {
@@ -585,6 +603,8 @@ impl Params {
                 self.alpha = DRAPE_ALPHA;
                 self.ground_friction = true;
                 self.contact_substeps = DRAPE_CONTACT_SUBSTEPS;
+                self.effort_follows_load = true;
+                self.substeps_max = DRAPE_SUBSTEPS_MAX;
                 self.pole_passes = DRAPE_POLE_PASSES;
             }
             Method::Xpbd => {
@@ -620,11 +640,37 @@ impl Params {
         } else {
             self.substeps
         };
+        self.scaled_substeps(substeps)
+    }
+
+    /// `substeps` times the points across over 50 with `mesh_scaling`.
+    fn scaled_substeps(&self, substeps: u32) -> u32 {
         if !self.mesh_scaling {
             return substeps;
         }
         let across = self.nx.max(self.ny).saturating_sub(1) as f32 / 49.0;
         ((substeps as f32 * across).ceil() as u32).clamp(1, range::EFFECTIVE_SUBSTEPS_MAX)
+    }
+
+    /// Sub-steps a frame at effort `level` (0 is [`Params::effective_substeps`]; each level
+    /// up is the next of [`EFFORT_LEVELS`] times `substeps`, at most `substeps_max`), and
+    /// the highest level the budget allows.
+    pub fn effort_substeps(&self, level: usize) -> (u32, usize) {
+        let base = self.effective_substeps();
+        if !self.effort_follows_load {
+            return (base, 0);
+        }
+        let cap = self.scaled_substeps(self.substeps_max).max(base);
+        let at = |l: usize| {
+            self.scaled_substeps(self.substeps * EFFORT_LEVELS[l] / 2)
+                .max(base)
+        };
+        let top = (0..EFFORT_LEVELS.len())
+            .rev()
+            .find(|&l| at(l) <= cap)
+            .unwrap_or(0);
+        let level = level.min(top);
+        (at(level), top)
     }
 
     /// Constraint iterations per sub-step really taken: `max_iterations`, times

@@ -96,6 +96,8 @@ pub struct StepReport {
     /// Sub-steps the frame took to the end: fewer than it has when one blew the cloth up,
     /// since the frame stops there and is rolled back.
     pub substeps_completed: u32,
+    /// Sub-steps the frame had (more than `substeps` while effort follows the load).
+    pub substeps: u32,
 }
 
 /// The state a frame started from: what a frame that goes non-finite is rolled back to.
@@ -174,6 +176,20 @@ const PASS_LAST_SOLID_ORDER: [Stage; 9] = [
     Velocities,
 ];
 
+/// Worst strain, in τc, past which the next frame takes a level more effort while more
+/// than [`EFFORT_SHARE`] of the springs are past τc; past [`EFFORT_SURGE`] it does so
+/// whatever the share (a few springs of a flag hanging in still air sit at 1.1 τc).
+pub const EFFORT_UP: f32 = 1.1;
+/// Share of the structural springs past τc that, with a strain past [`EFFORT_UP`], asks
+/// for more effort.
+pub const EFFORT_SHARE: f32 = 0.002;
+/// Worst strain, in τc, that asks for more effort on its own.
+pub const EFFORT_SURGE: f32 = 1.3;
+/// Worst strain, in τc, within which a frame counts as calm.
+pub const EFFORT_CALM: f32 = 1.05;
+/// Calm frames in a row before the effort takes a level back (a second at 30 frames/s).
+pub const CALM_FRAMES: u32 = 30;
+
 /// One sub-step's share of the frame's input.
 #[derive(Debug, Clone, Copy)]
 struct SubstepInput {
@@ -209,7 +225,7 @@ impl Simulation {
         self.last_good.velocities.clone_from(&self.velocities);
         self.last_good.pole = self.pole;
 
-        let n = self.params.effective_substeps();
+        let n = self.params.effort_substeps(self.effort.level).0;
         let h = self.params.time_step / n as f32;
         let mut report = StepReport {
             converged: true,
@@ -233,7 +249,37 @@ impl Simulation {
             self.roll_back();
             report.recovered = true;
         }
+        report.substeps = n;
+        self.follow_load();
         report
+    }
+
+    /// With `effort_follows_load`, the next frame's effort from how this one ended: a level
+    /// up while its structural springs are loaded past τc (see [`EFFORT_UP`]), one back
+    /// after [`CALM_FRAMES`] frames in a row within [`EFFORT_CALM`] times τc.
+    fn follow_load(&mut self) {
+        if !self.params.effort_follows_load {
+            self.effort = Default::default();
+            return;
+        }
+        let tau_c = self.params.tau_c;
+        let (strain, share) = super::metrics::strain_stats(&self.grid, &self.positions, tau_c);
+        let (_, top) = self.params.effort_substeps(usize::MAX);
+        let e = &mut self.effort;
+        e.level = e.level.min(top);
+        let loaded = strain > EFFORT_UP * tau_c && share > EFFORT_SHARE;
+        if loaded || strain > EFFORT_SURGE * tau_c {
+            e.level = (e.level + 1).min(top);
+            e.calm = 0;
+        } else if strain <= EFFORT_CALM * tau_c {
+            e.calm += 1;
+            if e.calm >= CALM_FRAMES {
+                e.level = e.level.saturating_sub(1);
+                e.calm = 0;
+            }
+        } else {
+            e.calm = 0;
+        }
     }
 
     fn is_finite(&self) -> bool {

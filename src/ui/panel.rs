@@ -229,8 +229,11 @@ pub fn panel_contents(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) 
         changed |= control(ui, &mut p, name);
     }
     changed |= mesh_size(ui, &mut p, state);
-    for name in ["time_step", "substeps"] {
+    for name in ["time_step", "substeps", "effort_follows_load"] {
         changed |= control(ui, &mut p, name);
+    }
+    if p.effort_follows_load {
+        changed |= control(ui, &mut p, "substeps_max");
     }
     if p.effective_substeps() != p.substeps
         || p.effective_iterations() != p.max_iterations
@@ -434,14 +437,15 @@ fn stats(ui: &mut Ui, viewer: &Viewer) {
     ))
     .on_hover_text("Edge–triangle pairs of the cloth through itself, and cloth edges through the pole, counted exactly");
     ui.label(format!(
-        "iterations {}{} over {} sub-steps, zigzag {:.3} rad",
+        "iterations {}{} over {} sub-steps (budget {}), zigzag {:.3} rad",
         s.report.constraint_iterations,
         if s.report.converged || s.report.constraint_iterations == 0 {
             ""
         } else {
             " (capped)"
         },
-        viewer.sim.params().effective_substeps(),
+        s.report.substeps,
+        viewer.sim.substep_budget().1,
         m.zigzag
     ));
     ui.label(format!(

@@ -275,17 +275,31 @@ fn run_scale_bench(args: &BenchArgs) -> Result<()> {
     Ok(())
 }
 
+/// The defaults on the benchmark's `--mesh`, on `threads` solver threads.
+fn mesh_params(args: &BenchArgs, threads: u32) -> Params {
+    Params {
+        nx: args.mesh as usize,
+        ny: args.mesh as usize,
+        threads,
+        ..Params::default()
+    }
+}
+
+/// `--threads`, or one thread (the benchmarks that compare methods on one core).
+fn one_thread_unless_told(args: &BenchArgs) -> u32 {
+    if args.threads == 0 {
+        1
+    } else {
+        args.threads
+    }
+}
+
 fn run_quality_bench(args: &BenchArgs) -> Result<()> {
     refuse_tethers(
         args,
         "--tethers goes with fig4a or fig4b; each quality method sets its own",
     )?;
-    let base = Params {
-        nx: args.mesh as usize,
-        ny: args.mesh as usize,
-        threads: if args.threads == 0 { 1 } else { args.threads },
-        ..Params::default()
-    };
+    let base = mesh_params(args, one_thread_unless_told(args));
     let report = drape::quality::run_quality(&base, |row| {
         if !args.json {
             eprint!(
@@ -327,12 +341,7 @@ fn run_contact_bench(args: &BenchArgs) -> Result<()> {
     if args.plot.is_some() {
         return Err(UsageError("--plot does not go with contact: it prints a table".into()).into());
     }
-    let mut base = Params {
-        nx: args.mesh as usize,
-        ny: args.mesh as usize,
-        threads: args.threads,
-        ..Params::default()
-    };
+    let mut base = mesh_params(args, args.threads);
     for s in &args.set {
         let (name, value) = s
             .split_once('=')
@@ -367,12 +376,7 @@ fn run_weather_bench(args: &BenchArgs) -> Result<()> {
         args,
         "--tethers goes with fig4a or fig4b; each method sets its own",
     )?;
-    let base = Params {
-        nx: args.mesh as usize,
-        ny: args.mesh as usize,
-        threads: if args.threads == 0 { 1 } else { args.threads },
-        ..Params::default()
-    };
+    let base = mesh_params(args, one_thread_unless_told(args));
     let report = drape::weather::run_weather(&base, |row| {
         if !args.json {
             eprint!("\r{} {} {} m/s done     ", row.method, row.scene, row.wind);

@@ -166,14 +166,22 @@ fn run_row(
     })
 }
 
-/// Every row on top of `base` (its mesh and threads; each method sets its own stages);
-/// `progress` hears of each row as it is done.
+/// Every row on top of `base` (its mesh and threads; each method sets its own stages),
+/// after a warm-up; `progress` hears of each row as it is done.
 pub fn run_weather(
     base: &Params,
     mut progress: impl FnMut(&WeatherRow),
 ) -> Result<WeatherReport, ScenarioError> {
+    // The first row would run cold.
+    let mut warm = Simulation::new(base.clone()).map_err(|source| ScenarioError::Param {
+        path: "the base parameters".into(),
+        source,
+    })?;
+    for _ in 0..30 {
+        warm.step(&Default::default());
+    }
+    let threads = warm.threads();
     let mut rows = Vec::new();
-    let mut threads = 1;
     for method in WEATHER_METHODS {
         for wind in WINDS {
             let scenario = Scenario {
@@ -194,7 +202,6 @@ pub fn run_weather(
         let row = run_row(base, method, "wave", wave, 1)?;
         progress(&row);
         rows.push(row);
-        threads = Simulation::new(base.clone()).map_or(1, |s| s.threads());
     }
     Ok(WeatherReport {
         n: base.nx,

@@ -1189,3 +1189,30 @@ fn effort_comes_back_once_the_wind_drops_and_does_not_flicker_in_a_steady_gale()
         "back to the preset's own in still air: {calm:?}"
     );
 }
+
+#[test]
+fn effort_levels_step_through_the_budget_and_stop_at_it() {
+    let mut p = Params::default();
+    assert!(p.effort_follows_load);
+    let at = |p: &Params| -> Vec<u32> { (0..6).map(|l| p.effort_substeps(l).0).collect() };
+    assert_eq!(
+        at(&p),
+        [12, 18, 24, 36, 48, 48],
+        "1, 1.5, 2, 3, 4 times, then the top"
+    );
+    assert_eq!(p.effort_substeps(usize::MAX).1, 4);
+    // A smaller budget stops the levels below it.
+    p.substeps_max = 30;
+    assert_eq!(at(&p), [12, 18, 24, 24, 24, 24]);
+    // A budget below the preset's own count never takes it lower.
+    p.substeps_max = 4;
+    assert_eq!(at(&p), [12; 6]);
+    // Scaled with the mesh like the sub-steps themselves.
+    p.substeps_max = 48;
+    (p.nx, p.ny) = (99, 99);
+    assert_eq!(p.effort_substeps(0).0, 24);
+    assert_eq!(p.effort_substeps(4).0, 96);
+    // Off, the count is the preset's whatever the level.
+    p.effort_follows_load = false;
+    assert_eq!(p.effort_substeps(3), (p.effective_substeps(), 0));
+}

@@ -179,16 +179,16 @@ const PASS_LAST_SOLID_ORDER: [Stage; 9] = [
 /// Worst strain, in τc, past which the next frame takes a level more effort while more
 /// than [`EFFORT_SHARE`] of the springs are past τc; past [`EFFORT_SURGE`] it does so
 /// whatever the share (a few springs of a flag hanging in still air sit at 1.1 τc).
-pub const EFFORT_UP: f32 = 1.1;
+const EFFORT_UP: f32 = 1.1;
 /// Share of the structural springs past τc that, with a strain past [`EFFORT_UP`], asks
 /// for more effort.
-pub const EFFORT_SHARE: f32 = 0.002;
+const EFFORT_SHARE: f32 = 0.002;
 /// Worst strain, in τc, that asks for more effort on its own.
-pub const EFFORT_SURGE: f32 = 1.3;
+const EFFORT_SURGE: f32 = 1.3;
 /// Worst strain, in τc, within which a frame counts as calm.
-pub const EFFORT_CALM: f32 = 1.05;
+const EFFORT_CALM: f32 = 1.05;
 /// Calm frames in a row before the effort takes a level back (a second at 30 frames/s).
-pub const CALM_FRAMES: u32 = 30;
+const CALM_FRAMES: u32 = 30;
 
 /// One sub-step's share of the frame's input.
 #[derive(Debug, Clone, Copy)]

@@ -1,8 +1,8 @@
 //! Contact: the cloth against the ground, the pole and itself, in one place.
 //!
-//! [`layers`]: self-collision, layers kept the thickness apart by a patch broad phase and a
-//! point–triangle narrow phase. [`pole`]: the ground and the pole, the paper's point contact
-//! and the solid pole that holds edges out too. [`untangle`]: self-collision's fail-safe,
+//! `layers`: self-collision, layers kept the thickness apart by a patch broad phase and a
+//! point–triangle narrow phase. `pole`: the ground and the pole, the paper's point contact
+//! and the solid pole that holds edges out too. `untangle`: self-collision's fail-safe,
 //! impact zones that leave no new crossing. Each runs once a sub-step, in the order the
 //! frame's stage list gives (`step.rs`).
 

@@ -236,17 +236,7 @@ pub fn quality_plot(report: &crate::quality::QualityReport, path: &Path) -> Resu
                 })
                 .collect();
             points.sort_by(|a, b| a.0.total_cmp(&b.0));
-            let c = quality_colour(m);
-            chart
-                .draw_series(LineSeries::new(points.clone(), c.stroke_width(3)))
-                .map_err(|e| err(&e))?
-                .label(m.to_string())
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(3))
-                });
-            chart
-                .draw_series(points.into_iter().map(|p| Circle::new(p, 4, c.filled())))
-                .map_err(|e| err(&e))?;
+            method_line(&mut chart, m, points).map_err(|e| err(&e))?;
         }
         chart
             .configure_series_labels()
@@ -316,17 +306,7 @@ pub fn weather_plot(report: &crate::weather::WeatherReport, path: &Path) -> Resu
                 .filter(|r| r.method == m)
                 .map(|&r| (f64::from(r.wind), measure(r).max(1e-3)))
                 .collect();
-            let c = quality_colour(m);
-            chart
-                .draw_series(LineSeries::new(points.clone(), c.stroke_width(3)))
-                .map_err(|e| err(&e))?
-                .label(m.to_string())
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(3))
-                });
-            chart
-                .draw_series(points.into_iter().map(|p| Circle::new(p, 4, c.filled())))
-                .map_err(|e| err(&e))?;
+            method_line(&mut chart, m, points).map_err(|e| err(&e))?;
         }
         chart
             .configure_series_labels()
@@ -338,6 +318,25 @@ pub fn weather_plot(report: &crate::weather::WeatherReport, path: &Path) -> Resu
             .map_err(|e| err(&e))?;
     }
     root.present().map_err(|e| err(&e))?;
+    Ok(())
+}
+
+/// One method's line with its points and its legend entry, in the method's colour.
+fn method_line<'a, X, Y>(
+    chart: &mut ChartContext<'a, BitMapBackend<'a>, Cartesian2d<X, Y>>,
+    method: &str,
+    points: Vec<(f64, f64)>,
+) -> Result<(), DrawingAreaErrorKind<<BitMapBackend<'a> as DrawingBackend>::ErrorType>>
+where
+    X: Ranged<ValueType = f64>,
+    Y: Ranged<ValueType = f64>,
+{
+    let c = quality_colour(method);
+    chart
+        .draw_series(LineSeries::new(points.clone(), c.stroke_width(3)))?
+        .label(method.to_string())
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(3)));
+    chart.draw_series(points.into_iter().map(|p| Circle::new(p, 4, c.filled())))?;
     Ok(())
 }
 

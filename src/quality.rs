@@ -128,12 +128,14 @@ pub struct FrameRow {
     pub self_intersections: u32,
     /// Cloth edges through the pole.
     pub pole_crossings: u32,
+    /// Sub-steps the frame took (more than the preset's while effort follows the load).
+    pub substeps: u32,
 }
 
 /// The CSV header of [`FrameRow`].
 pub const CSV_HEADER: &str = "frame,time_s,solver_ms,max_strain,superelastic_fraction,zigzag,\
 kinetic_energy,constraint_iterations,converged,recoveries,pole_x,pole_y,pole_z,lowest_y,\
-fly_edge_mean_y,self_intersections,pole_crossings";
+fly_edge_mean_y,self_intersections,pole_crossings,substeps";
 
 impl FrameRow {
     /// The row for `sim` just after a step that took `solver_ms` and reported `report`.
@@ -158,13 +160,14 @@ impl FrameRow {
             fly_edge_mean_y: fly_edge_mean_y(sim),
             self_intersections: m.self_intersections,
             pole_crossings: m.pole_crossings,
+            substeps: report.substeps,
         }
     }
 
     /// The row as one CSV line (no newline), columns as in [`CSV_HEADER`].
     pub fn csv(&self) -> String {
         format!(
-            "{},{:.6},{:.4},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{:.6},{:.4},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             self.frame,
             self.time_s,
             self.solver_ms,
@@ -181,7 +184,8 @@ impl FrameRow {
             self.lowest_y,
             self.fly_edge_mean_y,
             self.self_intersections,
-            self.pole_crossings
+            self.pole_crossings,
+            self.substeps
         )
     }
 }

@@ -377,7 +377,8 @@ fn run_writes_one_metrics_row_per_frame_and_rejects_bad_input() {
             "lowest_y",
             "fly_edge_mean_y",
             "self_intersections",
-            "pole_crossings"
+            "pole_crossings",
+            "substeps"
         ]
     );
     for (i, line) in lines[1..].iter().enumerate() {

@@ -313,18 +313,16 @@ fn run_quality_bench(args: &BenchArgs) -> Result<()> {
         }
     })
     .map_err(|e| UsageError(e.to_string()))?;
-    if args.json {
-        println!("{}", serde_json::to_string(&report)?);
-    } else {
-        eprintln!();
-        println!(
+    print_report(args, &report, || {
+        format!(
             "scenes: hang (wind 6 m/s, gusts 0.3, frames 90-150 measured), wave (the wave \
              scenario, 120 frames), fall (still air from the flat start, fall ratio after 5 \
-             frames); {0}x{0} cloth, {1} thread(s); ms/frame is the median frame\n",
-            report.n, report.threads
-        );
-        print!("{}", drape::quality::quality_table(&report));
-    }
+             frames); {0}x{0} cloth, {1} thread(s); ms/frame is the median frame\n\n{2}",
+            report.n,
+            report.threads,
+            drape::quality::quality_table(&report)
+        )
+    })?;
     if let Some(path) = &args.plot {
         write_plot(path, args.json, "writing the quality plot", |p| {
             drape::plot::quality_plot(&report, p)
@@ -342,13 +340,7 @@ fn run_contact_bench(args: &BenchArgs) -> Result<()> {
         return Err(UsageError("--plot does not go with contact: it prints a table".into()).into());
     }
     let mut base = mesh_params(args, args.threads);
-    for s in &args.set {
-        let (name, value) = s
-            .split_once('=')
-            .ok_or_else(|| UsageError(format!("--set '{s}' must look like name=value")))?;
-        base.set(name.trim(), value)
-            .map_err(|e| UsageError(format!("--set {s}: {e}")))?;
-    }
+    apply_sets(&mut base, &args.set)?;
     let report = drape::contact_bench::run_contact(&base, |row| {
         if !args.json {
             eprint!("\r{} done     ", row.scene);
@@ -356,19 +348,20 @@ fn run_contact_bench(args: &BenchArgs) -> Result<()> {
         }
     })
     .map_err(|e| UsageError(e.to_string()))?;
-    if args.json {
-        println!("{}", serde_json::to_string(&report)?);
-    } else {
-        eprintln!();
-        println!(
-            "{0}x{0} cloth, {1} thread(s), the defaults{2}; crossings counted exactly every frame\n",
+    print_report(args, &report, || {
+        let with = if args.set.is_empty() {
+            String::new()
+        } else {
+            format!(" with {}", args.set.join(", "))
+        };
+        format!(
+            "{0}x{0} cloth, {1} thread(s), the defaults{with}; crossings counted exactly every \
+             frame\n\n{2}",
             report.n,
             report.threads,
-            if args.set.is_empty() { String::new() } else { format!(" with {}", args.set.join(", ")) }
-        );
-        print!("{}", drape::contact_bench::contact_table(&report));
-    }
-    Ok(())
+            drape::contact_bench::contact_table(&report)
+        )
+    })
 }
 
 fn run_weather_bench(args: &BenchArgs) -> Result<()> {
@@ -384,17 +377,15 @@ fn run_weather_bench(args: &BenchArgs) -> Result<()> {
         }
     })
     .map_err(|e| UsageError(e.to_string()))?;
-    if args.json {
-        println!("{}", serde_json::to_string(&report)?);
-    } else {
-        eprintln!();
-        println!(
+    print_report(args, &report, || {
+        format!(
             "hang: gusts 0.3, heading -20°, frames 90-150 measured; wave: the wave scenario, \
-             120 frames; {0}x{0} cloth, {1} thread(s)\n",
-            report.n, report.threads
-        );
-        print!("{}", drape::weather::weather_table(&report));
-    }
+             120 frames; {0}x{0} cloth, {1} thread(s)\n\n{2}",
+            report.n,
+            report.threads,
+            drape::weather::weather_table(&report)
+        )
+    })?;
     if let Some(path) = &args.plot {
         write_plot(path, args.json, "writing the weather plot", |p| {
             drape::plot::weather_plot(&report, p)
@@ -444,6 +435,12 @@ fn render_params(scenario: &Scenario, sets: &[String]) -> Result<Params> {
     scenario
         .apply_initial(&mut params)
         .map_err(|e| UsageError(e.to_string()))?;
+    apply_sets(&mut params, sets)?;
+    Ok(params)
+}
+
+/// Each `--set name=value` in order, or a usage error naming the bad one.
+fn apply_sets(params: &mut Params, sets: &[String]) -> Result<()> {
     for s in sets {
         let (name, value) = s
             .split_once('=')
@@ -452,7 +449,7 @@ fn render_params(scenario: &Scenario, sets: &[String]) -> Result<Params> {
             .set(name.trim(), value)
             .map_err(|e| UsageError(format!("--set {s}: {e}")))?;
     }
-    Ok(params)
+    Ok(())
 }
 
 /// The scenario, parameters and frame count shared by `run` and `render`.
@@ -685,6 +682,22 @@ fn refuse_tethers(args: &BenchArgs, why: &str) -> Result<()> {
 }
 
 /// Draw a benchmark's plot into `path` and say where (unless the output is JSON).
+/// A benchmark's report: one JSON object with `--json`, else the progress line ended and
+/// the `text` (a heading and the table).
+fn print_report<R: serde::Serialize>(
+    args: &BenchArgs,
+    report: &R,
+    text: impl FnOnce() -> String,
+) -> Result<()> {
+    if args.json {
+        println!("{}", serde_json::to_string(report)?);
+    } else {
+        eprintln!();
+        print!("{}", text());
+    }
+    Ok(())
+}
+
 fn write_plot(
     path: &Path,
     json: bool,

@@ -5,11 +5,13 @@
 //!
 //! Layers, each importing only those below it: `app` (winit) → `ui` (egui) and `render`
 //! (wgpu), side by side → `model` (the viewer's state, GPU-free) → `sim` (the solver).
-//! `bench`, `quality` and `plot` measure and draw on top of `model`, `render` and `sim`.
+//! `bench`, `quality` and `plot` measure and draw on top of `model`, `render` and `sim`;
+//! `export` writes runs for other tools beside them.
 
 pub mod app;
 pub mod bench;
 pub mod contact_bench;
+pub mod export;
 pub mod model;
 pub mod plot;
 pub mod quality;

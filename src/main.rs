@@ -56,7 +56,17 @@ struct RunArgs {
     threads: Option<u32>,
     /// Where to write the per-frame metrics CSV; `-` writes to standard output.
     #[arg(long, value_name = "FILE.csv")]
-    metrics: PathBuf,
+    metrics: Option<PathBuf>,
+    /// Write the run as a glTF 2.0 binary: the cloth (a morph target a frame, played by one
+    /// animation), the pole and the flag's texture; at most 2000 frames.
+    #[arg(long, value_name = "FILE.glb")]
+    export: Option<PathBuf>,
+    /// Write the run as an OBJ sequence: DIR/frame_0001.obj, ..., drape.mtl and flag.png.
+    #[arg(long, value_name = "DIR")]
+    export_dir: Option<PathBuf>,
+    /// Use this PNG or JPEG as the exported flag's texture.
+    #[arg(long, value_name = "PATH")]
+    texture: Option<PathBuf>,
 }
 
 #[derive(ValueEnum, Clone, Copy, Debug, PartialEq)]
@@ -501,24 +511,65 @@ impl MetricsSink {
 }
 
 fn run_headless(args: &RunArgs) -> Result<()> {
+    if args.metrics.is_none() && args.export.is_none() && args.export_dir.is_none() {
+        return Err(UsageError(
+            "drape run needs --metrics FILE.csv, --export FILE.glb or --export-dir DIR".into(),
+        )
+        .into());
+    }
     let (scenario, params, frames) = prepare_run(
         args.scenario.as_deref(),
         &args.set,
         args.threads,
         args.frames,
     )?;
-    let mut sink = MetricsSink::open(&args.metrics)?;
+    if args.export.is_some() && frames as usize > drape::export::MAX_GLB_FRAMES {
+        return Err(UsageError(format!(
+            "--export holds 1 ..= {} frames; this run has {frames}: use --frames, or \
+             --export-dir for an OBJ sequence",
+            drape::export::MAX_GLB_FRAMES
+        ))
+        .into());
+    }
+    if let Some(path) = &args.export {
+        check_writable_dir(path, "the export")?;
+    }
+    if let Some(dir) = &args.export_dir {
+        let probe = if dir.is_dir() {
+            dir.join("frame_0001.obj")
+        } else {
+            dir.clone()
+        };
+        check_writable_dir(&probe, "the export")?;
+    }
+    let texture = export_texture(args.texture.as_deref())?;
+    let mut sink = args.metrics.as_deref().map(MetricsSink::open).transpose()?;
     let mut sim = Simulation::new(params).map_err(|e| UsageError(e.to_string()))?;
     let mut player = Player::new(scenario);
+    let exporting = args.export.is_some() || args.export_dir.is_some();
+    let mut take = drape::export::Take::new(&sim);
     for _ in 0..frames {
         let t = std::time::Instant::now();
         let report = player
             .step(&mut sim)
             .map_err(|e| UsageError(e.to_string()))?;
         let ms = t.elapsed().as_secs_f64() * 1e3;
-        sink.row(&drape::quality::FrameRow::after_step(&sim, &report, ms))?;
+        if let Some(sink) = &mut sink {
+            sink.row(&drape::quality::FrameRow::after_step(&sim, &report, ms))?;
+        }
+        if exporting {
+            take.capture(&sim).map_err(|e| UsageError(e.to_string()))?;
+        }
     }
-    sink.0.flush()?;
+    if let Some(sink) = &mut sink {
+        sink.0.flush()?;
+    }
+    if let Some(path) = &args.export {
+        drape::export::write_glb(&take, &texture, path)?;
+    }
+    if let Some(dir) = &args.export_dir {
+        drape::export::write_obj_sequence(&take, &texture, dir)?;
+    }
     if sim.recoveries() > 0 {
         log::warn!(
             "the simulation went non-finite {} times and was restored",
@@ -526,6 +577,19 @@ fn run_headless(args: &RunArgs) -> Result<()> {
         );
     }
     Ok(())
+}
+
+/// The exported flag's texture as PNG bytes: the bundled flag, or `path` re-encoded.
+fn export_texture(path: Option<&Path>) -> Result<Vec<u8>> {
+    let Some(path) = path else {
+        return Ok(headless::FLAG_PNG.to_vec());
+    };
+    let image = headless::load_texture(path)?;
+    let mut bytes = std::io::Cursor::new(Vec::new());
+    image
+        .write_to(&mut bytes, image::ImageFormat::Png)
+        .map_err(|e| anyhow::anyhow!("cannot encode texture {}: {e}", path.display()))?;
+    Ok(bytes.into_inner())
 }
 
 fn check_writable_dir(path: &Path, what: &str) -> Result<()> {

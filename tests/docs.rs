@@ -119,7 +119,7 @@ fn only_the_mesh_group_rebuilds() {
 }
 
 /// The layers, bottom up: a module may name only modules of a lower rank (or itself).
-const LAYERS: [(&str, u32); 10] = [
+const LAYERS: [(&str, u32); 11] = [
     ("sim", 0),
     ("model", 1),
     ("render", 2),
@@ -128,6 +128,7 @@ const LAYERS: [(&str, u32); 10] = [
     ("bench", 3),
     ("contact_bench", 3),
     ("weather", 3),
+    ("export", 3),
     ("plot", 4),
     ("app", 5),
 ];

@@ -74,6 +74,23 @@ impl<'a> SceneView<'a> {
     }
 }
 
+/// Each point's unit normal: the area-weighted sum of the normals of the triangles round it
+/// (+z where they cancel), as the renderer shades the cloth and the exports write it.
+pub fn vertex_normals(triangles: &[[u32; 3]], positions: &[Vec3], out: &mut Vec<Vec3>) {
+    out.clear();
+    out.resize(positions.len(), Vec3::ZERO);
+    for t in triangles {
+        let [a, b, c] = t.map(|v| v as usize);
+        let face = (positions[b] - positions[a]).cross(positions[c] - positions[a]);
+        out[a] += face;
+        out[b] += face;
+        out[c] += face;
+    }
+    for n in out.iter_mut() {
+        *n = n.normalize_or(Vec3::Z);
+    }
+}
+
 /// Where a label sits against its anchor point, left to right.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum LabelAnchor {

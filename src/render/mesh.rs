@@ -46,19 +46,11 @@ pub fn cloth_vertices(
     normals: &mut Vec<Vec3>,
 ) {
     let n = positions.len();
-    normals.clear();
-    normals.resize(n, Vec3::ZERO);
-    for t in &grid.triangles {
-        let [a, b, c] = t.map(|v| v as usize);
-        let face = (positions[b] - positions[a]).cross(positions[c] - positions[a]);
-        normals[a] += face;
-        normals[b] += face;
-        normals[c] += face;
-    }
+    crate::model::view::vertex_normals(&grid.triangles, positions, normals);
     out.clear();
     out.extend((0..n).map(|i| ClothVertex {
         position: positions[i].to_array(),
-        normal: normals[i].normalize_or(Vec3::Z).to_array(),
+        normal: normals[i].to_array(),
         uv: grid.uvs[i].to_array(),
         strain: 0.0,
     }));

@@ -3,9 +3,11 @@
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 use drape::bench::{self, Figure};
+use drape::model::compare::{status_text, Side};
 use drape::model::scenario::{Player, Scenario};
 use drape::model::{FrameOptions, SceneView, ViewMode};
 use drape::render::headless::{self, Headless};
+use drape::render::side_by_side::SideBySide;
 use drape::sim::{Params, Simulation};
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
@@ -67,6 +69,10 @@ struct RunArgs {
     /// Use this PNG or JPEG as the exported flag's texture.
     #[arg(long, value_name = "PATH")]
     texture: Option<PathBuf>,
+    /// Run a second flag beside the first with these settings over the same parameters,
+    /// e.g. "method=paper,alpha=1"; --metrics then writes both, with a `side` column.
+    #[arg(long, value_name = "NAME=VALUE,...")]
+    compare: Option<String>,
 }
 
 #[derive(ValueEnum, Clone, Copy, Debug, PartialEq)]
@@ -117,6 +123,10 @@ struct RenderArgs {
     /// Also write one CSV row of metrics per frame here (`-` for standard output).
     #[arg(long, value_name = "FILE.csv")]
     metrics: Option<PathBuf>,
+    /// Draw a second flag beside the first with these settings over the same parameters,
+    /// e.g. "method=paper,alpha=1" (the viewer's Compare).
+    #[arg(long, value_name = "NAME=VALUE,...")]
+    compare: Option<String>,
 }
 
 #[derive(ValueEnum, Clone, Copy, Debug, PartialEq)]
@@ -486,11 +496,15 @@ fn prepare_run(
     Ok((scenario, params, frames))
 }
 
-/// Where `--metrics` rows go: a file, or standard output for `-`.
-struct MetricsSink(Box<dyn Write>);
+/// Where `--metrics` rows go: a file, or standard output for `-`; with a `side` column
+/// first when two flags are compared.
+struct MetricsSink {
+    out: Box<dyn Write>,
+    sides: bool,
+}
 
 impl MetricsSink {
-    fn open(path: &Path) -> Result<MetricsSink> {
+    fn open(path: &Path, sides: bool) -> Result<MetricsSink> {
         let out: Box<dyn Write> = if path == Path::new("-") {
             Box::new(std::io::stdout().lock())
         } else {
@@ -499,15 +513,81 @@ impl MetricsSink {
                 .map_err(|e| anyhow::anyhow!("cannot write metrics {}: {e}", path.display()))?;
             Box::new(std::io::BufWriter::new(file))
         };
-        let mut sink = MetricsSink(out);
-        writeln!(sink.0, "{}", drape::quality::CSV_HEADER)?;
+        let mut sink = MetricsSink { out, sides };
+        let side = if sides { "side," } else { "" };
+        writeln!(sink.out, "{side}{}", drape::quality::CSV_HEADER)?;
         Ok(sink)
     }
 
-    fn row(&mut self, row: &drape::quality::FrameRow) -> Result<()> {
-        writeln!(self.0, "{}", row.csv())?;
+    fn row(&mut self, side: &str, row: &drape::quality::FrameRow) -> Result<()> {
+        if self.sides {
+            write!(self.out, "{side},")?;
+        }
+        writeln!(self.out, "{}", row.csv())?;
         Ok(())
     }
+
+    /// The frame's row, and the compared flag's after it (with its solver time).
+    fn rows(
+        &mut self,
+        sim: &Simulation,
+        report: &drape::sim::StepReport,
+        ms: f64,
+        side: Option<(&Side, f64)>,
+    ) -> Result<()> {
+        self.row(
+            "left",
+            &drape::quality::FrameRow::after_step(sim, report, ms),
+        )?;
+        if let Some((side, ms)) = side {
+            let row = drape::quality::FrameRow::after_step(&side.sim, &side.report, ms);
+            self.row("right", &row)?;
+        }
+        Ok(())
+    }
+}
+
+/// The second flag of `--compare`, if asked for, over `params`.
+fn compare_side(text: Option<&str>, params: &Params) -> Result<Option<Side>> {
+    text.map(|t| Side::new(params, t))
+        .transpose()
+        .map_err(|e| UsageError(format!("--compare: {e}")).into())
+}
+
+/// The `--compare` flag and the `--metrics` sink (with a `side` column when comparing).
+fn compare_and_metrics(
+    compare: Option<&str>,
+    params: &Params,
+    metrics: Option<&Path>,
+) -> Result<(Option<Side>, Option<MetricsSink>)> {
+    let side = compare_side(compare, params)?;
+    let sink = metrics
+        .map(|p| MetricsSink::open(p, side.is_some()))
+        .transpose()?;
+    Ok((side, sink))
+}
+
+/// One frame of a run: the scenario's events, then the compared flag (if any) and the
+/// first flag stepped with the same input; each one's report and solver time, ms.
+fn step_frame(
+    player: &mut Player,
+    sim: &mut Simulation,
+    side: Option<&mut Side>,
+) -> Result<(drape::sim::StepReport, f64, f64)> {
+    let start = std::time::Instant::now();
+    let input = player.prepare(sim).map_err(|e| UsageError(e.to_string()))?;
+    let mut ms = start.elapsed().as_secs_f64() * 1e3;
+    let mut side_ms = 0.0;
+    if let Some(side) = side {
+        let t = std::time::Instant::now();
+        side.step_beside(sim, &input)
+            .map_err(|e| UsageError(format!("--compare: {e}")))?;
+        side_ms = t.elapsed().as_secs_f64() * 1e3;
+    }
+    let t = std::time::Instant::now();
+    let report = sim.step(&input);
+    ms += t.elapsed().as_secs_f64() * 1e3;
+    Ok((report, ms, side_ms))
 }
 
 fn run_headless(args: &RunArgs) -> Result<()> {
@@ -543,26 +623,23 @@ fn run_headless(args: &RunArgs) -> Result<()> {
         check_writable_dir(&probe, "the export")?;
     }
     let texture = export_texture(args.texture.as_deref())?;
-    let mut sink = args.metrics.as_deref().map(MetricsSink::open).transpose()?;
+    let (mut side, mut sink) =
+        compare_and_metrics(args.compare.as_deref(), &params, args.metrics.as_deref())?;
     let mut sim = Simulation::new(params).map_err(|e| UsageError(e.to_string()))?;
     let mut player = Player::new(scenario);
     let exporting = args.export.is_some() || args.export_dir.is_some();
     let mut take = drape::export::Take::new(&sim);
     for _ in 0..frames {
-        let t = std::time::Instant::now();
-        let report = player
-            .step(&mut sim)
-            .map_err(|e| UsageError(e.to_string()))?;
-        let ms = t.elapsed().as_secs_f64() * 1e3;
+        let (report, ms, side_ms) = step_frame(&mut player, &mut sim, side.as_mut())?;
         if let Some(sink) = &mut sink {
-            sink.row(&drape::quality::FrameRow::after_step(&sim, &report, ms))?;
+            sink.rows(&sim, &report, ms, side.as_ref().map(|s| (s, side_ms)))?;
         }
         if exporting {
             take.capture(&sim).map_err(|e| UsageError(e.to_string()))?;
         }
     }
     if let Some(sink) = &mut sink {
-        sink.0.flush()?;
+        sink.out.flush()?;
     }
     if let Some(path) = &args.export {
         drape::export::write_glb(&take, &texture, path)?;
@@ -627,7 +704,14 @@ fn run_render(args: &RenderArgs) -> Result<()> {
         args.threads,
         args.frames,
     )?;
-    let mut sink = args.metrics.as_deref().map(MetricsSink::open).transpose()?;
+    if args.ui && args.compare.is_some() {
+        return Err(UsageError(
+            "--ui draws one flag with the panel; leave out --ui or --compare".into(),
+        )
+        .into());
+    }
+    let (mut side, mut sink) =
+        compare_and_metrics(args.compare.as_deref(), &params, args.metrics.as_deref())?;
     if let Some(out) = &args.out {
         check_writable_dir(out, "the image")?;
     }
@@ -652,6 +736,11 @@ fn run_render(args: &RenderArgs) -> Result<()> {
     let mut sim = Simulation::new(params).map_err(|e| UsageError(e.to_string()))?;
     let mut player = Player::new(scenario);
     let mut renderer = Headless::new(args.width, args.height, &flag)?;
+    let mut pair = side
+        .is_some()
+        .then(|| SideBySide::new(args.width, args.height, &flag))
+        .transpose()?;
+    let mut last_ms = (0.0, 0.0);
     let bar = (std::io::stderr().is_terminal() && frames >= 30).then(|| {
         let bar = indicatif::ProgressBar::new(u64::from(frames));
         bar.set_style(
@@ -662,16 +751,17 @@ fn run_render(args: &RenderArgs) -> Result<()> {
     });
     let mut last = drape::sim::StepReport::default();
     for f in 1..=frames {
-        let t = std::time::Instant::now();
-        last = player
-            .step(&mut sim)
-            .map_err(|e| UsageError(e.to_string()))?;
+        let (report, ms, side_ms) = step_frame(&mut player, &mut sim, side.as_mut())?;
+        last = report;
+        last_ms = (ms, side_ms);
         if let Some(sink) = &mut sink {
-            let ms = t.elapsed().as_secs_f64() * 1e3;
-            sink.row(&drape::quality::FrameRow::after_step(&sim, &last, ms))?;
+            sink.rows(&sim, &last, ms, side.as_ref().map(|s| (s, side_ms)))?;
         }
         if let Some(dir) = &args.frames_dir {
-            let image = renderer.render(&SceneView::of(&sim), &options)?;
+            let image = match (&mut pair, &mut side) {
+                (Some(pair), Some(side)) => render_pair(pair, &sim, side, &options, last_ms)?,
+                _ => renderer.render(&SceneView::of(&sim), &options)?,
+            };
             save_png(&image, &dir.join(format!("frame_{f:04}.png")))?;
         }
         if let Some(bar) = &bar {
@@ -682,10 +772,12 @@ fn run_render(args: &RenderArgs) -> Result<()> {
         bar.finish_and_clear();
     }
     if let Some(sink) = &mut sink {
-        sink.0.flush()?;
+        sink.out.flush()?;
     }
     if let Some(out) = &args.out {
-        let image = if args.ui {
+        let image = if let (Some(pair), Some(side)) = (&mut pair, &mut side) {
+            render_pair(pair, &sim, side, &options, last_ms)?
+        } else if args.ui {
             let mut viewer = drape::model::Viewer::new(sim.params().clone())
                 .map_err(|e| UsageError(e.to_string()))?;
             viewer.sim = sim.clone();
@@ -708,6 +800,29 @@ fn run_render(args: &RenderArgs) -> Result<()> {
         );
     }
     Ok(())
+}
+
+/// The two flags of `--compare` side by side, each with its status; `ms` their last solver
+/// times.
+fn render_pair(
+    pair: &mut SideBySide,
+    sim: &Simulation,
+    side: &mut Side,
+    options: &FrameOptions,
+    ms: (f64, f64),
+) -> Result<image::RgbaImage> {
+    let method = sim
+        .params()
+        .method()
+        .map_or("custom", drape::sim::Method::name);
+    let status = [
+        status_text(method, ms.0, &sim.metrics()),
+        status_text(&side.text, ms.1, &side.sim.metrics()),
+    ];
+    let tau_c = sim.params().tau_c;
+    let left = SceneView::of(sim);
+    let right = side.scene(1.0, tau_c);
+    Ok(pair.render([&left, &right], options, [&status[0], &status[1]])?)
 }
 
 fn run_viewer(scenario: Option<&Path>) -> Result<()> {

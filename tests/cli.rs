@@ -126,7 +126,8 @@ fn bench_contact_plays_every_scene_and_with_both_stages_crosses_nothing() {
     for r in rows {
         assert!(r["frames"].as_u64().unwrap() > 0);
         assert!(r["ms_mean"].as_f64().unwrap() > 0.0);
-        assert!(r["ms_p95"].as_f64().unwrap() >= r["ms_mean"].as_f64().unwrap() * 0.5);
+        // A slow outlier frame can lift the mean past the p95: only the sign is certain.
+        assert!(r["ms_p95"].as_f64().unwrap() > 0.0);
         assert!(r["max_strain"].as_f64().unwrap().is_finite());
         // `yank` is the paper's `provot` preset, which has no contact stages.
         if r["scene"] != "yank" {

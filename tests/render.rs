@@ -257,15 +257,27 @@ fn the_readme_scenario_example_parses_and_plays() {
     let end = start + readme[start..].find("```").unwrap();
     let scenario =
         Scenario::parse(&readme[start..end], "README.md").unwrap_or_else(|e| panic!("{e}"));
-    assert_eq!(scenario.events.len(), 5);
+    assert_eq!(scenario.events.len(), 10);
     let mut params = Params::default();
     scenario.apply_initial(&mut params).unwrap();
     let mut sim = Simulation::new(params).unwrap();
     let mut player = Player::new(scenario);
-    for _ in 0..100 {
+    for _ in 0..99 {
         player.step(&mut sim).unwrap();
     }
     assert_eq!(sim.params().alpha, 0.5, "the Set event at frame 90 applied");
+    assert!(sim.released(), "released at frame 95");
+    player.step(&mut sim).unwrap();
+    assert!(!sim.released(), "reset at frame 100");
+    player.step(&mut sim).unwrap();
+    player.step(&mut sim).unwrap();
+    assert!(
+        sim.pole().offset.z > 0.05,
+        "the follow path drives the pole"
+    );
+    for _ in 102..120 {
+        player.step(&mut sim).unwrap();
+    }
     assert!(sim.positions().iter().all(|x| x.is_finite()));
 }
 

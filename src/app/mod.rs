@@ -2,6 +2,7 @@
 //! drawn offscreen for the screenshot tests (`offscreen`). The state it drives lives in
 //! [`crate::model`], the panel in [`crate::ui`].
 
+pub mod files;
 pub mod offscreen;
 pub mod window;
 

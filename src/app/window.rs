@@ -1,6 +1,7 @@
 //! The window: winit's event loop, the wgpu surface, egui, and the translation of winit's
 //! events into the viewer's input events.
 
+use super::files;
 use crate::model::scenario::Scenario;
 use crate::model::settings::{self, Settings};
 use crate::model::viewer::{Button, Command, InputEvent, Key, Viewer};
@@ -47,6 +48,8 @@ struct Gfx {
     surface: wgpu::Surface<'static>,
     config: wgpu::SurfaceConfiguration,
     renderer: Renderer,
+    /// The right flag's renderer while comparing (made on first use).
+    compare_renderer: Option<Renderer>,
     msaa: Option<wgpu::TextureView>,
     depth: wgpu::TextureView,
     egui_state: egui_winit::State,
@@ -66,6 +69,12 @@ struct App {
     shift: bool,
     last_click: Option<(Instant, Vec2)>,
     screenshot: bool,
+    /// The flag's texture as PNG, for exports (the bundled flag or a dropped image).
+    texture_png: Vec<u8>,
+    /// The flag's texture, for the comparison's second renderer.
+    flag: image::RgbaImage,
+    /// Where the last recording was saved, for its export.
+    recording_path: Option<PathBuf>,
 }
 
 fn target_views(
@@ -175,6 +184,7 @@ impl App {
             surface,
             config,
             renderer,
+            compare_renderer: None,
             msaa,
             depth,
             egui_state,
@@ -192,8 +202,64 @@ impl App {
         match self.viewer.handle(event) {
             Some(Command::Quit) => self.quit(event_loop),
             Some(Command::Screenshot) => self.screenshot = true,
+            Some(Command::Record) => self.toggle_recording(),
+            Some(Command::Export) => self.export_frame(),
             None => {}
         }
+    }
+
+    /// Start recording, or stop and save the recording beside the screenshots.
+    fn toggle_recording(&mut self) {
+        if self.viewer.recording().is_none() {
+            self.viewer.start_recording();
+            return;
+        }
+        let Some(scenario) = self.viewer.stop_recording() else {
+            return;
+        };
+        self.viewer.message = Some(
+            match files::save_recording(&files::output_dir(), &scenario) {
+                Ok(path) => {
+                    let message = format!("recording saved to {}", path.display());
+                    self.recording_path = Some(path);
+                    message
+                }
+                Err(e) => e,
+            },
+        );
+    }
+
+    /// The panel's file buttons pressed in the last frame.
+    fn take_panel_requests(&mut self) {
+        if std::mem::take(&mut self.panel.record_requested) {
+            self.toggle_recording();
+        }
+        if std::mem::take(&mut self.panel.export_frame_requested) {
+            self.export_frame();
+        }
+        if std::mem::take(&mut self.panel.export_recording_requested) {
+            self.export_recording();
+        }
+    }
+
+    fn export_frame(&mut self) {
+        self.viewer.message = Some(files::export_frame(
+            &files::output_dir(),
+            &self.viewer.sim,
+            &self.texture_png,
+        ));
+    }
+
+    fn export_recording(&mut self) {
+        let Some(scenario) = &self.viewer.last_recording else {
+            return;
+        };
+        self.viewer.message = Some(files::export_recording(
+            &files::output_dir(),
+            self.recording_path.as_deref(),
+            scenario,
+            &self.texture_png,
+        ));
     }
 
     fn quit(&mut self, event_loop: &ActiveEventLoop) {
@@ -242,6 +308,7 @@ impl App {
         let now = Instant::now();
         let dt = (now - self.last_frame).as_secs_f64();
         self.last_frame = now;
+        self.take_panel_requests();
         let Some(g) = &mut self.gfx else { return };
         let (w, h) = (g.config.width, g.config.height);
         if g.window.inner_size().width == 0 || g.window.inner_size().height == 0 {
@@ -281,13 +348,25 @@ impl App {
         }
 
         let options = self.viewer.frame_options();
+        let flag_w = self.viewer.scene_viewport().x;
         g.renderer.prepare(
             &g.gpu,
             &self.viewer.display_scene(),
             &options,
-            scene_w as u32,
+            flag_w as u32,
             h,
         );
+        if let Some(scene) = self.viewer.display_compare_scene() {
+            let right = g.compare_renderer.get_or_insert_with(|| {
+                Renderer::new(
+                    &g.gpu,
+                    g.config.format,
+                    g.renderer.sample_count(),
+                    &self.flag,
+                )
+            });
+            right.prepare(&g.gpu, &scene, &options, flag_w as u32, h);
+        }
         let frame = match g.surface.get_current_texture() {
             wgpu::CurrentSurfaceTexture::Success(t)
             | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,
@@ -318,8 +397,19 @@ impl App {
             color,
             resolve,
             &g.depth,
-            Some([0.0, 0.0, scene_w, h as f32]),
+            Some([0.0, 0.0, flag_w, h as f32]),
+            true,
         );
+        if let (Some(right), true) = (&g.compare_renderer, self.viewer.compare.is_some()) {
+            right.render_viewport(
+                &mut encoder,
+                color,
+                resolve,
+                &g.depth,
+                Some([flag_w, 0.0, (scene_w - flag_w).max(1.0), h as f32]),
+                false,
+            );
+        }
         let screen = egui_wgpu::ScreenDescriptor {
             size_in_pixels: [w, h],
             pixels_per_point: output.pixels_per_point,
@@ -344,7 +434,7 @@ impl App {
             .submit(extra.into_iter().chain([encoder.finish()]));
         if let Some(r) = readback {
             self.viewer.message = Some(match r.read(&g.gpu, g.config.format) {
-                Ok(image) => save_screenshot(&image),
+                Ok(image) => files::save_screenshot(&files::output_dir(), &image),
                 Err(e) => e.to_string(),
             });
         } else if shot {
@@ -358,23 +448,12 @@ impl App {
     }
 }
 
-fn save_screenshot(image: &image::RgbaImage) -> String {
-    let secs = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_secs());
-    let dir =
-        std::env::var_os("DRAPE_SCREENSHOT_DIR").map_or_else(|| PathBuf::from("."), PathBuf::from);
-    let path = dir.join(format!("drape-{secs}.png"));
-    match image.save_with_format(&path, image::ImageFormat::Png) {
-        Ok(()) => format!("screenshot saved to {}", path.display()),
-        Err(e) => format!("cannot save screenshot {}: {e}", path.display()),
-    }
-}
-
 fn key_of(key: &WKey) -> Option<Key> {
     match key {
         WKey::Named(NamedKey::Space) => Some(Key::Space),
         WKey::Named(NamedKey::F12) => Some(Key::F12),
+        WKey::Named(NamedKey::F5) => Some(Key::F5),
+        WKey::Named(NamedKey::F6) => Some(Key::F6),
         WKey::Named(NamedKey::Escape) => Some(Key::Escape),
         WKey::Character(c) => match c.to_lowercase().as_str() {
             "n" => Some(Key::N),
@@ -492,6 +571,14 @@ impl ApplicationHandler for App {
                     self.viewer.message = Some(match load_texture(&path) {
                         Ok(image) => {
                             g.renderer.set_texture(&g.gpu, &image);
+                            if let Some(right) = &mut g.compare_renderer {
+                                right.set_texture(&g.gpu, &image);
+                            }
+                            let mut png = std::io::Cursor::new(Vec::new());
+                            if image.write_to(&mut png, image::ImageFormat::Png).is_ok() {
+                                self.texture_png = png.into_inner();
+                            }
+                            self.flag = image;
                             format!("texture {}", path.display())
                         }
                         Err(e) => e.to_string(),
@@ -550,6 +637,9 @@ pub fn run(options: ViewerOptions) -> Result<(), AppError> {
         shift: false,
         last_click: None,
         screenshot: false,
+        texture_png: crate::render::headless::FLAG_PNG.to_vec(),
+        flag: default_flag(),
+        recording_path: None,
     };
     event_loop
         .run_app(&mut app)

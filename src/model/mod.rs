@@ -3,6 +3,8 @@
 //! the window (`app`) all read and drive it; it knows only the solver.
 
 pub mod camera;
+pub mod compare;
+pub mod recorder;
 pub mod scenario;
 pub mod settings;
 pub mod view;

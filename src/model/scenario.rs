@@ -4,7 +4,7 @@
 use crate::model::camera::OrbitCamera;
 use crate::sim::{FrameInput, Grab, ParamError, Params, PoleDrive, Simulation};
 use glam::Vec3;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// Errors from reading or applying a scenario.
@@ -52,7 +52,7 @@ pub enum ScenarioError {
 }
 
 /// What an event does while it is active.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum Action {
     /// Move the pole in a straight line to offset `to` (m from home), arriving at `end`.
     Follow {
@@ -89,19 +89,55 @@ pub enum Action {
     Set(String, String),
     /// Let the cloth go of the pole at `start`: it falls (until the next reset).
     Release,
+    /// Put the cloth back at rest on the pole at `start` (the viewer's R).
+    Reset,
+    /// The pole follows these offsets (m from home), one a frame from `start`: a recorded
+    /// drag, step by step.
+    FollowPath(Vec<[f32; 3]>),
+    /// This force on S (N), one a frame from `start`: a recorded force-mode drag.
+    ForcePath(Vec<[f32; 3]>),
+    /// Pull cloth point (column, row) toward these targets (world coordinates), one a
+    /// frame from `start`: a recorded grab.
+    GrabPath {
+        /// Column (0 at the hoist) and row (0 at the top).
+        point: (u32, u32),
+        /// Target each frame, world coordinates.
+        to: Vec<[f32; 3]>,
+    },
+}
+
+impl Action {
+    /// True for the actions that act once, at their event's start.
+    pub fn is_instant(&self) -> bool {
+        matches!(self, Action::Set(..) | Action::Release | Action::Reset)
+    }
+
+    /// A path's length in frames (a keyed action), else `None`.
+    fn path_len(&self) -> Option<usize> {
+        match self {
+            Action::FollowPath(p) | Action::ForcePath(p) => Some(p.len()),
+            Action::GrabPath { to, .. } => Some(to.len()),
+            _ => None,
+        }
+    }
 }
 
 /// One action over the frames `start..end` (1-based frame numbers as in `frame_0001.png`).
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Event {
     /// First frame of the action.
     pub start: u32,
-    /// Frame after the last (for `Set`, ignored).
-    #[serde(default)]
+    /// Frame after the last (for `Set`, `Release` and `Reset`, ignored; for a path, its
+    /// start plus its length, or left out).
+    #[serde(default, skip_serializing_if = "is_zero")]
     pub end: u32,
     /// The action.
     pub action: Action,
+}
+
+fn is_zero(x: &u32) -> bool {
+    *x == 0
 }
 
 fn default_frames() -> u32 {
@@ -109,7 +145,7 @@ fn default_frames() -> u32 {
 }
 
 /// A scripted run.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
     /// Frames to run when the command line does not say.
@@ -119,7 +155,7 @@ pub struct Scenario {
     #[serde(default)]
     pub set: Vec<(String, String)>,
     /// The camera, if not the default.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub camera: Option<OrbitCamera>,
     /// The timeline.
     #[serde(default)]
@@ -199,21 +235,50 @@ impl Scenario {
     /// which act at `start` alone).
     fn check_frames(&self) -> Result<(), ScenarioError> {
         let Origin { path, text } = &self.origin;
+        let error = |i: usize, message: String| ScenarioError::Event {
+            path: path.to_string(),
+            line: event_line(text, i),
+            message,
+        };
         for (i, e) in self.events.iter().enumerate() {
-            let instant = matches!(e.action, Action::Set(..) | Action::Release);
-            if !instant && e.end < e.start {
-                return Err(ScenarioError::Event {
-                    path: path.to_string(),
-                    line: event_line(text, i),
-                    message: format!(
+            if let Some(len) = e.action.path_len() {
+                let end = e.start as usize + len;
+                if len == 0 {
+                    return Err(error(
+                        i,
+                        "the path is empty; give it one entry a frame".into(),
+                    ));
+                }
+                if e.end != 0 && e.end as usize != end {
+                    return Err(error(
+                        i,
+                        format!(
+                            "the path's end is frame {} but its start {} plus its {len} entries \
+                             make {end}; leave end out or make it {end}",
+                            e.end, e.start
+                        ),
+                    ));
+                }
+            } else if !e.action.is_instant() && e.end < e.start {
+                return Err(error(
+                    i,
+                    format!(
                         "the event ends at frame {} before it starts at frame {}; end must be \
                          at least start",
                         e.end, e.start
                     ),
-                });
+                ));
             }
         }
         Ok(())
+    }
+
+    /// The scenario as RON text that [`Scenario::parse`] reads back to the same scenario.
+    pub fn to_ron(&self) -> String {
+        let config = ron::ser::PrettyConfig::new()
+            .struct_names(true)
+            .depth_limit(3);
+        ron::ser::to_string_pretty(self, config).expect("a scenario always serialises")
     }
 
     /// Check the scenario against the cloth it will drive: every `Grab` names a point of an
@@ -221,7 +286,7 @@ impl Scenario {
     pub fn check_grid(&self, (nx, ny): (usize, usize)) -> Result<(), ScenarioError> {
         let Origin { path, text } = &self.origin;
         for (i, e) in self.events.iter().enumerate() {
-            if let Action::Grab { point, .. } = e.action {
+            if let Action::Grab { point, .. } | Action::GrabPath { point, .. } = e.action {
                 if point.0 as usize >= nx || point.1 as usize >= ny {
                     return Err(ScenarioError::Event {
                         path: path.to_string(),
@@ -274,6 +339,13 @@ impl Player {
 
     /// Step `sim` one frame as the scenario says, then advance.
     pub fn step(&mut self, sim: &mut Simulation) -> Result<crate::sim::StepReport, ScenarioError> {
+        let input = self.prepare(sim)?;
+        Ok(sim.step(&input))
+    }
+
+    /// Apply this frame's instant events to `sim` (parameter changes, releases, resets, in
+    /// the order they are listed), advance, and return the input for the frame's step.
+    pub fn prepare(&mut self, sim: &mut Simulation) -> Result<FrameInput, ScenarioError> {
         let origin = &self.scenario.origin;
         let path = if origin.path.is_empty() {
             "the scenario".to_string()
@@ -289,22 +361,50 @@ impl Player {
         let mut params = sim.params().clone();
         let mut changed = false;
         for (i, e) in self.scenario.events.iter().enumerate() {
-            if let Action::Set(name, value) = &e.action {
-                if e.start == f {
+            if e.action.is_instant() {
+                if e.start != f {
+                    continue;
+                }
+                if let Action::Set(name, value) = &e.action {
                     params.set(name, value).map_err(param)?;
                     changed = true;
+                    continue;
                 }
-                continue;
-            }
-            if e.action == Action::Release {
-                if e.start == f {
+                // Changes listed before a release or a reset take effect before it.
+                if std::mem::take(&mut changed) {
+                    sim.set_params(params.clone()).map_err(param)?;
+                }
+                if e.action == Action::Release {
                     sim.release();
+                } else {
+                    sim.reset();
                 }
                 continue;
             }
-            if f < e.start || f >= e.end.max(e.start + 1) {
+            if let Some(len) = e.action.path_len() {
+                if f < e.start || f as usize >= e.start as usize + len {
+                    continue;
+                }
+            } else if f < e.start || f >= e.end.max(e.start + 1) {
                 continue;
             }
+            let key = (f - e.start) as usize;
+            let grab = |point: (u32, u32), to: [f32; 3]| {
+                let g = sim.grid();
+                let (c, r) = (point.0 as usize, point.1 as usize);
+                if c >= g.nx || r >= g.ny {
+                    // The mesh was changed under a playing scenario.
+                    return Err(ScenarioError::Event {
+                        path: path.clone(),
+                        line: event_line(&origin.text, i),
+                        message: grab_outside(point, (g.nx, g.ny)),
+                    });
+                }
+                Ok(Grab {
+                    point: g.index(c, r) as u32,
+                    target: Vec3::from(to),
+                })
+            };
             match &e.action {
                 Action::Follow { to } => {
                     let from = *self.follow_from[i].get_or_insert(sim.pole().offset);
@@ -328,30 +428,18 @@ impl Player {
                         PoleDrive::Follow(Vec3::new(phase.cos() - 1.0, 0.0, phase.sin()) * *radius);
                 }
                 Action::Force(force) => input.pole = PoleDrive::Force(Vec3::from(*force)),
-                Action::Grab { point, to } => {
-                    let g = sim.grid();
-                    let (c, r) = (point.0 as usize, point.1 as usize);
-                    if c >= g.nx || r >= g.ny {
-                        // The mesh was changed under a playing scenario.
-                        return Err(ScenarioError::Event {
-                            path,
-                            line: event_line(&origin.text, i),
-                            message: grab_outside(*point, (g.nx, g.ny)),
-                        });
-                    }
-                    input.grab = Some(Grab {
-                        point: g.index(c, r) as u32,
-                        target: Vec3::from(*to),
-                    });
-                }
-                Action::Set(..) | Action::Release => {}
+                Action::FollowPath(p) => input.pole = PoleDrive::Follow(Vec3::from(p[key])),
+                Action::ForcePath(p) => input.pole = PoleDrive::Force(Vec3::from(p[key])),
+                Action::Grab { point, to } => input.grab = Some(grab(*point, *to)?),
+                Action::GrabPath { point, to } => input.grab = Some(grab(*point, to[key])?),
+                Action::Set(..) | Action::Release | Action::Reset => {}
             }
         }
         if changed {
             sim.set_params(params).map_err(param)?;
         }
         self.frame += 1;
-        Ok(sim.step(&input))
+        Ok(input)
     }
 }
 

@@ -4,7 +4,9 @@
 
 use super::view::{FrameOptions, SceneView, ViewMode};
 use crate::model::camera::{pick_cylinder, pick_triangle, OrbitCamera, Ray};
-use crate::model::scenario::{Player, Scenario, ScenarioError};
+use crate::model::compare::{map_point, CompareError, Side};
+use crate::model::recorder::Recorder;
+use crate::model::scenario::{Action, Player, Scenario, ScenarioError};
 use crate::sim::cloth::POLE_LENGTH;
 use crate::sim::{
     FrameInput, Grab, Metrics, ParamError, Params, PoleDrive, Simulation, StepReport,
@@ -68,6 +70,10 @@ pub enum Key {
     F,
     /// Screenshot.
     F12,
+    /// Start or stop recording a scenario.
+    F5,
+    /// Export the current frame as glTF.
+    F6,
     /// The controls overlay (H or ?).
     H,
     /// Quit.
@@ -123,6 +129,10 @@ pub enum Command {
     Quit,
     /// Save a screenshot.
     Screenshot,
+    /// Start recording, or stop and save the recording.
+    Record,
+    /// Export the current frame.
+    Export,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -192,6 +202,14 @@ pub struct Viewer {
     pub stats: Stats,
     /// A scenario being played, if any.
     pub player: Option<Player>,
+    /// What the user does, being recorded as a scenario.
+    recorder: Option<Recorder>,
+    /// The last recording made, for export.
+    pub last_recording: Option<Scenario>,
+    /// The right flag while Compare is on: other settings, the same input.
+    pub compare: Option<Side>,
+    /// The current drag began on the right half (Compare).
+    drag_right: bool,
     drag: Drag,
     cursor: Vec2,
     pole_target: Vec3,
@@ -228,6 +246,10 @@ impl Viewer {
             counts_due: 0,
             stats: Stats::default(),
             player: None,
+            recorder: None,
+            last_recording: None,
+            compare: None,
+            drag_right: false,
             drag: Drag::None,
             cursor: Vec2::ZERO,
             pole_target: Vec3::ZERO,
@@ -321,7 +343,13 @@ impl Viewer {
 
     /// Put the cloth back at rest and end any drag.
     pub fn reset(&mut self) {
+        if let Some(r) = &mut self.recorder {
+            r.instant(Action::Reset, self.sim.params());
+        }
         self.sim.reset();
+        if let Some(side) = &mut self.compare {
+            side.reset();
+        }
         self.counts_due = 0;
         self.previous.clear();
         self.drag = Drag::None;
@@ -331,6 +359,86 @@ impl Viewer {
         if let Some(p) = &self.player {
             self.player = Some(Player::new(p.scenario().clone()));
         }
+    }
+
+    /// Let the cloth go of the pole (until the next reset).
+    pub fn release(&mut self) {
+        if let Some(r) = &mut self.recorder {
+            r.instant(Action::Release, self.sim.params());
+        }
+        self.sim.release();
+        if let Some(side) = &mut self.compare {
+            side.sim.release();
+        }
+    }
+
+    /// Compare on with the right flag's settings `text` (`method=paper,alpha=1`, over the
+    /// current parameters), or off with `None`. Both flags start again from rest; on error
+    /// nothing changes.
+    pub fn set_compare(&mut self, text: Option<&str>) -> Result<(), CompareError> {
+        self.compare = match text {
+            Some(text) => Some(Side::new(self.sim.params(), text)?),
+            None => None,
+        };
+        self.reset();
+        Ok(())
+    }
+
+    /// The size of the viewport one flag is drawn in: the scene's, or half of it while
+    /// comparing.
+    pub fn scene_viewport(&self) -> Vec2 {
+        if self.compare.is_some() {
+            Vec2::new((self.viewport.x * 0.5).floor().max(1.0), self.viewport.y)
+        } else {
+            self.viewport
+        }
+    }
+
+    /// A screen position in the viewport of the flag the drag is on.
+    fn local(&self, pos: Vec2) -> Vec2 {
+        if self.drag_right {
+            pos - Vec2::new(self.scene_viewport().x, 0.0)
+        } else {
+            pos
+        }
+    }
+
+    /// The right flag to draw, interpolated as the left is, on the left's strain scale.
+    pub fn display_compare_scene(&mut self) -> Option<SceneView<'_>> {
+        let t = self.interpolation();
+        let tau_c = self.sim.params().tau_c;
+        Some(self.compare.as_mut()?.scene(t, tau_c))
+    }
+
+    /// Start recording: the cloth starts again from rest (a new simulation of the current
+    /// parameters, as a replay starts), and from now on every step is recorded.
+    pub fn start_recording(&mut self) {
+        let params = self.sim.params().clone();
+        self.reset();
+        match Simulation::new(params.clone()) {
+            Ok(sim) => {
+                self.sim = sim;
+                self.sim.set_stage_timing(true);
+            }
+            Err(e) => {
+                self.message = Some(format!("cannot record: {e}"));
+                return;
+            }
+        }
+        self.recorder = Some(Recorder::start(&params, self.camera));
+        self.message = Some("recording from rest: F5 or Stop to save it".into());
+    }
+
+    /// Stop recording and return the scenario recorded (also kept for export).
+    pub fn stop_recording(&mut self) -> Option<Scenario> {
+        let scenario = self.recorder.take()?.finish();
+        self.last_recording = Some(scenario.clone());
+        Some(scenario)
+    }
+
+    /// Frames recorded so far while recording, else `None`.
+    pub fn recording(&self) -> Option<u32> {
+        self.recorder.as_ref().map(Recorder::frames)
     }
 
     /// What to draw this frame.
@@ -376,8 +484,9 @@ impl Viewer {
         };
         let from = self
             .camera
-            .project(self.sim.pole().offset + grab_offset, self.viewport)?;
-        Some((from, self.cursor, f))
+            .project(self.sim.pole().offset + grab_offset, self.scene_viewport())?;
+        let shift = self.cursor - self.local(self.cursor);
+        Some((from + shift, self.cursor, f))
     }
 
     /// True while the user drags something in the scene (pole, cloth or camera).
@@ -391,7 +500,7 @@ impl Viewer {
     }
 
     fn ray(&self, pos: Vec2) -> Ray {
-        self.camera.pick_ray(pos, self.viewport)
+        self.camera.pick_ray(pos, self.scene_viewport())
     }
 
     fn plane_hit(ray: &Ray, point: Vec3, normal: Vec3) -> Option<Vec3> {
@@ -410,10 +519,11 @@ impl Viewer {
         if let Some(t) = pick_cylinder(&ray, capsule.foot, POLE_LENGTH, capsule.radius) {
             return Some(ray.at(t));
         }
-        let foot = self.camera.project(capsule.foot, self.viewport)?;
+        let viewport = self.scene_viewport();
+        let foot = self.camera.project(capsule.foot, viewport)?;
         let top = self
             .camera
-            .project(capsule.foot + Vec3::Y * POLE_LENGTH, self.viewport)?;
+            .project(capsule.foot + Vec3::Y * POLE_LENGTH, viewport)?;
         let seg = top - foot;
         let s = ((pos - foot).dot(seg) / seg.length_squared().max(1e-6)).clamp(0.0, 1.0);
         if (foot + seg * s).distance(pos) > POLE_PICK_PIXELS {
@@ -425,22 +535,27 @@ impl Viewer {
     fn start_drag(&mut self, pos: Vec2) {
         let forward = (self.camera.target - self.camera.eye()).normalize();
         let ray = self.ray(pos);
-        let cloth_hit = pick_triangle(&ray, self.sim.positions(), &self.sim.grid().triangles);
+        // The flag under the cursor: the right one when the press is on its half.
+        let picked = match &self.compare {
+            Some(side) if self.drag_right => &side.sim,
+            _ => &self.sim,
+        };
+        let cloth_hit = pick_triangle(&ray, picked.positions(), &picked.grid().triangles);
         let pole_hit = self.pick_pole(pos).map(|p| (p, p.distance(ray.origin)));
         match (cloth_hit, pole_hit) {
             (Some((t, tri, u, v)), pole) if pole.is_none_or(|(_, d)| t < d) => {
-                let tri = self.sim.grid().triangles[tri];
+                let tri = picked.grid().triangles[tri];
                 // The triangle's corner nearest the hit: the largest barycentric weight.
                 let weights = [1.0 - u - v, u, v];
                 let corner = (0..3).fold(
                     0,
                     |best, i| if weights[i] > weights[best] { i } else { best },
                 );
-                let point = tri[corner];
+                let plane_point = picked.positions()[tri[corner] as usize];
+                let point = map_point(picked.grid(), self.sim.grid(), tri[corner]);
                 if self.sim.grid().attached.contains(&point) {
                     return self.start_pole_drag(ray.at(t), forward);
                 }
-                let plane_point = self.sim.positions()[point as usize];
                 self.drag = Drag::Cloth {
                     point,
                     plane_point,
@@ -510,6 +625,8 @@ impl Viewer {
                 if over_panel || self.drag != Drag::None {
                     return None;
                 }
+                self.drag_right = self.compare.is_some() && pos.x >= self.scene_viewport().x;
+                let pos = self.local(pos);
                 match (button, shift) {
                     (Button::Left, false) => self.start_drag(pos),
                     (Button::Left, true) | (Button::Middle, _) => self.drag = Drag::Pan,
@@ -519,7 +636,7 @@ impl Viewer {
             InputEvent::Move { pos } => {
                 let delta = pos - self.cursor;
                 self.cursor = pos;
-                self.drag_to(pos, delta);
+                self.drag_to(self.local(pos), delta);
             }
             InputEvent::Release { .. } => {
                 if let Drag::Pole { .. } = self.drag {
@@ -544,7 +661,7 @@ impl Viewer {
                 Key::Space => self.paused = !self.paused,
                 Key::N => self.step_once = true,
                 Key::R => self.reset(),
-                Key::L => self.sim.release(),
+                Key::L => self.release(),
                 Key::W => self.wireframe = !self.wireframe,
                 Key::V => {
                     self.view = match self.view {
@@ -554,6 +671,8 @@ impl Viewer {
                 }
                 Key::F => self.camera = OrbitCamera::default(),
                 Key::F12 => return Some(Command::Screenshot),
+                Key::F5 => return Some(Command::Record),
+                Key::F6 => return Some(Command::Export),
                 Key::H => self.show_help = !self.show_help,
                 Key::Escape => return Some(Command::Quit),
             },
@@ -566,22 +685,46 @@ impl Viewer {
         self.previous.clear();
         self.previous.extend_from_slice(self.sim.positions());
         self.previous_pole = self.sim.pole().offset;
-        let report = match &mut self.player {
+        if let Some(r) = &mut self.recorder {
+            r.params(self.sim.params());
+        }
+        let played = match &mut self.player {
             Some(p) if p.frame() <= p.scenario().frames && self.drag == Drag::None => {
-                match p.step(&mut self.sim) {
-                    Ok(r) => r,
+                let frame = p.frame();
+                let instants: Vec<Action> = p
+                    .scenario()
+                    .events
+                    .iter()
+                    .filter(|e| e.start == frame && e.action.is_instant())
+                    .map(|e| e.action.clone())
+                    .collect();
+                match p.prepare(&mut self.sim) {
+                    Ok(input) => {
+                        if let Some(r) = &mut self.recorder {
+                            r.replayed(&instants, self.sim.params());
+                        }
+                        Some(input)
+                    }
                     Err(e) => {
                         self.message = Some(format!("scenario stopped: {e}"));
                         self.player = None;
-                        self.sim.step(&FrameInput::default())
+                        Some(FrameInput::default())
                     }
                 }
             }
-            _ => {
-                let input = self.frame_input();
-                self.sim.step(&input)
-            }
+            _ => None,
         };
+        let input = played.unwrap_or_else(|| self.frame_input());
+        if let Some(r) = &mut self.recorder {
+            let nx = self.sim.grid().nx as u32;
+            r.step(&input, |i| (i % nx, i / nx));
+        }
+        if let Some(side) = &mut self.compare {
+            if let Err(e) = side.step_beside(&self.sim, &input) {
+                self.message = Some(e.to_string());
+            }
+        }
+        let report = self.sim.step(&input);
         self.stats.report = report;
         report
     }
@@ -645,6 +788,14 @@ impl Viewer {
     fn update_metrics(&mut self) {
         let frame = self.sim.frame();
         if frame < self.counts_due {
+            if let Some(side) = &mut self.compare {
+                let last = side.metrics;
+                side.metrics = Metrics {
+                    self_intersections: last.self_intersections,
+                    pole_crossings: last.pole_crossings,
+                    ..side.sim.strain_metrics()
+                };
+            }
             let last = self.stats.metrics;
             self.stats.metrics = Metrics {
                 self_intersections: last.self_intersections,
@@ -655,6 +806,9 @@ impl Viewer {
         }
         let started = Instant::now();
         self.stats.metrics = self.sim.metrics();
+        if let Some(side) = &mut self.compare {
+            side.metrics = side.sim.metrics();
+        }
         let stride = (started.elapsed().as_secs_f64() / COUNTS_SHARE_S_PER_FRAME).ceil() as u64;
         self.counts_due = frame + stride.clamp(COUNTS_EVERY, 1000);
     }

@@ -105,7 +105,7 @@ impl Headless {
         let (color, resolve, depth) = self.target.views();
         let viewport = (scene_width < w).then_some([0.0, 0.0, scene_width as f32, h as f32]);
         self.renderer
-            .render_viewport(&mut encoder, color, resolve, depth, viewport);
+            .render_viewport(&mut encoder, color, resolve, depth, viewport, true);
         let (ui_view, ui_format) = self.target.ui_view();
         overlay(&self.gpu, &mut encoder, &ui_view, ui_format);
         self.target.copy_out(&mut encoder);

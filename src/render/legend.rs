@@ -45,3 +45,29 @@ pub fn label_legend(image: &mut image::RgbaImage, scene_width: u32, tau_c: f32) 
         p.0 = [c[0], c[1], c[2], 255];
     }
 }
+
+/// Write `text` (lines split at `\n`) in white from the pixel `(x, y)` down: a flag's status
+/// in a side-by-side picture.
+pub fn write_lines(image: &mut image::RgbaImage, x: i32, y: i32, text: &str) {
+    use plotters::prelude::*;
+    use plotters::style::text_anchor::{HPos, Pos, VPos};
+    let (w, h) = image.dimensions();
+    if !register_bundled_font() {
+        return;
+    }
+    let mut rgb: Vec<u8> = image.pixels().flat_map(|p| [p[0], p[1], p[2]]).collect();
+    {
+        let backend = BitMapBackend::with_buffer(&mut rgb, (w, h));
+        let root = backend.into_drawing_area();
+        let style = TextStyle::from(("sans-serif", 13.0).into_font())
+            .color(&WHITE)
+            .pos(Pos::new(HPos::Left, VPos::Top));
+        for (i, line) in text.lines().enumerate() {
+            let _ = root.draw_text(line, &style, (x, y + 16 * i as i32));
+        }
+        let _ = root.present();
+    }
+    for (p, c) in image.pixels_mut().zip(rgb.chunks(3)) {
+        p.0 = [c[0], c[1], c[2], 255];
+    }
+}

@@ -10,6 +10,7 @@ pub mod mesh;
 pub mod offscreen;
 mod pipelines;
 pub mod renderer;
+pub mod side_by_side;
 pub mod textures;
 
 pub use gpu::{Gpu, RenderError};

@@ -258,11 +258,13 @@ impl Renderer {
         resolve: Option<&wgpu::TextureView>,
         depth: &wgpu::TextureView,
     ) {
-        self.render_viewport(encoder, color, resolve, depth, None);
+        self.render_viewport(encoder, color, resolve, depth, None, true);
     }
 
     /// As [`Renderer::render`], drawing the scene into the pixel rectangle `[x, y, w, h]` of
     /// the target only (the window leaves room for the side panel); `None` is the whole target.
+    /// With `clear` false the rest of the target keeps what is drawn there (the second flag
+    /// of a comparison beside the first).
     pub fn render_viewport(
         &self,
         encoder: &mut wgpu::CommandEncoder,
@@ -270,6 +272,7 @@ impl Renderer {
         resolve: Option<&wgpu::TextureView>,
         depth: &wgpu::TextureView,
         viewport: Option<[f32; 4]>,
+        clear: bool,
     ) {
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("scene"),
@@ -278,7 +281,11 @@ impl Renderer {
                 depth_slice: None,
                 resolve_target: resolve,
                 ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                    load: if clear {
+                        wgpu::LoadOp::Clear(wgpu::Color::BLACK)
+                    } else {
+                        wgpu::LoadOp::Load
+                    },
                     store: wgpu::StoreOp::Store,
                 },
             })],

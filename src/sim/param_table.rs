@@ -119,6 +119,10 @@ pub trait ParamValue: Sized + PartialEq {
     fn parse_text(text: &str) -> Option<Self>;
     /// As written in the README and in errors.
     fn text(&self) -> String;
+    /// Text that `parse_text` reads back to this very value (a recording's `set`).
+    fn exact_text(&self) -> String {
+        self.text()
+    }
     /// A mutable view for the panel.
     fn field_mut(&mut self) -> FieldMut<'_>;
 }
@@ -149,6 +153,10 @@ impl ParamValue for f32 {
     }
     fn text(&self) -> String {
         number_text(*self)
+    }
+    fn exact_text(&self) -> String {
+        // Rust writes the shortest decimal that parses back to the same f32.
+        self.to_string()
     }
     fn field_mut(&mut self) -> FieldMut<'_> {
         FieldMut::F32(self)
@@ -332,6 +340,15 @@ macro_rules! declare_params {
                 use $crate::sim::param_table::ParamValue;
                 match name {
                     $( stringify!($name) => Some(self.$name.text()), )+
+                    _ => None,
+                }
+            }
+
+            /// The field `name`'s value as text that `set` reads back to the same bits.
+            pub fn field_exact_text(&self, name: &str) -> Option<String> {
+                use $crate::sim::param_table::ParamValue;
+                match name {
+                    $( stringify!($name) => Some(self.$name.exact_text()), )+
                     _ => None,
                 }
             }

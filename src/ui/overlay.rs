@@ -1,8 +1,11 @@
 //! Drawn over the scene: the controls help (H or ?), the force arrow of force mode with its
-//! value (the paper's Fig. 3), and a slow-motion badge when the solver cannot keep up.
+//! value (the paper's Fig. 3), each flag's status line while comparing, and a slow-motion
+//! badge when the solver cannot keep up.
 
+use crate::model::compare::status_text;
 use crate::model::view::{LabelAnchor, LegendLayout, ViewMode};
 use crate::model::viewer::Viewer;
+use crate::sim::Method;
 use egui::{Align2, Color32, FontId, Id, LayerId, Order, Pos2, Stroke};
 
 /// The controls, as listed in the overlay and the README.
@@ -22,6 +25,8 @@ pub const CONTROLS: &[(&str, &str)] = &[
     ("L", "let the cloth go of the pole"),
     ("W", "wireframe"),
     ("V", "next view mode"),
+    ("F5", "record a scenario / stop and save it"),
+    ("F6", "export the frame as glTF"),
     ("F12", "screenshot"),
     ("H, ?", "this help"),
     ("Esc", "quit"),
@@ -43,27 +48,60 @@ pub fn overlays(ctx: &egui::Context, viewer: &Viewer, ppp: f32) {
             colour,
         );
     }
+    let flag = viewer.scene_viewport();
+    // Each flag's viewport: its left edge in pixels (two while comparing).
+    let lefts: &[f32] = if viewer.compare.is_some() {
+        &[0.0, flag.x]
+    } else {
+        &[0.0]
+    };
     if viewer.view == ViewMode::Strain {
         // Labels for the colour bar the shader draws, at the layout both share.
-        let layout = LegendLayout::for_viewport(viewer.viewport.x, viewer.viewport.y);
+        let layout = LegendLayout::for_viewport(flag.x, flag.y);
         let font = FontId::proportional(13.0);
         let white = Color32::WHITE;
-        let at = |x: f32, y: f32| Pos2::new(x / ppp, y / ppp);
-        painter.text(
-            at(layout.x, layout.title_bottom),
-            Align2::LEFT_BOTTOM,
-            LegendLayout::TITLE,
-            font.clone(),
-            white,
-        );
-        for (x, anchor, text) in layout.ticks(viewer.sim.params().tau_c) {
-            let align = match anchor {
-                LabelAnchor::Left => Align2::LEFT_CENTER,
-                LabelAnchor::Centre => Align2::CENTER_CENTER,
-                LabelAnchor::Right => Align2::RIGHT_CENTER,
-            };
-            painter.text(at(x, layout.label_y), align, text, font.clone(), white);
+        for &left in lefts {
+            let at = |x: f32, y: f32| Pos2::new((left + x) / ppp, y / ppp);
+            painter.text(
+                at(layout.x, layout.title_bottom),
+                Align2::LEFT_BOTTOM,
+                LegendLayout::TITLE,
+                font.clone(),
+                white,
+            );
+            for (x, anchor, text) in layout.ticks(viewer.sim.params().tau_c) {
+                let align = match anchor {
+                    LabelAnchor::Left => Align2::LEFT_CENTER,
+                    LabelAnchor::Centre => Align2::CENTER_CENTER,
+                    LabelAnchor::Right => Align2::RIGHT_CENTER,
+                };
+                painter.text(at(x, layout.label_y), align, text, font.clone(), white);
+            }
         }
+    }
+    if let Some(side) = &viewer.compare {
+        let method = viewer.sim.params().method().map_or("custom", Method::name);
+        let s = &viewer.stats;
+        let lines = [
+            status_text(method, s.report.times.total() * 1e3, &s.metrics),
+            status_text(&side.text, side.report.times.total() * 1e3, &side.metrics),
+        ];
+        for (&left, line) in lefts.iter().zip(lines) {
+            painter.text(
+                Pos2::new((left + 10.0) / ppp, 54.0 / ppp),
+                Align2::LEFT_TOP,
+                line,
+                FontId::proportional(13.0),
+                Color32::WHITE,
+            );
+        }
+        painter.line_segment(
+            [
+                Pos2::new(flag.x / ppp, 0.0),
+                Pos2::new(flag.x / ppp, flag.y / ppp),
+            ],
+            Stroke::new(2.0, Color32::from_gray(30)),
+        );
     }
     if viewer.slow_motion {
         painter.text(

@@ -16,8 +16,16 @@ pub struct PanelState {
     pub preset_path: String,
     /// Set when the Screenshot button was pressed; the window takes it.
     pub screenshot_requested: bool,
+    /// Set when Record or Stop was pressed; the window starts or saves the recording.
+    pub record_requested: bool,
+    /// Set when Export frame was pressed; the window writes the frame as glTF.
+    pub export_frame_requested: bool,
+    /// Set when Export recording was pressed; the window writes the last recording.
+    pub export_recording_requested: bool,
     /// The panel is shown.
     pub open: bool,
+    /// The right flag's settings for Compare, as typed.
+    pub compare_text: String,
     /// Mesh size being edited; applied when the slider is released (a rebuild).
     pending_mesh: Option<(usize, usize)>,
 }
@@ -27,6 +35,10 @@ impl Default for PanelState {
         PanelState {
             preset_path: "drape-preset.ron".into(),
             screenshot_requested: false,
+            record_requested: false,
+            export_frame_requested: false,
+            export_recording_requested: false,
+            compare_text: crate::model::compare::DEFAULT_SETTINGS.to_string(),
             open: true,
             pending_mesh: None,
         }
@@ -90,6 +102,31 @@ fn slider<'a, T: egui::emath::Numeric>(
         .logarithmic(widget.log)
 }
 
+/// Compare on or off, and the right flag's settings over the current ones.
+fn compare_row(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) {
+    ui.horizontal(|ui| {
+        let mut on = viewer.compare.is_some();
+        let toggled = ui
+            .checkbox(&mut on, "Compare")
+            .on_hover_text(
+                "Split the view: the right flag runs these settings over the current ones, \
+                 driven by the same pole and grabs",
+            )
+            .changed();
+        let edit = ui
+            .add(egui::TextEdit::singleline(&mut state.compare_text).desired_width(150.0))
+            .on_hover_text("The right flag's settings: name=value, separated by commas");
+        let entered = edit.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
+        let apply = on && (entered || ui.button("Apply").clicked());
+        if toggled || apply {
+            let text = on.then_some(state.compare_text.as_str());
+            if let Err(e) = viewer.set_compare(text) {
+                viewer.message = Some(e.to_string());
+            }
+        }
+    });
+}
+
 /// The panel's contents, for the window and for tests (egui_kittest).
 pub fn panel_contents(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) {
     let mut p = viewer.sim.params().clone();
@@ -127,7 +164,7 @@ pub fn panel_contents(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) 
             )
             .clicked()
         {
-            viewer.sim.release();
+            viewer.release();
         }
         if ui
             .button("Screenshot")
@@ -137,6 +174,38 @@ pub fn panel_contents(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) 
             state.screenshot_requested = true;
         }
     });
+    ui.horizontal(|ui| {
+        let (record, tip) = match viewer.recording() {
+            Some(frames) => (
+                format!("Stop ({frames} frames)"),
+                "Stop recording and save it as a scenario (F5)",
+            ),
+            None => (
+                "Record".to_string(),
+                "Record what you do from the cloth at rest, as a scenario that replays it \
+                 exactly (F5)",
+            ),
+        };
+        if ui.button(record).on_hover_text(tip).clicked() {
+            state.record_requested = true;
+        }
+        if ui
+            .button("Export frame")
+            .on_hover_text("Write the cloth and the pole as they are now as glTF (F6)")
+            .clicked()
+        {
+            state.export_frame_requested = true;
+        }
+        if viewer.last_recording.is_some()
+            && ui
+                .button("Export recording")
+                .on_hover_text("Write the last recording as an animated glTF")
+                .clicked()
+        {
+            state.export_recording_requested = true;
+        }
+    });
+    compare_row(ui, viewer, state);
     if let Some(m) = &viewer.message {
         ui.colored_label(egui::Color32::from_rgb(230, 180, 60), m);
     }
@@ -396,6 +465,13 @@ pub fn status_line(ui: &mut Ui, viewer: &Viewer) {
         );
         ui.strong(method)
             .on_hover_text("The method (preset) running");
+        if let Some(frames) = viewer.recording() {
+            ui.colored_label(
+                egui::Color32::from_rgb(235, 60, 60),
+                format!("● rec {frames}"),
+            )
+            .on_hover_text("Recording: F5 or Stop saves it");
+        }
     });
 }
 

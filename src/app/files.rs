@@ -1,0 +1,90 @@
+//! What the viewer writes beside its screenshots: screenshots, recordings and exports,
+//! numbered so that none overwrites another.
+
+use crate::export::{write_glb, Take};
+use crate::model::scenario::{Player, Scenario};
+use crate::sim::{Params, Simulation};
+use std::path::{Path, PathBuf};
+
+/// Where the viewer writes its files: `DRAPE_SCREENSHOT_DIR`, else the working directory.
+pub fn output_dir() -> PathBuf {
+    std::env::var_os("DRAPE_SCREENSHOT_DIR").map_or_else(|| PathBuf::from("."), PathBuf::from)
+}
+
+/// `dir/stem_0001.ext`, or the first number not taken.
+pub fn next_free(dir: &Path, stem: &str, ext: &str) -> PathBuf {
+    (1..)
+        .map(|n| dir.join(format!("{stem}_{n:04}.{ext}")))
+        .find(|p| !p.exists())
+        .expect("some number is free")
+}
+
+/// Save a screenshot; the message for the panel.
+pub fn save_screenshot(dir: &Path, image: &image::RgbaImage) -> String {
+    let path = next_free(dir, "screenshot", "png");
+    match image.save_with_format(&path, image::ImageFormat::Png) {
+        Ok(()) => format!("screenshot saved to {}", path.display()),
+        Err(e) => format!("cannot save screenshot {}: {e}", path.display()),
+    }
+}
+
+/// Save a recording as `recording_0001.ron`, ...; its path, or the message saying why not.
+pub fn save_recording(dir: &Path, scenario: &Scenario) -> Result<PathBuf, String> {
+    if scenario.frames == 0 {
+        return Err("nothing recorded: no frame was stepped".into());
+    }
+    let path = next_free(dir, "recording", "ron");
+    let text = format!(
+        "// Recorded in the drape viewer: replay with drape run --scenario or drape render \
+         --scenario.\n{}\n",
+        scenario.to_ron()
+    );
+    std::fs::write(&path, text)
+        .map(|()| path.clone())
+        .map_err(|e| format!("cannot save recording {}: {e}", path.display()))
+}
+
+/// Export the simulation's current state as `frame_0001.glb`, ...; the panel's message.
+pub fn export_frame(dir: &Path, sim: &Simulation, texture_png: &[u8]) -> String {
+    let path = next_free(dir, "frame", "glb");
+    match write_glb(&Take::still(sim), texture_png, &path) {
+        Ok(()) => format!("frame exported to {}", path.display()),
+        Err(e) => e.to_string(),
+    }
+}
+
+/// Replay `scenario` from rest, capturing every frame: what a recording exports.
+pub fn replay_take(scenario: &Scenario) -> Result<Take, String> {
+    let mut params = Params::default();
+    scenario
+        .apply_initial(&mut params)
+        .map_err(|e| e.to_string())?;
+    let mut sim = Simulation::new(params).map_err(|e| e.to_string())?;
+    let mut take = Take::new(&sim);
+    let mut player = Player::new(scenario.clone());
+    for _ in 0..scenario.frames {
+        player.step(&mut sim).map_err(|e| e.to_string())?;
+        take.capture(&sim).map_err(|e| e.to_string())?;
+    }
+    Ok(take)
+}
+
+/// Export a recording, replayed, as `stem.glb` (the recording's own name when it was
+/// saved); the panel's message.
+pub fn export_recording(
+    dir: &Path,
+    saved_as: Option<&Path>,
+    scenario: &Scenario,
+    texture_png: &[u8],
+) -> String {
+    let path = saved_as.map_or_else(
+        || next_free(dir, "recording", "glb"),
+        |p| p.with_extension("glb"),
+    );
+    match replay_take(scenario)
+        .and_then(|take| write_glb(&take, texture_png, &path).map_err(|e| e.to_string()))
+    {
+        Ok(()) => format!("recording exported to {}", path.display()),
+        Err(e) => format!("cannot export the recording: {e}"),
+    }
+}

@@ -1,0 +1,218 @@
+//! Recording in the viewer: a scripted mouse session recorded as a scenario, written as
+//! RON, read back and replayed headless gives the live run's positions bit for bit.
+
+mod common;
+use common::press;
+
+use drape::app::files::{replay_take, save_recording};
+use drape::model::scenario::{Action, Player, Scenario};
+use drape::model::viewer::{Button, Command, DragMode, InputEvent, Key, Viewer};
+use drape::sim::{Params, Simulation};
+use glam::{Vec2, Vec3};
+
+fn pole_on_screen(v: &Viewer, y: f32) -> Vec2 {
+    let foot = v.sim.pole_capsule().foot;
+    v.camera.project(foot + Vec3::Y * y, v.viewport).unwrap()
+}
+
+/// Step once and keep the positions the live run reached.
+fn step(v: &mut Viewer, live: &mut Vec<Vec<Vec3>>) {
+    v.step_now();
+    live.push(v.sim.positions().to_vec());
+}
+
+/// A session as a user would drive it: a whirl of the pole in follow mode, a push in force
+/// mode, a grab of the cloth, a wind change from the panel, a release and a reset.
+fn session(v: &mut Viewer) -> Vec<Vec<Vec3>> {
+    let mut live = Vec::new();
+    let start = pole_on_screen(v, 1.2);
+    press(v, start);
+    for k in 0..30 {
+        let a = k as f32 * 0.4;
+        v.handle(InputEvent::Move {
+            pos: start + Vec2::new(a.cos() - 1.0, a.sin()) * 90.0,
+        });
+        step(v, &mut live);
+    }
+    v.handle(InputEvent::Release {
+        button: Button::Left,
+    });
+    for _ in 0..5 {
+        step(v, &mut live);
+    }
+    v.drag_mode = DragMode::Force;
+    let start = pole_on_screen(v, 0.4);
+    press(v, start);
+    assert!(
+        v.pole_force().is_some(),
+        "the press grabbed the pole in force mode"
+    );
+    for k in 0..10 {
+        v.handle(InputEvent::Move {
+            pos: start + Vec2::new(8.0 * k as f32, -3.0 * k as f32),
+        });
+        step(v, &mut live);
+    }
+    v.handle(InputEvent::Release {
+        button: Button::Left,
+    });
+    let mut params = v.sim.params().clone();
+    params.set("wind_speed", "9.5").unwrap();
+    params.set("tau_c", "0.08333333").unwrap();
+    v.set_params(params).unwrap();
+    // A point toward the fly edge on screen: a grab of the cloth.
+    let corner = v
+        .sim
+        .grid()
+        .index(v.sim.grid().nx * 3 / 4, v.sim.grid().ny / 2);
+    let at = v
+        .camera
+        .project(v.sim.positions()[corner], v.viewport)
+        .unwrap();
+    press(v, at);
+    assert!(v.grabbed_point().is_some(), "the press grabbed the cloth");
+    for k in 0..12 {
+        v.handle(InputEvent::Move {
+            pos: at + Vec2::new(-10.0 * k as f32, 6.0 * k as f32),
+        });
+        step(v, &mut live);
+    }
+    v.handle(InputEvent::Release {
+        button: Button::Left,
+    });
+    v.handle(InputEvent::Key(Key::L));
+    for _ in 0..6 {
+        step(v, &mut live);
+    }
+    v.handle(InputEvent::Key(Key::R));
+    for _ in 0..4 {
+        step(v, &mut live);
+    }
+    live
+}
+
+/// Replay `scenario` headless on `threads` threads; the positions after every frame.
+fn replay(scenario: &Scenario, threads: u32) -> Vec<Vec<Vec3>> {
+    let mut params = Params::default();
+    scenario.apply_initial(&mut params).unwrap();
+    params.threads = threads;
+    let mut sim = Simulation::new(params).unwrap();
+    let mut player = Player::new(scenario.clone());
+    (0..scenario.frames)
+        .map(|_| {
+            player.step(&mut sim).unwrap();
+            sim.positions().to_vec()
+        })
+        .collect()
+}
+
+fn record(params: Params) -> (Scenario, Vec<Vec<Vec3>>) {
+    let mut v = Viewer::new(params).unwrap();
+    v.viewport = Vec2::new(800.0, 600.0);
+    // Some motion before the press: the recording starts from rest all the same.
+    for _ in 0..7 {
+        v.step_now();
+    }
+    assert_eq!(v.handle(InputEvent::Key(Key::F5)), Some(Command::Record));
+    v.start_recording();
+    assert_eq!(v.recording(), Some(0));
+    let live = session(&mut v);
+    assert_eq!(v.recording(), Some(live.len() as u32));
+    let scenario = v.stop_recording().unwrap();
+    assert!(v.recording().is_none() && v.last_recording.is_some());
+    (scenario, live)
+}
+
+#[test]
+fn a_recorded_session_replays_bit_for_bit_from_its_file() {
+    let (scenario, live) = record(Params::default());
+    assert_eq!(scenario.frames as usize, live.len());
+    let kinds: Vec<&str> = scenario
+        .events
+        .iter()
+        .map(|e| match &e.action {
+            Action::FollowPath(_) => "follow",
+            Action::ForcePath(_) => "force",
+            Action::GrabPath { .. } => "grab",
+            Action::Set(..) => "set",
+            Action::Release => "release",
+            Action::Reset => "reset",
+            _ => "other",
+        })
+        .collect();
+    for kind in ["follow", "force", "grab", "set", "release", "reset"] {
+        assert!(kinds.contains(&kind), "{kind} recorded: {kinds:?}");
+    }
+    assert!(!kinds.contains(&"other"), "{kinds:?}");
+
+    let dir = std::env::temp_dir().join(format!("drape-record-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = save_recording(&dir, &scenario).unwrap();
+    assert!(path.ends_with("recording_0001.ron"), "{}", path.display());
+    assert!(save_recording(&dir, &scenario)
+        .unwrap()
+        .ends_with("recording_0002.ron"));
+    let read = Scenario::load(&path).unwrap();
+    assert_eq!(
+        read.events, scenario.events,
+        "the file holds the recording exactly"
+    );
+    for threads in [1, 3] {
+        let replayed = replay(&read, threads);
+        assert_eq!(replayed.len(), live.len());
+        for (f, (a, b)) in replayed.iter().zip(&live).enumerate() {
+            assert!(a == b, "frame {} differs on {threads} threads", f + 1);
+        }
+    }
+    // The command line plays the file too: a metrics row a recorded frame.
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_drape"))
+        .args(["run", "--metrics", "-", "--scenario"])
+        .arg(&path)
+        .env("RUST_LOG", "off")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rows = String::from_utf8(o.stdout).unwrap().lines().count() - 1;
+    assert_eq!(rows, live.len());
+    // Exporting the recording replays it: the same positions.
+    let take = replay_take(&read).unwrap();
+    assert_eq!(take.positions(live.len() - 1), &live[live.len() - 1][..]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_recording_on_another_mesh_and_method_records_them() {
+    let mut params = Params::default();
+    params.set("method", "paper").unwrap();
+    params.set("nx", "17").unwrap();
+    params.set("ny", "13").unwrap();
+    params.set("wind_speed", "4.25").unwrap();
+    let (scenario, live) = record(params.clone());
+    let mut replayed_params = Params::default();
+    scenario.apply_initial(&mut replayed_params).unwrap();
+    assert_eq!(
+        replayed_params, params,
+        "the set list rebuilds the parameters"
+    );
+    let text = scenario.to_ron();
+    let read = Scenario::parse(&text, "recording.ron").unwrap();
+    let replayed = replay(&read, 2);
+    assert!(
+        replayed == live,
+        "the paper method on 17 x 13 replays exactly"
+    );
+}
+
+#[test]
+fn a_bad_path_in_a_scenario_is_refused_with_its_line() {
+    let text = "Scenario(frames: 3, events: [\n  Event(start: 2, end: 9, action: FollowPath([(0, 0, 0), (0.1, 0, 0)])),\n])";
+    let e = Scenario::parse(text, "bad.ron").unwrap_err().to_string();
+    assert!(e.starts_with("bad.ron:2:") && e.contains("make 4"), "{e}");
+    let text = "Scenario(frames: 3, events: [Event(start: 1, action: ForcePath([]))])";
+    let e = Scenario::parse(text, "empty.ron").unwrap_err().to_string();
+    assert!(e.contains("empty"), "{e}");
+    let text = "Scenario(frames: 3, events: [Event(start: 1, action: GrabPath(point: (60, 0), to: [(0, 0, 0)]))])";
+    let s = Scenario::parse(text, "grab.ron").unwrap();
+    let e = s.check_grid((50, 50)).unwrap_err().to_string();
+    assert!(e.contains("(60, 0)") && e.contains("0 ..= 49"), "{e}");
+}

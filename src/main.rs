@@ -647,12 +647,7 @@ fn run_headless(args: &RunArgs) -> Result<()> {
     if let Some(dir) = &args.export_dir {
         drape::export::write_obj_sequence(&take, &texture, dir)?;
     }
-    if sim.recoveries() > 0 {
-        log::warn!(
-            "the simulation went non-finite {} times and was restored",
-            sim.recoveries()
-        );
-    }
+    warn_recoveries(&sim);
     Ok(())
 }
 
@@ -719,49 +714,21 @@ fn run_render(args: &RenderArgs) -> Result<()> {
         std::fs::create_dir_all(dir)
             .with_context(|| format!("cannot create --frames-dir {}", dir.display()))?;
     }
-    let flag = match &args.texture {
-        Some(path) => headless::load_texture(path)?,
-        None => headless::default_flag(),
-    };
-    let options = FrameOptions {
-        camera: scenario.camera.unwrap_or_default(),
-        view: if args.view == ViewArg::Strain {
-            ViewMode::Strain
-        } else {
-            ViewMode::Shaded
-        },
-        wireframe: args.view == ViewArg::Wireframe,
-        show_attachments: true,
-    };
+    let options = render_options(args, &scenario);
     let mut sim = Simulation::new(params).map_err(|e| UsageError(e.to_string()))?;
     let mut player = Player::new(scenario);
-    let mut renderer = Headless::new(args.width, args.height, &flag)?;
-    let mut pair = side
-        .is_some()
-        .then(|| SideBySide::new(args.width, args.height, &flag))
-        .transpose()?;
-    let mut last_ms = (0.0, 0.0);
-    let bar = (std::io::stderr().is_terminal() && frames >= 30).then(|| {
-        let bar = indicatif::ProgressBar::new(u64::from(frames));
-        bar.set_style(
-            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} frames ({eta})")
-                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-        );
-        bar
-    });
+    let mut pictures = Pictures::new(args, side.is_some())?;
+    let bar = progress_bar(frames);
     let mut last = drape::sim::StepReport::default();
     for f in 1..=frames {
         let (report, ms, side_ms) = step_frame(&mut player, &mut sim, side.as_mut())?;
         last = report;
-        last_ms = (ms, side_ms);
+        pictures.last_ms = (ms, side_ms);
         if let Some(sink) = &mut sink {
             sink.rows(&sim, &last, ms, side.as_ref().map(|s| (s, side_ms)))?;
         }
         if let Some(dir) = &args.frames_dir {
-            let image = match (&mut pair, &mut side) {
-                (Some(pair), Some(side)) => render_pair(pair, &sim, side, &options, last_ms)?,
-                _ => renderer.render(&SceneView::of(&sim), &options)?,
-            };
+            let image = pictures.picture(&sim, side.as_mut(), &options)?;
             save_png(&image, &dir.join(format!("frame_{f:04}.png")))?;
         }
         if let Some(bar) = &bar {
@@ -775,31 +742,112 @@ fn run_render(args: &RenderArgs) -> Result<()> {
         sink.out.flush()?;
     }
     if let Some(out) = &args.out {
-        let image = if let (Some(pair), Some(side)) = (&mut pair, &mut side) {
-            render_pair(pair, &sim, side, &options, last_ms)?
-        } else if args.ui {
-            let mut viewer = drape::model::Viewer::new(sim.params().clone())
-                .map_err(|e| UsageError(e.to_string()))?;
-            viewer.sim = sim.clone();
-            viewer.camera = options.camera;
-            viewer.view = options.view;
-            viewer.wireframe = options.wireframe;
-            viewer.stats.report = last;
-            viewer.stats.metrics = sim.metrics();
-            let mut panel = drape::ui::PanelState::default();
-            drape::app::offscreen::render_with_panel(&mut renderer, &mut viewer, &mut panel)?
+        let image = if args.ui {
+            pictures.with_panel(&sim, last, &options)?
         } else {
-            renderer.render(&SceneView::of(&sim), &options)?
+            pictures.picture(&sim, side.as_mut(), &options)?
         };
         save_png(&image, out)?;
     }
+    warn_recoveries(&sim);
+    Ok(())
+}
+
+/// The camera, view and overlays `--view` and the scenario ask for.
+fn render_options(args: &RenderArgs, scenario: &Scenario) -> FrameOptions {
+    FrameOptions {
+        camera: scenario.camera.unwrap_or_default(),
+        view: if args.view == ViewArg::Strain {
+            ViewMode::Strain
+        } else {
+            ViewMode::Shaded
+        },
+        wireframe: args.view == ViewArg::Wireframe,
+        show_attachments: true,
+    }
+}
+
+/// A progress bar on a terminal, for runs long enough to wait for.
+fn progress_bar(frames: u32) -> Option<indicatif::ProgressBar> {
+    (std::io::stderr().is_terminal() && frames >= 30).then(|| {
+        let bar = indicatif::ProgressBar::new(u64::from(frames));
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} frames ({eta})")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        bar
+    })
+}
+
+/// Say so when the simulation went non-finite and was restored.
+fn warn_recoveries(sim: &Simulation) {
     if sim.recoveries() > 0 {
         log::warn!(
             "the simulation went non-finite {} times and was restored",
             sim.recoveries()
         );
     }
-    Ok(())
+}
+
+/// What `drape render` draws with: one flag, or two side by side with `--compare`.
+struct Pictures {
+    renderer: Headless,
+    pair: Option<SideBySide>,
+    /// The last frame's solver times, ms: the flag's and the compared one's.
+    last_ms: (f64, f64),
+}
+
+impl Pictures {
+    fn new(args: &RenderArgs, compare: bool) -> Result<Pictures> {
+        let flag = match &args.texture {
+            Some(path) => headless::load_texture(path)?,
+            None => headless::default_flag(),
+        };
+        let pair = compare
+            .then(|| SideBySide::new(args.width, args.height, &flag))
+            .transpose()?;
+        Ok(Pictures {
+            renderer: Headless::new(args.width, args.height, &flag)?,
+            pair,
+            last_ms: (0.0, 0.0),
+        })
+    }
+
+    /// The flag now, or both flags side by side.
+    fn picture(
+        &mut self,
+        sim: &Simulation,
+        side: Option<&mut Side>,
+        options: &FrameOptions,
+    ) -> Result<image::RgbaImage> {
+        match (&mut self.pair, side) {
+            (Some(pair), Some(side)) => render_pair(pair, sim, side, options, self.last_ms),
+            _ => Ok(self.renderer.render(&SceneView::of(sim), options)?),
+        }
+    }
+
+    /// The whole window layout: the flag with the side panel.
+    fn with_panel(
+        &mut self,
+        sim: &Simulation,
+        last: drape::sim::StepReport,
+        options: &FrameOptions,
+    ) -> Result<image::RgbaImage> {
+        let mut viewer = drape::model::Viewer::new(sim.params().clone())
+            .map_err(|e| UsageError(e.to_string()))?;
+        viewer.sim = sim.clone();
+        viewer.camera = options.camera;
+        viewer.view = options.view;
+        viewer.wireframe = options.wireframe;
+        viewer.stats.report = last;
+        viewer.stats.metrics = sim.metrics();
+        let mut panel = drape::ui::PanelState::default();
+        Ok(drape::app::offscreen::render_with_panel(
+            &mut self.renderer,
+            &mut viewer,
+            &mut panel,
+        )?)
+    }
 }
 
 /// The two flags of `--compare` side by side, each with its status; `ms` their last solver

@@ -323,50 +323,12 @@ impl App {
         self.viewer.viewport = Vec2::new(scene_w, h as f32);
         self.viewer.advance(dt);
 
-        let raw = g.egui_state.take_egui_input(&g.window);
-        let viewer = &mut self.viewer;
-        let panel = &mut self.panel;
-        let mut rect = None;
-        let output = self.egui_ctx.run_ui(raw, |ui| {
-            rect = side_panel(ui, viewer, panel);
-            overlay::overlays(ui.ctx(), viewer, ppp);
-        });
-        self.panel_rect = rect;
-        g.egui_state
-            .handle_platform_output(&g.window, output.platform_output);
-        let jobs = self
-            .egui_ctx
-            .tessellate(output.shapes, output.pixels_per_point);
-        for (id, deltas) in &output.textures_delta.set {
-            for delta in deltas {
-                g.egui_renderer
-                    .update_texture(&g.gpu.device, &g.gpu.queue, *id, delta);
-            }
-        }
+        let ui = ui_pass(g, &self.egui_ctx, &mut self.viewer, &mut self.panel, ppp);
+        self.panel_rect = ui.panel_rect;
         if std::mem::take(&mut self.panel.screenshot_requested) {
             self.screenshot = true;
         }
-
-        let options = self.viewer.frame_options();
-        let flag_w = self.viewer.scene_viewport().x;
-        g.renderer.prepare(
-            &g.gpu,
-            &self.viewer.display_scene(),
-            &options,
-            flag_w as u32,
-            h,
-        );
-        if let Some(scene) = self.viewer.display_compare_scene() {
-            let right = g.compare_renderer.get_or_insert_with(|| {
-                Renderer::new(
-                    &g.gpu,
-                    g.config.format,
-                    g.renderer.sample_count(),
-                    &self.flag,
-                )
-            });
-            right.prepare(&g.gpu, &scene, &options, flag_w as u32, h);
-        }
+        let flag_w = prepare_scene(g, &mut self.viewer, &self.flag, h);
         let frame = match g.surface.get_current_texture() {
             wgpu::CurrentSurfaceTexture::Success(t)
             | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,
@@ -377,51 +339,22 @@ impl App {
             _ => return,
         };
         let view = frame.texture.create_view(&Default::default());
-        let ui_view = frame.texture.create_view(&wgpu::TextureViewDescriptor {
-            format: Some(
-                g.config
-                    .view_formats
-                    .first()
-                    .copied()
-                    .unwrap_or(g.config.format),
-            ),
-            ..Default::default()
-        });
+        let ui_view = g.ui_view(&frame.texture);
         let mut encoder = g.gpu.device.create_command_encoder(&Default::default());
-        let (color, resolve) = match &g.msaa {
-            Some(m) => (m, Some(&view)),
-            None => (&view, None),
-        };
-        g.renderer.render_viewport(
-            &mut encoder,
-            color,
-            resolve,
-            &g.depth,
-            Some([0.0, 0.0, flag_w, h as f32]),
-            true,
-        );
-        if let (Some(right), true) = (&g.compare_renderer, self.viewer.compare.is_some()) {
-            right.render_viewport(
-                &mut encoder,
-                color,
-                resolve,
-                &g.depth,
-                Some([flag_w, 0.0, (scene_w - flag_w).max(1.0), h as f32]),
-                false,
-            );
-        }
+        let comparing = self.viewer.compare.is_some();
+        g.draw_scene(&mut encoder, &view, [flag_w, scene_w, h as f32], comparing);
         let screen = egui_wgpu::ScreenDescriptor {
             size_in_pixels: [w, h],
-            pixels_per_point: output.pixels_per_point,
+            pixels_per_point: ui.pixels_per_point,
         };
         let extra = g.egui_renderer.update_buffers(
             &g.gpu.device,
             &g.gpu.queue,
             &mut encoder,
-            &jobs,
+            &ui.jobs,
             &screen,
         );
-        crate::ui::draw_egui(&g.egui_renderer, &mut encoder, &ui_view, &jobs, &screen);
+        crate::ui::draw_egui(&g.egui_renderer, &mut encoder, &ui_view, &ui.jobs, &screen);
         let shot = std::mem::take(&mut self.screenshot);
         let readback =
             (shot && g.config.usage.contains(wgpu::TextureUsages::COPY_SRC)).then(|| {
@@ -442,8 +375,113 @@ impl App {
         }
         g.window.pre_present_notify();
         g.gpu.queue.present(frame);
-        for id in &output.textures_delta.free {
+        for id in &ui.free {
             g.egui_renderer.free_texture(id);
+        }
+    }
+}
+
+/// What the egui pass leaves for drawing: its triangles, the textures to free after the
+/// frame, and where the panel is.
+struct UiFrame {
+    jobs: Vec<egui::ClippedPrimitive>,
+    pixels_per_point: f32,
+    free: Vec<egui::TextureId>,
+    panel_rect: Option<egui::Rect>,
+}
+
+/// Run the panel and the overlays, and upload the textures they changed.
+fn ui_pass(
+    g: &mut Gfx,
+    ctx: &egui::Context,
+    viewer: &mut Viewer,
+    panel: &mut PanelState,
+    ppp: f32,
+) -> UiFrame {
+    let raw = g.egui_state.take_egui_input(&g.window);
+    let mut panel_rect = None;
+    let output = ctx.run_ui(raw, |ui| {
+        panel_rect = side_panel(ui, viewer, panel);
+        overlay::overlays(ui.ctx(), viewer, ppp);
+    });
+    g.egui_state
+        .handle_platform_output(&g.window, output.platform_output);
+    let jobs = ctx.tessellate(output.shapes, output.pixels_per_point);
+    for (id, deltas) in &output.textures_delta.set {
+        for delta in deltas {
+            g.egui_renderer
+                .update_texture(&g.gpu.device, &g.gpu.queue, *id, delta);
+        }
+    }
+    UiFrame {
+        jobs,
+        pixels_per_point: output.pixels_per_point,
+        free: output.textures_delta.free.iter().copied().collect(),
+        panel_rect,
+    }
+}
+
+/// Upload the flag (and the compared flag, whose renderer is made on first use) for this
+/// frame; the width of one flag's viewport.
+fn prepare_scene(g: &mut Gfx, viewer: &mut Viewer, flag: &image::RgbaImage, h: u32) -> f32 {
+    let options = viewer.frame_options();
+    let flag_w = viewer.scene_viewport().x;
+    g.renderer
+        .prepare(&g.gpu, &viewer.display_scene(), &options, flag_w as u32, h);
+    if let Some(scene) = viewer.display_compare_scene() {
+        let right = g.compare_renderer.get_or_insert_with(|| {
+            Renderer::new(&g.gpu, g.config.format, g.renderer.sample_count(), flag)
+        });
+        right.prepare(&g.gpu, &scene, &options, flag_w as u32, h);
+    }
+    flag_w
+}
+
+impl Gfx {
+    /// A view of `texture` in the format egui draws in (linear where the surface allows).
+    fn ui_view(&self, texture: &wgpu::Texture) -> wgpu::TextureView {
+        texture.create_view(&wgpu::TextureViewDescriptor {
+            format: Some(
+                self.config
+                    .view_formats
+                    .first()
+                    .copied()
+                    .unwrap_or(self.config.format),
+            ),
+            ..Default::default()
+        })
+    }
+
+    /// Draw the flag into the scene's left `flag_w` pixels (all of it when alone) and,
+    /// while comparing, the second flag into the rest, `[flag_w, scene_w, h]`.
+    fn draw_scene(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        view: &wgpu::TextureView,
+        [flag_w, scene_w, h]: [f32; 3],
+        comparing: bool,
+    ) {
+        let (color, resolve) = match &self.msaa {
+            Some(m) => (m, Some(view)),
+            None => (view, None),
+        };
+        self.renderer.render_viewport(
+            encoder,
+            color,
+            resolve,
+            &self.depth,
+            Some([0.0, 0.0, flag_w, h]),
+            true,
+        );
+        if let (Some(right), true) = (&self.compare_renderer, comparing) {
+            right.render_viewport(
+                encoder,
+                color,
+                resolve,
+                &self.depth,
+                Some([flag_w, 0.0, (scene_w - flag_w).max(1.0), h]),
+                false,
+            );
         }
     }
 }

@@ -85,21 +85,9 @@ impl Builder {
     }
 }
 
-/// The whole file's bytes: header, JSON chunk, binary chunk.
-fn glb_bytes(take: &Take, texture_png: &[u8]) -> Result<Vec<u8>, ExportError> {
-    if take.is_empty() {
-        return Err(ExportError::Empty);
-    }
-    if take.len() > MAX_GLB_FRAMES {
-        return Err(ExportError::TooManyFrames {
-            frames: take.len(),
-            max: MAX_GLB_FRAMES,
-        });
-    }
-    let mut b = Builder::default();
-    let n = take.len();
-
-    // The cloth: frame 1 as the base, every later frame a morph target of deltas.
+/// The cloth: frame 1 as the base, every later frame a morph target of position and normal
+/// deltas; its mesh.
+fn cloth_mesh(b: &mut Builder, take: &Take) -> Value {
     let indices: Vec<u32> = take.triangles.iter().flatten().copied().collect();
     let cloth_indices = b.indices(&indices);
     let uvs: Vec<f32> = take.uvs.iter().flat_map(|uv| uv.to_array()).collect();
@@ -113,7 +101,7 @@ fn glb_bytes(take: &Take, texture_png: &[u8]) -> Result<Vec<u8>, ExportError> {
     let mut targets = Vec::new();
     let mut normals = Vec::new();
     let mut delta = Vec::new();
-    for i in 1..n {
+    for i in 1..take.len() {
         let positions = take.positions(i);
         delta.clear();
         delta.extend(positions.iter().zip(base).map(|(p, q)| *p - *q));
@@ -124,7 +112,7 @@ fn glb_bytes(take: &Take, texture_png: &[u8]) -> Result<Vec<u8>, ExportError> {
         let normal = b.vec3(&delta, false);
         targets.push(json!({ "POSITION": position, "NORMAL": normal }));
     }
-    let mut cloth_primitive = json!({
+    let mut primitive = json!({
         "attributes": {
             "POSITION": cloth_positions,
             "NORMAL": cloth_normals,
@@ -133,66 +121,135 @@ fn glb_bytes(take: &Take, texture_png: &[u8]) -> Result<Vec<u8>, ExportError> {
         "indices": cloth_indices,
         "material": 0,
     });
-    let mut cloth_mesh = json!({ "name": "cloth", "primitives": [] });
+    let mut mesh = json!({ "name": "cloth" });
     if !targets.is_empty() {
-        cloth_primitive["targets"] = json!(targets);
-        cloth_mesh["weights"] = json!(vec![0.0f32; targets.len()]);
-        let names: Vec<String> = (2..=n).map(|f| format!("frame_{f:04}")).collect();
-        cloth_mesh["extras"] = json!({ "targetNames": names });
+        mesh["weights"] = json!(vec![0.0f32; targets.len()]);
+        let names: Vec<String> = (2..=take.len()).map(|f| format!("frame_{f:04}")).collect();
+        mesh["extras"] = json!({ "targetNames": names });
+        primitive["targets"] = json!(targets);
     }
-    cloth_mesh["primitives"] = json!([cloth_primitive]);
+    mesh["primitives"] = json!([primitive]);
+    mesh
+}
 
-    // The pole: its own mesh, moved by its node.
+/// The pole's own mesh, which its node moves.
+fn pole_mesh(b: &mut Builder, take: &Take) -> Value {
     let pole = take.pole_mesh();
-    let pole_positions: Vec<Vec3> = pole
+    let positions: Vec<Vec3> = pole
         .vertices
         .iter()
         .map(|v| Vec3::from(v.position))
         .collect();
-    let pole_normals: Vec<Vec3> = pole.vertices.iter().map(|v| Vec3::from(v.normal)).collect();
-    let pole_position_accessor = b.vec3(&pole_positions, true);
-    let pole_normal_accessor = b.vec3(&pole_normals, false);
-    let pole_indices = b.indices(&pole.indices);
-    let pole_mesh = json!({
+    let normals: Vec<Vec3> = pole.vertices.iter().map(|v| Vec3::from(v.normal)).collect();
+    let position = b.vec3(&positions, true);
+    let normal = b.vec3(&normals, false);
+    let indices = b.indices(&pole.indices);
+    json!({
         "name": "pole",
         "primitives": [{
-            "attributes": { "POSITION": pole_position_accessor, "NORMAL": pole_normal_accessor },
-            "indices": pole_indices,
+            "attributes": { "POSITION": position, "NORMAL": normal },
+            "indices": indices,
             "material": 1,
         }],
-    });
+    })
+}
 
-    let mut animations = Vec::new();
-    if n > 1 {
-        let times: Vec<f32> = (0..n).map(|i| i as f32 * take.frame_time()).collect();
-        let input = b.scalars(&times, true);
-        // Frame k shows target k − 1 alone (frame 1 none), so LINEAR blends two frames.
-        let targets = n - 1;
-        let mut weights = vec![0.0f32; n * targets];
-        for k in 1..n {
-            weights[k * targets + (k - 1)] = 1.0;
-        }
-        let weights_output = b.scalars(&weights, false);
-        let feet: Vec<Vec3> = take.frames.iter().map(|f| f.pole_foot).collect();
-        let view = b.view(bytemuck::cast_slice(&feet), None);
-        let feet_output = b.accessor(view, FLOAT, feet.len(), "VEC3");
-        animations.push(json!({
-            "name": "drape",
-            "samplers": [
-                { "input": input, "output": weights_output, "interpolation": "LINEAR" },
-                { "input": input, "output": feet_output, "interpolation": "LINEAR" },
-            ],
-            "channels": [
-                { "sampler": 0, "target": { "node": 0, "path": "weights" } },
-                { "sampler": 1, "target": { "node": 1, "path": "translation" } },
-            ],
-        }));
+/// The run as one animation: the cloth's weights (frame k shows target k − 1 alone, frame
+/// 1 none, so LINEAR blends two frames) and the pole's foot; none for a still.
+fn animation(b: &mut Builder, take: &Take) -> Option<Value> {
+    let n = take.len();
+    if n < 2 {
+        return None;
     }
+    let times: Vec<f32> = (0..n).map(|i| i as f32 * take.frame_time()).collect();
+    let input = b.scalars(&times, true);
+    let targets = n - 1;
+    let mut weights = vec![0.0f32; n * targets];
+    for k in 1..n {
+        weights[k * targets + (k - 1)] = 1.0;
+    }
+    let weights_output = b.scalars(&weights, false);
+    let feet: Vec<Vec3> = take.frames.iter().map(|f| f.pole_foot).collect();
+    let view = b.view(bytemuck::cast_slice(&feet), None);
+    let feet_output = b.accessor(view, FLOAT, feet.len(), "VEC3");
+    Some(json!({
+        "name": "drape",
+        "samplers": [
+            { "input": input, "output": weights_output, "interpolation": "LINEAR" },
+            { "input": input, "output": feet_output, "interpolation": "LINEAR" },
+        ],
+        "channels": [
+            { "sampler": 0, "target": { "node": 0, "path": "weights" } },
+            { "sampler": 1, "target": { "node": 1, "path": "translation" } },
+        ],
+    }))
+}
+
+/// The two materials: the textured, two-sided flag and the wooden pole.
+fn materials() -> Value {
+    json!([
+        {
+            "name": "flag",
+            "doubleSided": true,
+            "pbrMetallicRoughness": {
+                "baseColorTexture": { "index": 0 },
+                "metallicFactor": 0.0,
+                "roughnessFactor": 0.9,
+            },
+        },
+        {
+            "name": "pole",
+            "pbrMetallicRoughness": {
+                "baseColorFactor": [0.55, 0.45, 0.35, 1.0],
+                "metallicFactor": 0.0,
+                "roughnessFactor": 0.6,
+            },
+        },
+    ])
+}
+
+/// The GLB container: header, JSON chunk (padded with spaces), binary chunk.
+fn container(gltf: &Value, mut bin: Vec<u8>) -> Vec<u8> {
+    let mut text = serde_json::to_vec(gltf).expect("a JSON value always serialises");
+    while text.len() % 4 != 0 {
+        text.push(b' ');
+    }
+    while bin.len() % 4 != 0 {
+        bin.push(0);
+    }
+    let total = 12 + 8 + text.len() + 8 + bin.len();
+    let mut out = Vec::with_capacity(total);
+    out.extend_from_slice(b"glTF");
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&(total as u32).to_le_bytes());
+    out.extend_from_slice(&(text.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"JSON");
+    out.extend_from_slice(&text);
+    out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"BIN\0");
+    out.extend_from_slice(&bin);
+    out
+}
+
+/// The whole file's bytes.
+fn glb_bytes(take: &Take, texture_png: &[u8]) -> Result<Vec<u8>, ExportError> {
+    if take.is_empty() {
+        return Err(ExportError::Empty);
+    }
+    if take.len() > MAX_GLB_FRAMES {
+        return Err(ExportError::TooManyFrames {
+            frames: take.len(),
+            max: MAX_GLB_FRAMES,
+        });
+    }
+    let mut b = Builder::default();
+    let cloth = cloth_mesh(&mut b, take);
+    let pole = pole_mesh(&mut b, take);
+    let animation = animation(&mut b, take);
     let image_view = b.view(texture_png, None);
     while b.bin.len() % 4 != 0 {
         b.bin.push(0);
     }
-
     let mut gltf = json!({
         "asset": { "version": "2.0", "generator": concat!("drape ", env!("CARGO_PKG_VERSION")) },
         "scene": 0,
@@ -201,26 +258,8 @@ fn glb_bytes(take: &Take, texture_png: &[u8]) -> Result<Vec<u8>, ExportError> {
             { "name": "cloth", "mesh": 0 },
             { "name": "pole", "mesh": 1, "translation": take.frames[0].pole_foot.to_array() },
         ],
-        "meshes": [cloth_mesh, pole_mesh],
-        "materials": [
-            {
-                "name": "flag",
-                "doubleSided": true,
-                "pbrMetallicRoughness": {
-                    "baseColorTexture": { "index": 0 },
-                    "metallicFactor": 0.0,
-                    "roughnessFactor": 0.9,
-                },
-            },
-            {
-                "name": "pole",
-                "pbrMetallicRoughness": {
-                    "baseColorFactor": [0.55, 0.45, 0.35, 1.0],
-                    "metallicFactor": 0.0,
-                    "roughnessFactor": 0.6,
-                },
-            },
-        ],
+        "meshes": [cloth, pole],
+        "materials": materials(),
         "samplers": [{ "magFilter": 9729, "minFilter": 9987, "wrapS": 33071, "wrapT": 33071 }],
         "images": [{ "bufferView": image_view, "mimeType": "image/png" }],
         "textures": [{ "sampler": 0, "source": 0 }],
@@ -228,25 +267,10 @@ fn glb_bytes(take: &Take, texture_png: &[u8]) -> Result<Vec<u8>, ExportError> {
         "accessors": b.accessors,
         "buffers": [{ "byteLength": b.bin.len() }],
     });
-    if !animations.is_empty() {
-        gltf["animations"] = json!(animations);
+    if let Some(a) = animation {
+        gltf["animations"] = json!([a]);
     }
-    let mut text = serde_json::to_vec(&gltf).expect("a JSON value always serialises");
-    while text.len() % 4 != 0 {
-        text.push(b' ');
-    }
-    let total = 12 + 8 + text.len() + 8 + b.bin.len();
-    let mut out = Vec::with_capacity(total);
-    out.extend_from_slice(b"glTF");
-    out.extend_from_slice(&2u32.to_le_bytes());
-    out.extend_from_slice(&(total as u32).to_le_bytes());
-    out.extend_from_slice(&(text.len() as u32).to_le_bytes());
-    out.extend_from_slice(b"JSON");
-    out.extend_from_slice(&text);
-    out.extend_from_slice(&(b.bin.len() as u32).to_le_bytes());
-    out.extend_from_slice(b"BIN\0");
-    out.extend_from_slice(&b.bin);
-    Ok(out)
+    Ok(container(&gltf, b.bin))
 }
 
 /// Write `take` to `path` as a glTF 2.0 binary with `texture_png` as the flag's texture.

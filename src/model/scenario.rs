@@ -346,12 +346,7 @@ impl Player {
     /// Apply this frame's instant events to `sim` (parameter changes, releases, resets, in
     /// the order they are listed), advance, and return the input for the frame's step.
     pub fn prepare(&mut self, sim: &mut Simulation) -> Result<FrameInput, ScenarioError> {
-        let origin = &self.scenario.origin;
-        let path = if origin.path.is_empty() {
-            "the scenario".to_string()
-        } else {
-            origin.path.clone()
-        };
+        let path = self.path();
         let param = |source| ScenarioError::Param {
             path: path.clone(),
             source,
@@ -360,79 +355,28 @@ impl Player {
         let mut input = FrameInput::default();
         let mut params = sim.params().clone();
         let mut changed = false;
-        for (i, e) in self.scenario.events.iter().enumerate() {
-            if e.action.is_instant() {
-                if e.start != f {
-                    continue;
-                }
-                if let Action::Set(name, value) = &e.action {
-                    params.set(name, value).map_err(param)?;
-                    changed = true;
-                    continue;
-                }
-                // Changes listed before a release or a reset take effect before it.
-                if std::mem::take(&mut changed) {
-                    sim.set_params(params.clone()).map_err(param)?;
-                }
-                if e.action == Action::Release {
-                    sim.release();
-                } else {
-                    sim.reset();
-                }
+        for i in 0..self.scenario.events.len() {
+            let e = &self.scenario.events[i];
+            if !e.action.is_instant() {
+                self.drive(i, sim, &mut input)?;
                 continue;
             }
-            if let Some(len) = e.action.path_len() {
-                if f < e.start || f as usize >= e.start as usize + len {
-                    continue;
-                }
-            } else if f < e.start || f >= e.end.max(e.start + 1) {
+            if e.start != f {
                 continue;
             }
-            let key = (f - e.start) as usize;
-            let grab = |point: (u32, u32), to: [f32; 3]| {
-                let g = sim.grid();
-                let (c, r) = (point.0 as usize, point.1 as usize);
-                if c >= g.nx || r >= g.ny {
-                    // The mesh was changed under a playing scenario.
-                    return Err(ScenarioError::Event {
-                        path: path.clone(),
-                        line: event_line(&origin.text, i),
-                        message: grab_outside(point, (g.nx, g.ny)),
-                    });
-                }
-                Ok(Grab {
-                    point: g.index(c, r) as u32,
-                    target: Vec3::from(to),
-                })
-            };
-            match &e.action {
-                Action::Follow { to } => {
-                    let from = *self.follow_from[i].get_or_insert(sim.pole().offset);
-                    let span = (e.end.max(e.start + 1) - e.start) as f32;
-                    let t = (f + 1 - e.start) as f32 / span;
-                    input.pole = PoleDrive::Follow(from.lerp(Vec3::from(*to), t.min(1.0)));
-                }
-                Action::Wave {
-                    axis,
-                    amplitude,
-                    period,
-                } => {
-                    let phase = (f + 1 - e.start) as f32 / period.max(1.0) * std::f32::consts::TAU;
-                    input.pole = PoleDrive::Follow(
-                        Vec3::from(*axis).normalize_or_zero() * (amplitude * phase.sin()),
-                    );
-                }
-                Action::Circle { radius, period } => {
-                    let phase = (f + 1 - e.start) as f32 / period.max(1.0) * std::f32::consts::TAU;
-                    input.pole =
-                        PoleDrive::Follow(Vec3::new(phase.cos() - 1.0, 0.0, phase.sin()) * *radius);
-                }
-                Action::Force(force) => input.pole = PoleDrive::Force(Vec3::from(*force)),
-                Action::FollowPath(p) => input.pole = PoleDrive::Follow(Vec3::from(p[key])),
-                Action::ForcePath(p) => input.pole = PoleDrive::Force(Vec3::from(p[key])),
-                Action::Grab { point, to } => input.grab = Some(grab(*point, *to)?),
-                Action::GrabPath { point, to } => input.grab = Some(grab(*point, to[key])?),
-                Action::Set(..) | Action::Release | Action::Reset => {}
+            if let Action::Set(name, value) = &e.action {
+                params.set(name, value).map_err(param)?;
+                changed = true;
+                continue;
+            }
+            // Changes listed before a release or a reset take effect before it.
+            if std::mem::take(&mut changed) {
+                sim.set_params(params.clone()).map_err(param)?;
+            }
+            if e.action == Action::Release {
+                sim.release();
+            } else {
+                sim.reset();
             }
         }
         if changed {
@@ -440,6 +384,82 @@ impl Player {
         }
         self.frame += 1;
         Ok(input)
+    }
+
+    /// The scenario's name in errors.
+    fn path(&self) -> String {
+        let origin = &self.scenario.origin;
+        if origin.path.is_empty() {
+            "the scenario".to_string()
+        } else {
+            origin.path.clone()
+        }
+    }
+
+    /// What event `i` (not an instant one) does to this frame's `input`, if it is active.
+    fn drive(
+        &mut self,
+        i: usize,
+        sim: &Simulation,
+        input: &mut FrameInput,
+    ) -> Result<(), ScenarioError> {
+        let (f, e) = (self.frame, &self.scenario.events[i]);
+        let active = match e.action.path_len() {
+            Some(len) => f >= e.start && (f as usize) < e.start as usize + len,
+            None => f >= e.start && f < e.end.max(e.start + 1),
+        };
+        if !active {
+            return Ok(());
+        }
+        let key = (f - e.start) as usize;
+        let grab = |point: (u32, u32), to: [f32; 3]| {
+            let g = sim.grid();
+            let (c, r) = (point.0 as usize, point.1 as usize);
+            if c >= g.nx || r >= g.ny {
+                // The mesh was changed under a playing scenario.
+                return Err(ScenarioError::Event {
+                    path: self.path(),
+                    line: event_line(&self.scenario.origin.text, i),
+                    message: grab_outside(point, (g.nx, g.ny)),
+                });
+            }
+            Ok(Grab {
+                point: g.index(c, r) as u32,
+                target: Vec3::from(to),
+            })
+        };
+        let phase =
+            |period: f32| (f + 1 - e.start) as f32 / period.max(1.0) * std::f32::consts::TAU;
+        match &e.action {
+            Action::Follow { to } => {
+                let span = (e.end.max(e.start + 1) - e.start) as f32;
+                let t = (f + 1 - e.start) as f32 / span;
+                let to = Vec3::from(*to);
+                let from = *self.follow_from[i].get_or_insert(sim.pole().offset);
+                input.pole = PoleDrive::Follow(from.lerp(to, t.min(1.0)));
+            }
+            Action::Wave {
+                axis,
+                amplitude,
+                period,
+            } => {
+                let offset =
+                    Vec3::from(*axis).normalize_or_zero() * (amplitude * phase(*period).sin());
+                input.pole = PoleDrive::Follow(offset);
+            }
+            Action::Circle { radius, period } => {
+                let phi = phase(*period);
+                input.pole =
+                    PoleDrive::Follow(Vec3::new(phi.cos() - 1.0, 0.0, phi.sin()) * *radius);
+            }
+            Action::Force(force) => input.pole = PoleDrive::Force(Vec3::from(*force)),
+            Action::FollowPath(p) => input.pole = PoleDrive::Follow(Vec3::from(p[key])),
+            Action::ForcePath(p) => input.pole = PoleDrive::Force(Vec3::from(p[key])),
+            Action::Grab { point, to } => input.grab = Some(grab(*point, *to)?),
+            Action::GrabPath { point, to } => input.grab = Some(grab(*point, to[key])?),
+            Action::Set(..) | Action::Release | Action::Reset => {}
+        }
+        Ok(())
     }
 }
 

@@ -56,52 +56,10 @@ pub fn overlays(ctx: &egui::Context, viewer: &Viewer, ppp: f32) {
         &[0.0]
     };
     if viewer.view == ViewMode::Strain {
-        // Labels for the colour bar the shader draws, at the layout both share.
-        let layout = LegendLayout::for_viewport(flag.x, flag.y);
-        let font = FontId::proportional(13.0);
-        let white = Color32::WHITE;
-        for &left in lefts {
-            let at = |x: f32, y: f32| Pos2::new((left + x) / ppp, y / ppp);
-            painter.text(
-                at(layout.x, layout.title_bottom),
-                Align2::LEFT_BOTTOM,
-                LegendLayout::TITLE,
-                font.clone(),
-                white,
-            );
-            for (x, anchor, text) in layout.ticks(viewer.sim.params().tau_c) {
-                let align = match anchor {
-                    LabelAnchor::Left => Align2::LEFT_CENTER,
-                    LabelAnchor::Centre => Align2::CENTER_CENTER,
-                    LabelAnchor::Right => Align2::RIGHT_CENTER,
-                };
-                painter.text(at(x, layout.label_y), align, text, font.clone(), white);
-            }
-        }
+        legend_labels(&painter, viewer, lefts, ppp);
     }
-    if let Some(side) = &viewer.compare {
-        let method = viewer.sim.params().method().map_or("custom", Method::name);
-        let s = &viewer.stats;
-        let lines = [
-            status_text(method, s.report.times.total() * 1e3, &s.metrics),
-            status_text(&side.text, side.report.times.total() * 1e3, &side.metrics),
-        ];
-        for (&left, line) in lefts.iter().zip(lines) {
-            painter.text(
-                Pos2::new((left + 10.0) / ppp, 54.0 / ppp),
-                Align2::LEFT_TOP,
-                line,
-                FontId::proportional(13.0),
-                Color32::WHITE,
-            );
-        }
-        painter.line_segment(
-            [
-                Pos2::new(flag.x / ppp, 0.0),
-                Pos2::new(flag.x / ppp, flag.y / ppp),
-            ],
-            Stroke::new(2.0, Color32::from_gray(30)),
-        );
+    if viewer.compare.is_some() {
+        compare_status(&painter, viewer, lefts, ppp);
     }
     if viewer.slow_motion {
         painter.text(
@@ -145,4 +103,61 @@ pub fn overlays(ctx: &egui::Context, viewer: &Viewer, ppp: f32) {
             Color32::from_white_alpha(160),
         );
     }
+}
+
+/// Labels for the colour bar the shader draws in each flag's viewport.
+fn legend_labels(painter: &egui::Painter, viewer: &Viewer, lefts: &[f32], ppp: f32) {
+    let flag = viewer.scene_viewport();
+    // Labels for the colour bar the shader draws, at the layout both share.
+    let layout = LegendLayout::for_viewport(flag.x, flag.y);
+    let font = FontId::proportional(13.0);
+    let white = Color32::WHITE;
+    for &left in lefts {
+        let at = |x: f32, y: f32| Pos2::new((left + x) / ppp, y / ppp);
+        painter.text(
+            at(layout.x, layout.title_bottom),
+            Align2::LEFT_BOTTOM,
+            LegendLayout::TITLE,
+            font.clone(),
+            white,
+        );
+        for (x, anchor, text) in layout.ticks(viewer.sim.params().tau_c) {
+            let align = match anchor {
+                LabelAnchor::Left => Align2::LEFT_CENTER,
+                LabelAnchor::Centre => Align2::CENTER_CENTER,
+                LabelAnchor::Right => Align2::RIGHT_CENTER,
+            };
+            painter.text(at(x, layout.label_y), align, text, font.clone(), white);
+        }
+    }
+}
+
+/// Each flag's status at the top of its half, and the line between the halves.
+fn compare_status(painter: &egui::Painter, viewer: &Viewer, lefts: &[f32], ppp: f32) {
+    let Some(side) = &viewer.compare else {
+        return;
+    };
+    let flag = viewer.scene_viewport();
+    let method = viewer.sim.params().method().map_or("custom", Method::name);
+    let s = &viewer.stats;
+    let lines = [
+        status_text(method, s.report.times.total() * 1e3, &s.metrics),
+        status_text(&side.text, side.report.times.total() * 1e3, &side.metrics),
+    ];
+    for (&left, line) in lefts.iter().zip(lines) {
+        painter.text(
+            Pos2::new((left + 10.0) / ppp, 54.0 / ppp),
+            Align2::LEFT_TOP,
+            line,
+            FontId::proportional(13.0),
+            Color32::WHITE,
+        );
+    }
+    painter.line_segment(
+        [
+            Pos2::new(flag.x / ppp, 0.0),
+            Pos2::new(flag.x / ppp, flag.y / ppp),
+        ],
+        Stroke::new(2.0, Color32::from_gray(30)),
+    );
 }

@@ -130,8 +130,24 @@ fn compare_row(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) {
 /// The panel's contents, for the window and for tests (egui_kittest).
 pub fn panel_contents(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) {
     let mut p = viewer.sim.params().clone();
-    let mut changed = false;
+    buttons(ui, viewer, state);
+    let mut changed = method_section(ui, &mut p);
+    changed |= solver_section(ui, &mut p, state);
+    changed |= cloth_section(ui, &mut p);
+    changed |= mouse_view_section(ui, viewer, &mut p);
+    if changed {
+        if let Err(e) = viewer.set_params(p) {
+            viewer.message = Some(e.to_string());
+        }
+    }
 
+    ui.separator();
+    stats(ui, viewer);
+    preset_section(ui, viewer, state);
+}
+
+/// The heading, the buttons, Compare and the last message.
+fn buttons(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) {
     ui.heading("drape");
     ui.horizontal(|ui| {
         let pause = if viewer.paused { "Resume" } else { "Pause" };
@@ -209,7 +225,11 @@ pub fn panel_contents(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) 
     if let Some(m) = &viewer.message {
         ui.colored_label(egui::Color32::from_rgb(230, 180, 60), m);
     }
+}
 
+/// The method and the stage switches; true when a parameter changed.
+fn method_section(ui: &mut Ui, p: &mut Params) -> bool {
+    let mut changed = false;
     ui.separator();
     ui.label("Method");
     let method = p.method();
@@ -243,7 +263,7 @@ pub fn panel_contents(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) 
             "smoothing_never_speeds",
             "ground_friction",
         ] {
-            changed |= control(ui, &mut p, name);
+            changed |= control(ui, p, name);
         }
         let mut explicit = p.integrator == Integrator::Explicit;
         if ui
@@ -257,27 +277,32 @@ pub fn panel_contents(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) 
     });
 
     ui.horizontal_wrapped(|ui| {
-        changed |= control(ui, &mut p, "self_collision");
-        changed |= control(ui, &mut p, "solid_pole");
+        changed |= control(ui, p, "self_collision");
+        changed |= control(ui, p, "solid_pole");
     });
     if p.self_collision {
-        changed |= control(ui, &mut p, "thickness");
+        changed |= control(ui, p, "thickness");
     }
     if p.self_collision || p.solid_pole {
-        changed |= control(ui, &mut p, "contact_substeps");
+        changed |= control(ui, p, "contact_substeps");
     }
     if p.self_collision || p.solid_pole || p.ground_friction {
-        changed |= control(ui, &mut p, "friction");
+        changed |= control(ui, p, "friction");
     }
     if p.solid_pole {
-        changed |= control(ui, &mut p, "pole_friction");
-        changed |= control(ui, &mut p, "pole_passes");
+        changed |= control(ui, p, "pole_friction");
+        changed |= control(ui, p, "pole_passes");
     }
+    changed
+}
 
+/// The solver's controls; true when a parameter changed.
+fn solver_section(ui: &mut Ui, p: &mut Params, state: &mut PanelState) -> bool {
+    let mut changed = false;
     ui.separator();
     ui.label("Solver");
     for name in ["alpha", "mu", "k"] {
-        changed |= control(ui, &mut p, name);
+        changed |= control(ui, p, name);
     }
     let material = p.material();
     ui.label(format!(
@@ -288,21 +313,21 @@ pub fn panel_contents(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) 
         "What the springs amount to as a cloth: the same at any mesh size with mesh scaling on",
     );
     if p.mesh_scaling {
-        changed |= control(ui, &mut p, "bend_modulus");
+        changed |= control(ui, p, "bend_modulus");
     }
     if p.integrator == Integrator::Xpbd {
-        changed |= control(ui, &mut p, "compliance");
-        changed |= control(ui, &mut p, "bend_compliance");
+        changed |= control(ui, p, "compliance");
+        changed |= control(ui, p, "bend_compliance");
     }
     for name in ["pass_margin", "tau_c", "max_iterations", "extra_iterations"] {
-        changed |= control(ui, &mut p, name);
+        changed |= control(ui, p, name);
     }
-    changed |= mesh_size(ui, &mut p, state);
+    changed |= mesh_size(ui, p, state);
     for name in ["time_step", "substeps", "effort_follows_load"] {
-        changed |= control(ui, &mut p, name);
+        changed |= control(ui, p, name);
     }
     if p.effort_follows_load {
-        changed |= control(ui, &mut p, "substeps_max");
+        changed |= control(ui, p, "substeps_max");
     }
     if p.effective_substeps() != p.substeps
         || p.effective_iterations() != p.max_iterations
@@ -315,8 +340,13 @@ pub fn panel_contents(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) 
             p.effective_extra_iterations()
         ));
     }
-    changed |= control(ui, &mut p, "wind_every");
+    changed |= control(ui, p, "wind_every");
+    changed
+}
 
+/// The cloth's and the air's controls; true when a parameter changed.
+fn cloth_section(ui: &mut Ui, p: &mut Params) -> bool {
+    let mut changed = false;
     ui.separator();
     ui.label("Cloth and air");
     for name in [
@@ -329,7 +359,7 @@ pub fn panel_contents(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) 
         "wind_gust",
         "aero",
     ] {
-        changed |= control(ui, &mut p, name);
+        changed |= control(ui, p, name);
     }
     ui.horizontal(|ui| {
         ui.label("attached")
@@ -341,10 +371,15 @@ pub fn panel_contents(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) 
             .radio_value(&mut p.attachment, Attachment::Edge, "whole edge")
             .changed();
     });
+    changed
+}
 
+/// The mouse and the view; true when a parameter changed.
+fn mouse_view_section(ui: &mut Ui, viewer: &mut Viewer, p: &mut Params) -> bool {
+    let mut changed = false;
     ui.separator();
     ui.label("Mouse and view");
-    changed |= control(ui, &mut p, "grab_speed");
+    changed |= control(ui, p, "grab_speed");
     ui.horizontal(|ui| {
         ui.label("pole drag").on_hover_text("Follow: the pole goes where you drag it. Force: the drag sets a force on the pole, as in the paper's Fig. 3");
         ui.radio_value(&mut viewer.drag_mode, DragMode::Follow, "follow");
@@ -365,16 +400,11 @@ pub fn panel_contents(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) 
         ui.checkbox(&mut viewer.wireframe, "wireframe")
             .on_hover_text("Draw the grid lines (W)");
     });
+    changed
+}
 
-    if changed {
-        if let Err(e) = viewer.set_params(p) {
-            viewer.message = Some(e.to_string());
-        }
-    }
-
-    ui.separator();
-    stats(ui, viewer);
-
+/// Save or load every parameter as a RON preset.
+fn preset_section(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) {
     ui.separator();
     ui.label("Preset");
     ui.text_edit_singleline(&mut state.preset_path)

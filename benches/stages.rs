@@ -4,15 +4,16 @@
 
 use criterion::{criterion_group, criterion_main, BatchSize, BenchmarkId, Criterion};
 use drape::bench::prepared;
-use drape::sim::cloth::{stiffness_by_kind, ClothGrid};
-use drape::sim::collide::{resolve_contacts, resolve_solid_contacts, PoleCapsule, SolidContact};
-use drape::sim::collide::{resolve_self_collisions, CollisionScratch, SelfContact};
-use drape::sim::constraints::{strain_limit, ConstraintScratch};
-use drape::sim::context::StepContext;
-use drape::sim::forces::{add_external_forces, add_spring_forces, ForceScratch};
-use drape::sim::integrate::{kang_step, KangScratch};
-use drape::sim::lanes::{Exec, Points};
-use drape::sim::smoothing::smooth_angles;
+use drape::sim::testing::smooth_angles;
+use drape::sim::testing::stiffness_by_kind;
+use drape::sim::testing::StepContext;
+use drape::sim::testing::{add_external_forces, add_spring_forces, ForceScratch};
+use drape::sim::testing::{kang_step, KangScratch};
+use drape::sim::testing::{resolve_contacts, resolve_solid_contacts, PoleCapsule, SolidContact};
+use drape::sim::testing::{resolve_self_collisions, CollisionScratch, SelfContact};
+use drape::sim::testing::{strain_limit, ConstraintScratch};
+use drape::sim::testing::{Exec, Points};
+use drape::sim::ClothGrid;
 use drape::sim::{reference, Method, Params};
 use glam::Vec3;
 use std::hint::black_box;

@@ -9,10 +9,10 @@
 //! since it lost per iteration.
 
 use drape::bench::{force_input, prepared};
-use drape::sim::cloth::ClothGrid;
-use drape::sim::constraints::{strain_limit_ordered, ConstraintScratch, RowOrder};
-use drape::sim::context::StepContext;
-use drape::sim::lanes::{Exec, Points};
+use drape::sim::testing::StepContext;
+use drape::sim::testing::{strain_limit_ordered, ConstraintScratch, RowOrder};
+use drape::sim::testing::{Exec, Points};
+use drape::sim::ClothGrid;
 use drape::sim::{reference, Method};
 use glam::Vec3;
 use plotters::prelude::*;

@@ -15,7 +15,7 @@ fn main() {
     for f in 1..=frames {
         player.step(&mut sim).unwrap();
         let g = sim.grid();
-        let pairs = drape::sim::intersect::intersecting_pairs(g, sim.positions());
+        let pairs = drape::sim::testing::intersecting_pairs(g, sim.positions());
         if !pairs.is_empty() {
             let c = |i: u32| (i as usize % g.nx, i as usize / g.nx);
             let show: Vec<String> = pairs

@@ -2,9 +2,9 @@
 //! five runs. `cargo run --release --example sweeps -- [n] [threads]`.
 
 use drape::bench::prepared;
-use drape::sim::constraints::{strain_limit_ordered, ConstraintScratch, RowOrder};
-use drape::sim::context::StepContext;
-use drape::sim::lanes::{constrained_count, Exec, Points};
+use drape::sim::testing::StepContext;
+use drape::sim::testing::{constrained_count, Exec, Points};
+use drape::sim::testing::{strain_limit_ordered, ConstraintScratch, RowOrder};
 use drape::sim::Method;
 use std::time::Instant;
 

@@ -446,8 +446,8 @@ pub fn run_scale(threads: u32, frames: usize, mut progress: impl FnMut(&ScaleRow
             threads,
             scene: BenchScene::PaperFrame,
         });
-        let springs = crate::sim::lanes::spring_count(n, n) as f64 * frames as f64;
-        let constrained = crate::sim::lanes::constrained_count(n, n) as f64;
+        let springs = crate::sim::testing::spring_count(n, n) as f64 * frames as f64;
+        let constrained = crate::sim::testing::constrained_count(n, n) as f64;
         let per = |s: f64| s * 1e9 / springs;
         let row = ScaleRow {
             method: Method::Paper.name().to_string(),

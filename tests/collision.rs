@@ -1,9 +1,9 @@
 //! Self-collision, the solid pole and the intersection metric, on hand-made cloth.
 
-use drape::sim::cloth::ClothGrid;
-use drape::sim::collide::{resolve_self_collisions, CollisionScratch, SelfContact};
-use drape::sim::intersect::{segment_hits_triangle, self_intersections};
-use drape::sim::lanes::Points;
+use drape::sim::testing::Points;
+use drape::sim::testing::{resolve_self_collisions, CollisionScratch, SelfContact};
+use drape::sim::testing::{segment_hits_triangle, self_intersections};
+use drape::sim::ClothGrid;
 use drape::sim::Params;
 use glam::Vec3;
 
@@ -274,7 +274,7 @@ fn one_edge_through_one_triangle_counts_exactly_one() {
     assert_eq!(self_intersections(&g, &x), 0);
 }
 
-use drape::sim::collide::{resolve_solid_contacts, PoleCapsule, SolidContact};
+use drape::sim::testing::{resolve_solid_contacts, PoleCapsule, SolidContact};
 
 fn pole() -> PoleCapsule {
     PoleCapsule {
@@ -328,7 +328,7 @@ fn an_edge_swept_across_the_pole_is_held_on_its_side() {
     resolve_solid_contacts(&mut x, &x0, &[1.0, 1.0], &[[0, 1]], 0.0, &pole(), STILL);
     let (a, b) = (x.get(0), x.get(1));
     assert!(
-        !drape::sim::intersect::segment_crosses_pole(a, b, &pole()),
+        !drape::sim::testing::segment_crosses_pole(a, b, &pole()),
         "{a} {b}"
     );
     let mid = (a + b) * 0.5;
@@ -352,7 +352,7 @@ fn friction_on_the_pole_never_pushes_cloth_into_the_ground() {
     resolve_solid_contacts(&mut x, &x0, &[1.0, 1.0], &[[0, 1]], 0.0, &pole(), gripping);
     let (a, b) = (x.get(0), x.get(1));
     assert!(
-        !drape::sim::intersect::segment_crosses_pole(a, b, &pole()),
+        !drape::sim::testing::segment_crosses_pole(a, b, &pole()),
         "{a} {b}"
     );
     assert!(b.y < 0.01, "friction held back nothing: {b}");
@@ -458,7 +458,7 @@ fn cloth_wrapped_tight_round_the_pole_has_no_edge_left_through_it() {
         edges
             .iter()
             .filter(|[a, b]| {
-                drape::sim::intersect::segment_crosses_pole(
+                drape::sim::testing::segment_crosses_pole(
                     x.get(*a as usize),
                     x.get(*b as usize),
                     &pole(),
@@ -479,8 +479,8 @@ fn cloth_wrapped_tight_round_the_pole_has_no_edge_left_through_it() {
 
 #[test]
 fn untangling_leaves_no_new_crossing_keeps_momentum_and_moves_no_held_point() {
-    use drape::sim::collide::{untangle, UntangleScratch, ZoneLimits};
-    use drape::sim::intersect::intersecting_pairs;
+    use drape::sim::testing::intersecting_pairs;
+    use drape::sim::testing::{untangle, UntangleScratch, ZoneLimits};
     let g = grid(12, 12, 0.24);
     let start = folded(&g, 0.01, 0.0);
     assert_eq!(self_intersections(&g, &start), 0);
@@ -549,7 +549,7 @@ fn untangling_leaves_no_new_crossing_keeps_momentum_and_moves_no_held_point() {
 
 #[test]
 fn untangling_without_crossings_moves_nothing() {
-    use drape::sim::collide::{untangle, UntangleScratch, ZoneLimits};
+    use drape::sim::testing::{untangle, UntangleScratch, ZoneLimits};
     let g = grid(12, 12, 0.24);
     let start = folded(&g, 0.01, 0.0);
     // Both layers pressed to 2 mm apart: closer, but not through.
@@ -580,7 +580,7 @@ fn untangling_without_crossings_moves_nothing() {
 fn block_through(
     g: &ClothGrid,
     lying: bool,
-    limits: &drape::sim::collide::ZoneLimits,
+    limits: &drape::sim::testing::ZoneLimits,
 ) -> (Vec<Vec3>, Vec<Vec3>, Vec<Vec3>) {
     // Lying: the lower layer on the ground (y = 0), the upper one above it.
     let turn = |p: Vec3| {
@@ -612,9 +612,9 @@ fn untangled(
     g: &ClothGrid,
     (start, end): (&[Vec3], &[Vec3]),
     weights: &[f32],
-    limits: &drape::sim::collide::ZoneLimits,
-) -> (Vec<Vec3>, drape::sim::collide::UntangleCounts, Vec<u32>) {
-    use drape::sim::collide::{untangle, UntangleScratch};
+    limits: &drape::sim::testing::ZoneLimits,
+) -> (Vec<Vec3>, drape::sim::testing::UntangleCounts, Vec<u32>) {
+    use drape::sim::testing::{untangle, UntangleScratch};
     let (mut x, mut x0) = (Points::default(), Points::default());
     x.load(end);
     x0.load(start);
@@ -651,7 +651,7 @@ fn stretched_by_untangling(
 
 #[test]
 fn an_impact_zone_stretches_no_spring_that_ties_it_to_the_rest_of_the_cloth() {
-    use drape::sim::collide::{ZoneLimits, ZoneSprings};
+    use drape::sim::testing::{ZoneLimits, ZoneSprings};
     let g = grid(12, 12, 0.24);
     let stretch = 1.05;
     let springs = ZoneLimits {
@@ -671,7 +671,7 @@ fn an_impact_zone_stretches_no_spring_that_ties_it_to_the_rest_of_the_cloth() {
 
 #[test]
 fn an_impact_zone_never_takes_a_point_below_the_ground() {
-    use drape::sim::collide::ZoneLimits;
+    use drape::sim::testing::ZoneLimits;
     let g = grid(12, 12, 0.24);
     let below = |x: &[Vec3]| x.iter().filter(|p| p.y < 0.0).count();
     // The block is driven through the layer lying on the ground: its zone's mean motion
@@ -728,7 +728,7 @@ fn a_dropped_flag_piles_on_itself_with_no_crossing_of_itself_or_the_pole_on_any_
         let (g, x) = (sim.grid(), sim.positions());
         let counts = (
             self_intersections(g, x),
-            drape::sim::intersect::pole_crossings(g, x, &sim.pole_capsule()),
+            drape::sim::testing::pole_crossings(g, x, &sim.pole_capsule()),
         );
         assert_eq!(
             counts,
@@ -762,7 +762,7 @@ fn a_dropped_flag_piles_on_itself_with_no_crossing_of_itself_or_the_pole_on_any_
 
 #[test]
 fn a_grabbed_point_gives_way_in_an_impact_zone_and_drives_none() {
-    use drape::sim::collide::{UntangleCounts, ZoneLimits};
+    use drape::sim::testing::{UntangleCounts, ZoneLimits};
     let g = grid(12, 12, 0.24);
     let start = folded(&g, 0.01, 0.0);
     // A 3 x 3 block of the upper layer driven 3 cm down, through the lower one, its far
@@ -835,12 +835,12 @@ fn grab_across_the_flag_tears_nothing(substeps: u32, frames: u32) {
     for frame in 1..=frames {
         player.step(&mut sim).unwrap();
         let (g, x) = (sim.grid(), sim.positions());
-        let (strain, _) = drape::sim::metrics::strain_stats(g, x, sim.params().tau_c);
+        let (strain, _) = drape::sim::testing::strain_stats(g, x, sim.params().tau_c);
         assert!(
             strain < 0.5,
             "{substeps} sub-steps, frame {frame}: strain {strain}"
         );
-        let pole = drape::sim::intersect::pole_crossings(g, x, &sim.pole_capsule());
+        let pole = drape::sim::testing::pole_crossings(g, x, &sim.pole_capsule());
         assert_eq!((self_intersections(g, x), pole), (0, 0), "frame {frame}");
     }
     assert_eq!(sim.params().effective_substeps(), substeps);
@@ -882,7 +882,7 @@ fn the_contacts_keep_at_most_half_a_cell_of_thickness() {
 
 #[test]
 fn a_zone_moved_with_its_driven_corner_leaves_no_crossing_that_rounding_made() {
-    use drape::sim::collide::ZoneLimits;
+    use drape::sim::testing::ZoneLimits;
     // The flag's bottom hoist corner crumpled against the pole (`wrap` at 28 contact
     // sub-steps, frame 56, cells (0..2, 47..50)): the edge (0, 47)-(0, 48) ends within
     // 1e-10 m of the plane of the triangle (1, 48), (0, 49), (1, 49), whose corner (0, 49)

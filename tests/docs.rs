@@ -34,7 +34,7 @@ fn readme_parameter_table_is_the_declared_one() {
 
 #[test]
 fn every_widget_stays_inside_what_validation_accepts() {
-    use drape::sim::param_table::FieldMut;
+    use drape::sim::params::FieldMut;
     use drape::sim::params::{spec, PARAM_SPECS};
     use drape::sim::Params;
     let mut p = Params::default();
@@ -86,7 +86,7 @@ fn enums_parse_by_name_with_typed_errors() {
 
 #[test]
 fn only_the_mesh_group_rebuilds() {
-    use drape::sim::param_table::Group;
+    use drape::sim::params::Group;
     use drape::sim::params::PARAM_SPECS;
     use drape::sim::Params;
     let base = Params::default();

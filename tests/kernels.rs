@@ -1,15 +1,16 @@
 //! The data-parallel kernels against the plain reference implementation of each stage, and
 //! determinism across thread counts.
 
-use drape::sim::cloth::{stiffness_by_kind, ClothGrid};
-use drape::sim::collide::{resolve_contacts, PoleCapsule};
-use drape::sim::constraints::{strain_limit, ConstraintScratch, STRAIN_TOLERANCE};
-use drape::sim::context::StepContext;
-use drape::sim::forces::{add_external_forces, add_spring_forces, wind_at, ForceScratch};
-use drape::sim::integrate::velocity_from_positions;
-use drape::sim::integrate::{explicit_step, kang_step, KangScratch, Prescribed};
-use drape::sim::lanes::{Exec, Points};
-use drape::sim::smoothing::smooth_angles;
+use drape::sim::testing::smooth_angles;
+use drape::sim::testing::stiffness_by_kind;
+use drape::sim::testing::velocity_from_positions;
+use drape::sim::testing::StepContext;
+use drape::sim::testing::{add_external_forces, add_spring_forces, wind_at, ForceScratch};
+use drape::sim::testing::{explicit_step, kang_step, KangScratch, Prescribed};
+use drape::sim::testing::{resolve_contacts, PoleCapsule};
+use drape::sim::testing::{strain_limit, ConstraintScratch, STRAIN_TOLERANCE};
+use drape::sim::testing::{Exec, Points};
+use drape::sim::ClothGrid;
 use drape::sim::{reference, FrameInput, Grab, Params, PoleDrive, Simulation};
 use glam::Vec3;
 
@@ -351,7 +352,7 @@ fn frames_are_bit_identical_whatever_the_thread_count() {
 
 #[test]
 fn transpose_puts_each_value_at_its_column_major_place() {
-    use drape::sim::constraints::transpose_plane;
+    use drape::sim::testing::transpose_plane;
     for (rows, cols) in [(1, 1), (8, 8), (13, 9), (50, 50), (9, 17), (16, 3), (3, 24)] {
         let from: Vec<f32> = (0..rows * cols).map(|k| k as f32).collect();
         let mut to = vec![-1.0; rows * cols];
@@ -370,7 +371,7 @@ fn transpose_puts_each_value_at_its_column_major_place() {
 
 #[test]
 fn extra_sweeps_run_only_while_a_spring_is_past_the_hold_strain() {
-    use drape::sim::constraints::{strain_limit_budget, Budget, RowOrder};
+    use drape::sim::testing::{strain_limit_budget, Budget, RowOrder};
     let c = case(40, 37);
     let (w, serial) = (weights(&c.held), Exec::serial());
     let ctx = StepContext::new(&serial, &c.grid, &c.params, 1.0 / 30.0, &w);

@@ -3,11 +3,11 @@
 
 use drape::model::camera::{pick_triangle, OrbitCamera};
 use drape::render::mesh::cloth_vertices;
-use drape::sim::cloth::ClothGrid;
-use drape::sim::collide::{resolve_contacts, resolve_contacts_gripping, PoleCapsule};
-use drape::sim::constraints::tether;
-use drape::sim::forces::wind_at;
-use drape::sim::lanes::Points;
+use drape::sim::testing::tether;
+use drape::sim::testing::wind_at;
+use drape::sim::testing::Points;
+use drape::sim::testing::{resolve_contacts, resolve_contacts_gripping, PoleCapsule};
+use drape::sim::ClothGrid;
 use drape::sim::{Attachment, Params};
 use glam::{Vec2, Vec3};
 

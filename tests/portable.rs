@@ -1,7 +1,7 @@
 //! The portable constraint kernels, which processors without AVX2 run: forced on here (a
 //! switch global to this test process, so these tests live in their own binary).
 
-use drape::sim::constraints::use_portable_kernels;
+use drape::sim::testing::use_portable_kernels;
 use drape::sim::{FrameInput, Grab, Params, PoleDrive, Simulation};
 use glam::Vec3;
 

@@ -309,8 +309,8 @@ fn snapshots_and_checks_of_fold_wrap_and_drop() {
     // On every frame the cloth is clear of itself and of the pole (the metrics are exact).
     let (sim, camera) = play_watching("wrap", None, &SOLID, |frame, sim| {
         let (g, x) = (sim.grid(), sim.positions());
-        let through_itself = drape::sim::intersect::self_intersections(g, x);
-        let through_pole = drape::sim::intersect::pole_crossings(g, x, &sim.pole_capsule());
+        let through_itself = drape::sim::testing::self_intersections(g, x);
+        let through_pole = drape::sim::testing::pole_crossings(g, x, &sim.pole_capsule());
         assert_eq!(
             (through_itself, through_pole),
             (0, 0),

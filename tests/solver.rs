@@ -1,15 +1,15 @@
 //! Behaviour of the solver's stages and of whole frames.
 
 use drape::bench::distribution_iterations;
-use drape::sim::cloth::{ClothGrid, Springs};
-use drape::sim::constraints::{strain_limit, ConstraintScratch, STRAIN_TOLERANCE};
-use drape::sim::context::StepContext;
-use drape::sim::distribute::{distribute_force, DrivenForce};
-use drape::sim::integrate::{kang_step, KangScratch};
-use drape::sim::lanes::{Exec, Points};
-use drape::sim::metrics::zigzag_score;
-use drape::sim::smoothing::smooth_angles;
+use drape::sim::testing::smooth_angles;
+use drape::sim::testing::zigzag_score;
+use drape::sim::testing::StepContext;
+use drape::sim::testing::{distribute_force, DrivenForce};
+use drape::sim::testing::{kang_step, KangScratch};
+use drape::sim::testing::{strain_limit, ConstraintScratch, STRAIN_TOLERANCE};
+use drape::sim::testing::{Exec, Points};
 use drape::sim::*;
+use drape::sim::{ClothGrid, Springs};
 use glam::Vec3;
 
 fn points(v: &[Vec3]) -> Points {
@@ -29,7 +29,7 @@ fn project(
     held: &[bool],
     tau_c: f32,
     cap: u32,
-) -> drape::sim::constraints::ConstraintReport {
+) -> drape::sim::testing::ConstraintReport {
     let mut p = points(x);
     let (params, w, exec) = (Params::default(), weights(held), Exec::serial());
     let ctx = StepContext::new(&exec, grid, &params, 1.0 / 30.0, &w);
@@ -687,7 +687,7 @@ fn mesh_scaling_keeps_the_material_and_grows_the_sub_steps() {
 
 #[test]
 fn xpbd_two_points_match_a_hand_computation() {
-    use drape::sim::xpbd::{xpbd_project, XpbdScratch};
+    use drape::sim::testing::{xpbd_project, XpbdScratch};
     let rest = 1.0f32;
     let grid = two_point_grid(rest);
     let (alpha, m, h) = (0.01f32, 0.5f32, 0.1f32);
@@ -719,7 +719,7 @@ fn xpbd_two_points_match_a_hand_computation() {
 
 #[test]
 fn xpbd_with_zero_compliance_holds_every_length() {
-    use drape::sim::xpbd::{xpbd_project, XpbdScratch};
+    use drape::sim::testing::{xpbd_project, XpbdScratch};
     let p = Params {
         nx: 12,
         ny: 9,
@@ -861,7 +861,7 @@ fn the_workspace_drops_at_any_time_and_stage_timing_is_off_unless_asked() {
 
 #[test]
 fn smoothing_keeps_a_free_cloths_momentum_so_a_dropped_flag_stays_where_it_falls() {
-    use drape::sim::smoothing::{keep_momentum, never_speed_up};
+    use drape::sim::testing::{keep_momentum, never_speed_up};
     // By hand: two free points moved by (0.3, 0, 0) and (0.1, 0.2, 0), one held point by
     // (1, 1, 1), and the cap already took (0.1, 0, 0) of the second one's move. What is
     // left, (0.3, 0, 0) and (0, 0.2, 0), has the mean (0.15, 0.1, 0): the free points'
@@ -967,7 +967,7 @@ fn contact_stages_take_at_least_the_contact_sub_steps() {
 
 #[test]
 fn smoothing_that_never_speeds_a_point_up_lets_a_flag_come_to_rest_in_still_air() {
-    use drape::sim::smoothing::never_speed_up;
+    use drape::sim::testing::never_speed_up;
     // By hand on a 2 x 2 grid, all starts at 0: point 0 was moving at 1 and smoothing took
     // it to 2 (sped up: its start shifts to bring it back to 1, in its new direction);
     // point 1 was slowed from 2 to 1, and point 2 turned at the same speed (no shift for
@@ -1052,7 +1052,7 @@ fn a_grabbed_point_follows_its_target_no_faster_than_the_grab_speed() {
 
 #[test]
 fn smoothing_cannot_move_a_free_cloths_centre_so_a_dropped_pile_comes_to_rest() {
-    use drape::sim::smoothing::hold_centre;
+    use drape::sim::testing::hold_centre;
     // By hand: two free points smoothed by (0.3, 0, 0) and (0.1, 0.2, 0), one held point by
     // (1, 1, 1). The free moves' mean, (0.2, 0.1, 0), comes out of the free points only.
     let before = points(&[Vec3::ZERO, Vec3::ZERO, Vec3::ZERO]);

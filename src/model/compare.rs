@@ -3,7 +3,7 @@
 //! sees two methods answer the same drag.
 
 use super::view::SceneView;
-use crate::sim::cloth::ClothGrid;
+use crate::sim::ClothGrid;
 use crate::sim::{FrameInput, Grab, Metrics, ParamError, Params, Simulation, StepReport};
 use glam::Vec3;
 

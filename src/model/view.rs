@@ -3,8 +3,8 @@
 //! headless path.
 
 use super::camera::OrbitCamera;
-use crate::sim::cloth::ClothGrid;
-use crate::sim::collide::PoleCapsule;
+use crate::sim::ClothGrid;
+use crate::sim::PoleCapsule;
 use crate::sim::Simulation;
 use glam::Vec3;
 use serde::{Deserialize, Serialize};

@@ -7,7 +7,7 @@ use crate::model::camera::{pick_cylinder, pick_triangle, OrbitCamera, Ray};
 use crate::model::compare::{map_point, CompareError, Side};
 use crate::model::recorder::Recorder;
 use crate::model::scenario::{Action, Player, Scenario, ScenarioError};
-use crate::sim::cloth::POLE_LENGTH;
+use crate::sim::POLE_LENGTH;
 use crate::sim::{
     FrameInput, Grab, Metrics, ParamError, Params, PoleDrive, Simulation, StepReport,
 };

@@ -1,8 +1,8 @@
 //! Where the scene's fixed parts sit and how they look: the sun, the pole, its finial, the
 //! markers of S and the shadow's plane, named in one place.
 
-use crate::sim::cloth::POLE_LENGTH;
-use crate::sim::collide::PoleCapsule;
+use crate::sim::PoleCapsule;
+use crate::sim::POLE_LENGTH;
 use glam::{Mat4, Vec3, Vec4};
 
 /// Direction toward the sun.

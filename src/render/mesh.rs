@@ -1,7 +1,7 @@
 //! CPU-side geometry: the cloth's vertices (positions, normals recomputed every frame, UVs,
 //! local strain) and the static meshes of the pole, its finial and the markers of S.
 
-use crate::sim::cloth::ClothGrid;
+use crate::sim::ClothGrid;
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 

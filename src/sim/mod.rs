@@ -4,36 +4,70 @@
 //! One frame runs, per sub-step: forces → force distribution → Kang's implicit step →
 //! Provot's constraint pass → angle smoothing → contacts → velocities made consistent.
 
-pub mod cloth;
-pub mod collide;
-pub mod constraints;
-pub mod context;
-pub mod distribute;
-pub mod forces;
-pub mod integrate;
-pub mod intersect;
-pub mod lanes;
-pub mod metrics;
-#[macro_use]
-pub mod param_table;
+// Folders by phase, each private: `frame/` (the loop, the stage order, rollback),
+// `params/` (the table, presets, ranges), `mesh/` (the grid's topology), `kernels/` (point
+// layout, SIMD, threads), `dynamics/` (forces, distribution, Kang, XPBD, the pass, tethers,
+// smoothing, velocities), `collide/` (everything of contact) and `judge/` (metrics and
+// the exact intersection counts, sharing no code with `collide/`).
+mod collide;
+mod dynamics;
+mod frame;
+mod judge;
+mod kernels;
+mod mesh;
 pub mod params;
 pub mod reference;
-pub mod smoothing;
-pub mod step;
-pub mod xpbd;
 
-use cloth::{stiffness_by_kind, ClothGrid, POLE_LENGTH};
-use collide::{CollisionScratch, PoleCapsule};
-use constraints::ConstraintScratch;
-use distribute::DrivenForce;
-use forces::ForceScratch;
+use collide::CollisionScratch;
+use dynamics::constraints::ConstraintScratch;
+use dynamics::distribute::DrivenForce;
+use dynamics::forces::ForceScratch;
+use dynamics::integrate::{KangScratch, Prescribed};
 use glam::Vec3;
-use integrate::{KangScratch, Prescribed};
-use lanes::{Exec, Points};
-pub use metrics::Metrics;
-pub use params::{Attachment, Integrator, Method, ParamError, Params};
+use kernels::lanes::{Exec, Points};
+use mesh::cloth::stiffness_by_kind;
 use serde::Serialize;
-pub use step::{Snapshot, StageTimes, StepReport};
+
+pub use collide::PoleCapsule;
+pub use frame::step::{Snapshot, StageTimes, StepReport};
+pub use judge::metrics::Metrics;
+pub use mesh::cloth::{ClothGrid, SpringKind, Springs, POLE_LENGTH};
+pub use params::{Attachment, Integrator, Method, ParamError, Params};
+
+/// The stages' kernels and scratch, for the tests, benchmarks and examples that hold them
+/// to [`reference`] or time them alone: a testing surface, not the solver's API.
+#[doc(hidden)]
+pub mod testing {
+    pub use super::collide::{
+        resolve_contacts, resolve_contacts_gripping, resolve_self_collisions,
+        resolve_solid_contacts, untangle, CollisionScratch, PoleCapsule, SelfContact, SolidContact,
+        UntangleCounts, UntangleScratch, ZoneLimits, ZoneSprings,
+    };
+    pub use super::dynamics::constraints::{
+        strain_limit, strain_limit_budget, strain_limit_ordered, tether, transpose_plane,
+        use_portable_kernels, Budget, ConstraintReport, ConstraintScratch, RowOrder,
+        STRAIN_TOLERANCE,
+    };
+    pub use super::dynamics::distribute::{distribute_force, DrivenForce};
+    pub use super::dynamics::forces::{
+        add_external_forces, add_spring_forces, wind_at, ForceScratch,
+    };
+    pub use super::dynamics::integrate::{
+        explicit_step, kang_step, velocity_from_positions, KangScratch, Prescribed,
+    };
+    pub use super::dynamics::smoothing::{
+        hold_centre, keep_momentum, never_speed_up, smooth_angles,
+    };
+    pub use super::dynamics::xpbd::{xpbd_project, XpbdScratch};
+    pub use super::frame::context::StepContext;
+    pub use super::judge::intersect::{
+        intersecting_pairs, pole_crossings, segment_crosses_pole, segment_hits_triangle,
+        self_intersections,
+    };
+    pub use super::judge::metrics::{strain_stats, zigzag_score};
+    pub use super::kernels::lanes::{constrained_count, spring_count, Exec, Points};
+    pub use super::mesh::cloth::stiffness_by_kind;
+}
 
 /// Positions farther than this from the origin (m) count as a blown-up simulation.
 pub const BLOWUP_DISTANCE: f32 = 1.0e4;
@@ -102,7 +136,7 @@ struct Workspace {
     constraints: ConstraintScratch,
     driven: Vec<DrivenForce>,
     prescribed: Vec<Prescribed>,
-    xpbd: xpbd::XpbdScratch,
+    xpbd: dynamics::xpbd::XpbdScratch,
     collision: CollisionScratch,
     /// The positions at the sub-step's start, untouched by the stages (with self-collision).
     untangle_start: Points,
@@ -299,9 +333,9 @@ impl Simulation {
     /// a few ms at 50 x 50).
     pub fn metrics(&self) -> Metrics {
         let mut m = self.strain_metrics();
-        m.self_intersections = intersect::self_intersections(&self.grid, &self.positions);
+        m.self_intersections = judge::intersect::self_intersections(&self.grid, &self.positions);
         m.pole_crossings =
-            intersect::pole_crossings(&self.grid, &self.positions, &self.pole_capsule());
+            judge::intersect::pole_crossings(&self.grid, &self.positions, &self.pole_capsule());
         m
     }
 
@@ -314,8 +348,8 @@ impl Simulation {
 
     fn compute_metrics(&self) -> Metrics {
         let (max_strain, superelastic_fraction) =
-            metrics::strain_stats(&self.grid, &self.positions, self.params.tau_c);
-        let (kinetic_energy, spring_energy, gravity_energy) = metrics::energies(
+            judge::metrics::strain_stats(&self.grid, &self.positions, self.params.tau_c);
+        let (kinetic_energy, spring_energy, gravity_energy) = judge::metrics::energies(
             &self.grid,
             stiffness_by_kind(&self.params),
             self.point_mass(),
@@ -327,7 +361,7 @@ impl Simulation {
         Metrics {
             max_strain,
             superelastic_fraction,
-            zigzag: metrics::zigzag_score(&self.grid, &self.positions),
+            zigzag: judge::metrics::zigzag_score(&self.grid, &self.positions),
             kinetic_energy,
             spring_energy,
             gravity_energy,

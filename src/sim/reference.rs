@@ -2,12 +2,12 @@
 //! grid's spring lists, in storage order. The fast kernels in the stage files are tested
 //! against it, and the benches time both in one run.
 
-use super::cloth::ClothGrid;
 use super::collide::{push_out_of_pole, PoleCapsule};
-use super::constraints::{ConstraintReport, STRAIN_TOLERANCE};
-use super::context::StepContext;
-use super::forces::SKIN_FRICTION;
-use super::integrate::Prescribed;
+use crate::sim::dynamics::constraints::{ConstraintReport, STRAIN_TOLERANCE};
+use crate::sim::dynamics::forces::SKIN_FRICTION;
+use crate::sim::dynamics::integrate::Prescribed;
+use crate::sim::frame::context::StepContext;
+use crate::sim::mesh::cloth::ClothGrid;
 use glam::Vec3;
 
 /// Spring forces (Hooke's law plus damping along the spring) added into `forces`.

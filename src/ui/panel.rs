@@ -3,8 +3,8 @@
 
 use crate::model::viewer::{DragMode, Viewer};
 use crate::model::ViewMode;
-use crate::sim::param_table::{FieldMut, Widget};
 use crate::sim::params::{self, range};
+use crate::sim::params::{FieldMut, Widget};
 use crate::sim::{Attachment, Integrator, Method, Params};
 use egui::{Slider, Ui};
 use std::path::PathBuf;

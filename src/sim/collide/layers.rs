@@ -12,7 +12,7 @@
 //! Contacts are resolved once each in a fixed order (Gauss–Seidel), on one thread: the same
 //! positions for any thread count.
 
-use crate::sim::lanes::{simd_kernel, Points};
+use crate::sim::kernels::lanes::{simd_kernel, Points};
 use glam::Vec3;
 
 /// Cells along each side of a broad-phase patch.

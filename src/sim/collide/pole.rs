@@ -1,6 +1,6 @@
 //! Contacts: cloth points never end below the ground plane or inside the pole's capsule.
 
-use crate::sim::lanes::{simd_kernel, Points, Xyz};
+use crate::sim::kernels::lanes::{simd_kernel, Points, Xyz};
 use glam::Vec3;
 
 /// The flagpole as a vertical capsule (segment from `foot` up `length`, with `radius`).

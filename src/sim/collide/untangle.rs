@@ -12,14 +12,14 @@
 //! would otherwise drag the cloth at its border ever further (the wave, wrapped round the
 //! solid pole, reached a strain of 1.29 so).
 //!
-//! The crossing test is written apart from the metric's ([`crate::sim::intersect`]): signed
+//! The crossing test is written apart from the metric's ([`crate::sim::judge::intersect`]): signed
 //! volumes here, a plane hit and a 2D test there, so the metric can still judge this stage.
 
 use super::layers::{
     cell_lane, cell_triangles, patch_pairs, Cells, CollisionScratch, CONE_LIMIT, PATCH,
 };
 use super::pole::{nearest_to_axis, PoleCapsule};
-use crate::sim::lanes::Points;
+use crate::sim::kernels::lanes::Points;
 use glam::{DVec3, Vec3};
 
 /// Rounds of finding crossings and growing zones before the stage gives up on a sub-step.

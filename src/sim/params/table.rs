@@ -1,8 +1,8 @@
-//! The machinery behind the parameter table in `params.rs`: one declaration per field gives
+//! The machinery behind the parameter table in `params/mod.rs`: one declaration per field gives
 //! the struct, its defaults, ranges, validation, `set` by name, field lookup by name (as
 //! bevy_reflect does), the README's table and the panel's widget specs.
 
-use super::params::{Attachment, Integrator, ParamError};
+use crate::sim::params::{Attachment, Integrator, ParamError};
 use std::fmt::Display;
 use std::ops::RangeInclusive;
 
@@ -292,10 +292,10 @@ macro_rules! declare_params {
         }
 
         /// Every parameter in declaration order, as the table declares it.
-        pub const PARAM_SPECS: &[$crate::sim::param_table::ParamSpec] = &[
-            $( $crate::sim::param_table::ParamSpec {
+        pub const PARAM_SPECS: &[$crate::sim::params::ParamSpec] = &[
+            $( $crate::sim::params::ParamSpec {
                 name: stringify!($name),
-                group: $crate::sim::param_table::Group::$group,
+                group: $crate::sim::params::Group::$group,
                 doc: concat!($($doc, "\n"),+),
                 range: optional!($( (*$range.start() as f64, *$range.end() as f64) )?),
                 widget: optional!($($widget)?),
@@ -311,7 +311,7 @@ macro_rules! declare_params {
 
             /// Check every field against its range; the error names the first bad field.
             pub fn validate(&self) -> Result<(), ParamError> {
-                $( $( $crate::sim::param_table::check_range(stringify!($name), self.$name, $range)?; )? )+
+                $( $( $crate::sim::params::check_range(stringify!($name), self.$name, $range)?; )? )+
                 Ok(())
             }
 
@@ -319,7 +319,7 @@ macro_rules! declare_params {
             fn set_field(&mut self, name: &str, text: &str) -> Result<bool, ParamError> {
                 match name {
                     $( stringify!($name) => {
-                        self.$name = $crate::sim::param_table::parse_value(stringify!($name), text)?
+                        self.$name = $crate::sim::params::parse_value(stringify!($name), text)?
                     } )+
                     _ => return Ok(false),
                 }
@@ -327,8 +327,8 @@ macro_rules! declare_params {
             }
 
             /// A mutable view of the field `name`, for controls that find fields by name.
-            pub fn field_mut(&mut self, name: &str) -> Option<$crate::sim::param_table::FieldMut<'_>> {
-                use $crate::sim::param_table::ParamValue;
+            pub fn field_mut(&mut self, name: &str) -> Option<$crate::sim::params::FieldMut<'_>> {
+                use $crate::sim::params::ParamValue;
                 match name {
                     $( stringify!($name) => Some(self.$name.field_mut()), )+
                     _ => None,
@@ -337,7 +337,7 @@ macro_rules! declare_params {
 
             /// The field `name`'s value as text (as the README writes it).
             pub fn field_text(&self, name: &str) -> Option<String> {
-                use $crate::sim::param_table::ParamValue;
+                use $crate::sim::params::ParamValue;
                 match name {
                     $( stringify!($name) => Some(self.$name.text()), )+
                     _ => None,
@@ -346,7 +346,7 @@ macro_rules! declare_params {
 
             /// The field `name`'s value as text that `set` reads back to the same bits.
             pub fn field_exact_text(&self, name: &str) -> Option<String> {
-                use $crate::sim::param_table::ParamValue;
+                use $crate::sim::params::ParamValue;
                 match name {
                     $( stringify!($name) => Some(self.$name.exact_text()), )+
                     _ => None,
@@ -357,16 +357,16 @@ macro_rules! declare_params {
             pub fn range_text(name: &str) -> Option<String> {
                 match name {
                     $( stringify!($name) => {
-                        optional!($( $crate::sim::param_table::range_text(&$range) )?)
+                        optional!($( $crate::sim::params::range_text(&$range) )?)
                     } )+
                     _ => None,
                 }
             }
 
             /// Whether going from `self` to `other` needs the cloth rebuilt: a
-            /// [`Group::Mesh`](crate::sim::param_table::Group::Mesh) field changed.
+            /// [`Group::Mesh`](crate::sim::params::Group::Mesh) field changed.
             pub fn needs_rebuild(&self, other: &$Struct) -> bool {
-                use $crate::sim::param_table::Group;
+                use $crate::sim::params::Group;
                 false $( || (Group::$group == Group::Mesh && self.$name != other.$name) )+
             }
         }

@@ -7,12 +7,12 @@
 //! visits every spring once, Gauss–Seidel: structural, shear, then bend springs, each family
 //! from the top row down and from the hoist out.
 
-use super::cloth::ClothGrid;
-use super::context::StepContext;
-use super::lanes::{
+use crate::sim::frame::context::StepContext;
+use crate::sim::kernels::lanes::{
     simd_kernel, Family, Points, XyzMut, ANTI_DIAGONAL, BEND_HORIZONTAL, BEND_VERTICAL, DIAGONAL,
     HORIZONTAL, VERTICAL,
 };
+use crate::sim::mesh::cloth::ClothGrid;
 
 /// The order XPBD visits the spring families: those along rows (structural, then bend, one
 /// row at a time), then those between rows.

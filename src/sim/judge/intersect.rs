@@ -2,8 +2,8 @@
 //! with itself, and cloth edges through the pole. They share no code with the contact
 //! stages, so they can tell whether those work.
 
-use super::cloth::ClothGrid;
-use super::collide::PoleCapsule;
+use crate::sim::collide::PoleCapsule;
+use crate::sim::mesh::cloth::ClothGrid;
 use glam::{DVec3, Vec3};
 
 /// Every edge of these triangles once, as point pairs with `a < b` (for the grid: the rows,

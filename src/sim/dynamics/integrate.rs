@@ -1,11 +1,13 @@
 //! The time integrators: Kang et al.'s approximate implicit step (paper eq. 1–4) and
 //! symplectic Euler as the explicit baseline.
 
-use super::cloth::ClothGrid;
-use super::context::StepContext;
-use super::forces::add_scaled;
-use super::forces::force_band_rows;
-use super::lanes::{banded_points, simd_kernel, Band, Exec, Points, Xyz, XyzMut, SPRING_ORDER};
+use crate::sim::dynamics::forces::add_scaled;
+use crate::sim::dynamics::forces::force_band_rows;
+use crate::sim::frame::context::StepContext;
+use crate::sim::kernels::lanes::{
+    banded_points, simd_kernel, Band, Exec, Points, Xyz, XyzMut, SPRING_ORDER,
+};
+use crate::sim::mesh::cloth::ClothGrid;
 use glam::Vec3;
 
 /// A point whose velocity at the end of this step is fixed in advance (a kinematic pole or
@@ -111,7 +113,7 @@ simd_kernel! {
 /// neighbours' estimates: `Δv = (F h + Σ_j (h c + h² k_ij) Δv*_j) / (m + h C + h² K)`, where
 /// `K = Σ_j k_ij` and `C` sums the damping `c` of the point's springs (damping enters the
 /// sweep as Baraff–Witkin's velocity Jacobian, so it is stable at any size). Agrees bit for
-/// bit with [`super::reference::kang_step`].
+/// bit with [`crate::sim::reference::kang_step`].
 pub fn kang_step(
     ctx: &StepContext,
     forces: &Points,

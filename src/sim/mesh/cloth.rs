@@ -1,7 +1,7 @@
 //! The cloth as a grid of mass points joined by structural, shear and bend springs
 //! (Provot 1995), with the triangles and texture coordinates the renderer needs.
 
-use super::params::{Attachment, Params};
+use crate::sim::params::{Attachment, Params};
 use glam::{Vec2, Vec3};
 
 /// Height of the top of the flag above the pole's foot, in metres.
@@ -143,7 +143,7 @@ impl ClothGrid {
             Attachment::Edge => (0..ny).map(|j| (j * nx) as u32).collect(),
         };
         let (tethers, tether_passes) = tethers_of(params, &attached, &rest_positions);
-        let edges = super::intersect::edges_of(&triangles);
+        let edges = crate::sim::judge::intersect::edges_of(&triangles);
         ClothGrid {
             edges,
             tethers,

@@ -1,18 +1,21 @@
 //! One frame of the solver: its sub-steps, each the stages called in a fixed order, with
 //! the frame's input shared out over them and a non-finite frame undone.
 
-use super::collide::{
+use crate::sim::collide::{
     resolve_contacts_gripping, resolve_self_collisions, resolve_solid_contacts, untangle,
     PoleGuard, SelfContact, SolidContact, ZoneLimits, ZoneSprings,
 };
-use super::constraints::{strain_limit_budget, tether, Budget, RowOrder};
-use super::context::StepContext;
-use super::distribute::{distribute_force, DrivenForce};
-use super::forces;
-use super::integrate::{explicit_step, kang_step_split, velocity_from_positions, Prescribed};
-use super::lanes::{self, banded_points};
-use super::params::Integrator;
-use super::{xpbd, FrameInput, Grab, Pole, PoleDrive, Simulation, BLOWUP_DISTANCE};
+use crate::sim::dynamics::constraints::{strain_limit_budget, tether, Budget, RowOrder};
+use crate::sim::dynamics::distribute::{distribute_force, DrivenForce};
+use crate::sim::dynamics::forces;
+use crate::sim::dynamics::integrate::{
+    explicit_step, kang_step_split, velocity_from_positions, Prescribed,
+};
+use crate::sim::dynamics::xpbd;
+use crate::sim::frame::context::StepContext;
+use crate::sim::kernels::lanes::{self, banded_points};
+use crate::sim::params::Integrator;
+use crate::sim::{FrameInput, Grab, Pole, PoleDrive, Simulation, BLOWUP_DISTANCE};
 use glam::Vec3;
 use serde::Serialize;
 use std::time::Instant;
@@ -263,7 +266,8 @@ impl Simulation {
             return;
         }
         let tau_c = self.params.tau_c;
-        let (strain, share) = super::metrics::strain_stats(&self.grid, &self.positions, tau_c);
+        let (strain, share) =
+            crate::sim::judge::metrics::strain_stats(&self.grid, &self.positions, tau_c);
         let (_, top) = self.params.effort_substeps(usize::MAX);
         let e = &mut self.effort;
         e.level = e.level.min(top);
@@ -714,14 +718,16 @@ impl Simulation {
         let ws = &mut self.ws;
         let alpha = self.params.alpha;
         let (x, w, scratch) = (&mut ws.x, &ws.weights, &mut ws.smooth);
-        super::smoothing::smooth_angles(&self.exec, &self.grid, x, w, alpha, scratch);
+        crate::sim::dynamics::smoothing::smooth_angles(
+            &self.exec, &self.grid, x, w, alpha, scratch,
+        );
         // A held point anchors the cloth (the pole takes up any push); a free cloth, let go
         // of the pole and not grabbed, has nothing to take it up.
         let free = self.released && ungrabbed;
         let never = self.params.smoothing_never_speeds && alpha < 1.0;
         let keep = self.params.smoothing_keeps_momentum && alpha < 1.0 && free;
         if keep {
-            super::smoothing::hold_centre(&mut ws.x, &ws.smooth, &ws.weights);
+            crate::sim::dynamics::smoothing::hold_centre(&mut ws.x, &ws.smooth, &ws.weights);
         }
         if !(never || keep) {
             return;
@@ -737,10 +743,12 @@ impl Simulation {
         let (shift, after, before) = (&mut ws.start_shift, &ws.x, &ws.smooth);
         if never {
             let start = &ws.substep_start;
-            super::smoothing::never_speed_up(&self.exec, &self.grid, shift, start, after, before);
+            crate::sim::dynamics::smoothing::never_speed_up(
+                &self.exec, &self.grid, shift, start, after, before,
+            );
         }
         if keep {
-            super::smoothing::keep_momentum(shift, after, before, &ws.weights);
+            crate::sim::dynamics::smoothing::keep_momentum(shift, after, before, &ws.weights);
         }
     }
 

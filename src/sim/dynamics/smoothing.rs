@@ -1,8 +1,8 @@
 //! Angle smoothing against zigzags (paper §3.2, eq. 7):
 //! `P'_i = α P_i + (1 − α) (P_{i−1} + P_{i+1}) / 2` along rows and columns.
 
-use super::cloth::ClothGrid;
-use super::lanes::{banded_points, simd_kernel, Exec, Points, Xyz, XyzMut};
+use crate::sim::kernels::lanes::{banded_points, simd_kernel, Exec, Points, Xyz, XyzMut};
+use crate::sim::mesh::cloth::ClothGrid;
 
 simd_kernel! {
     /// Interior points: `out = c α + ((l + r + u + d) / 4) (1 − α)` where free.
@@ -54,7 +54,7 @@ simd_kernel! {
 /// neighbours in both directions uses the mean of the two midpoints; on an edge, the one
 /// direction it has; corners and held points (`weights[i] == 0`) stay. New positions are
 /// computed from a copy (`scratch`), so the result does not depend on the order points are
-/// visited. Agrees bit for bit with [`super::reference::smooth_angles`].
+/// visited. Agrees bit for bit with [`crate::sim::reference::smooth_angles`].
 pub fn smooth_angles(
     exec: &Exec,
     grid: &ClothGrid,

@@ -1,9 +1,15 @@
 //! The solver's parameters, declared once in a table (each field with its doc, default,
 //! range and panel widget), plus the method presets of the paper and its baselines.
 
-use super::param_table::{ParamSpec, Widget};
+#[macro_use]
+mod table;
+
 use serde::{Deserialize, Serialize};
 use std::fmt;
+pub use table::{
+    check_range, number_text, parse_value, range_text, FieldMut, Group, ParamSpec, ParamValue,
+    Ranged, Widget,
+};
 
 /// A parameter that was rejected: which one, the value given and the range it must lie in.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -1,7 +1,7 @@
 //! Force distribution (paper §3.1, eq. 5–6), in method.md's momentum-conserving reading:
 //! the part of a strong force on few points beyond `m·μ` is shared by the whole cloth.
 
-use super::lanes::Points;
+use crate::sim::kernels::lanes::Points;
 use glam::Vec3;
 
 /// An external force on one point of the set of driven points (the pole's S, a grabbed point).

@@ -1,8 +1,8 @@
 //! Quality measures that put numbers on "plausible": strain, super-elastic springs,
 //! zigzag score and energy (method.md, "Quality measures").
 
-use super::cloth::ClothGrid;
-use super::constraints::STRAIN_TOLERANCE;
+use crate::sim::dynamics::constraints::STRAIN_TOLERANCE;
+use crate::sim::mesh::cloth::ClothGrid;
 use glam::Vec3;
 use serde::Serialize;
 

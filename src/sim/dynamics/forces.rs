@@ -1,9 +1,11 @@
 //! Forces on every mass point before distribution: spring forces with damping, gravity,
 //! air drag and an aerodynamic wind force per triangle.
 
-use super::context::StepContext;
-use super::lanes::{simd_kernel, Band, Exec, Points, Xyz, XyzMut, FAMILIES, SPRING_ORDER};
-use super::params::Params;
+use crate::sim::frame::context::StepContext;
+use crate::sim::kernels::lanes::{
+    simd_kernel, Band, Exec, Points, Xyz, XyzMut, FAMILIES, SPRING_ORDER,
+};
+use crate::sim::params::Params;
 use glam::Vec3;
 
 /// The wind's velocity at time `t` seconds: the mean wind plus deterministic gusts.
@@ -330,7 +332,7 @@ impl SpringBlock {
 /// A block computes each family's springs that reach it (recomputing the two rows above),
 /// then each point gathers its springs' forces in the reference's order in one pass, so bands
 /// are independent (one parallel region) and the sums agree bit for bit with
-/// [`super::reference::add_spring_forces`].
+/// [`crate::sim::reference::add_spring_forces`].
 pub fn add_spring_forces(
     ctx: &StepContext,
     positions: &Points,
@@ -369,7 +371,7 @@ pub fn add_spring_forces(
 /// tangential part (`c_t` = [`SKIN_FRICTION`], so wind along the flag streams it out), shared
 /// by its three corners. The per-point coefficient is capped at `m/h`, so one step cannot
 /// reverse the relative air speed, which would go unstable for very light cloth. Banded like
-/// [`add_spring_forces`]; agrees bit for bit with [`super::reference::add_external_forces`].
+/// [`add_spring_forces`]; agrees bit for bit with [`crate::sim::reference::add_external_forces`].
 pub fn add_external_forces(
     ctx: &StepContext,
     wind: Vec3,

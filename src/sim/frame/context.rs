@@ -1,9 +1,9 @@
 //! What the stages of one sub-step share: the mesh, the knobs, the step length, the point
 //! mass and the held points, in one value instead of long argument lists.
 
-use super::cloth::{stiffness_by_kind, ClothGrid};
-use super::lanes::Exec;
-use super::params::Params;
+use crate::sim::kernels::lanes::Exec;
+use crate::sim::mesh::cloth::{stiffness_by_kind, ClothGrid};
+use crate::sim::params::Params;
 
 /// The read-only inputs of a sub-step's stages. Cheap to copy; built for each stage from the
 /// simulation's parts (tests and benches build their own).

@@ -6,11 +6,11 @@
 //! springs from one row to the next (columns, diagonals) one spring row at a time from the
 //! top, in bands that split over threads. The pass stays Gauss–Seidel from group to group.
 
-use super::cloth::ClothGrid;
-use super::context::StepContext;
-use super::lanes::{
+use crate::sim::frame::context::StepContext;
+use crate::sim::kernels::lanes::{
     simd_kernel, Exec, Family, Points, Xyz, XyzMut, ANTI_DIAGONAL, DIAGONAL, HORIZONTAL, VERTICAL,
 };
+use crate::sim::mesh::cloth::ClothGrid;
 
 /// Relative slack over `(1 + τc)·l0` that still counts as satisfied, so rounding alone never
 /// keeps the pass iterating.
@@ -772,7 +772,7 @@ fn project_rows_free(a: XyzMut<'_>, b: XyzMut<'_>, lim: Limit) -> Found {
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
     use super::{Found, Limit};
-    use crate::sim::lanes::XyzMut;
+    use crate::sim::kernels::lanes::XyzMut;
     use std::arch::x86_64::*;
 
     /// The whole eight-by-eight tiles of [`super::transpose_plane`]; returns the rows and

@@ -6,7 +6,7 @@
 //! so the result is the same bit for bit whatever the SIMD width, the band split or the number
 //! of threads.
 
-use super::cloth::SpringKind;
+use crate::sim::mesh::cloth::SpringKind;
 use glam::Vec3;
 use std::ops::Range;
 use std::sync::Arc;

@@ -51,9 +51,20 @@ fn sliders_change_the_solvers_parameters() {
     assert_eq!(viewer.sim.positions().len(), 600, "the mesh was rebuilt");
 }
 
+/// Unfold the panel's Advanced section.
+fn open_advanced(h: &mut Harness<'static, State>) {
+    h.get_by_label_contains("Advanced").click();
+    h.run();
+}
+
 #[test]
 fn switches_and_method_change_the_stages() {
     let mut h = harness();
+    assert!(
+        h.query_by_label("smoothing").is_none(),
+        "the stage switches start folded away"
+    );
+    open_advanced(&mut h);
     h.get_by_label("smoothing").click();
     h.run();
     assert!(!h.state().0.sim.params().smoothing);
@@ -126,6 +137,52 @@ fn a_corrupt_preset_shows_an_error_and_changes_nothing_and_a_good_one_loads() {
         .message
         .as_deref()
         .is_some_and(|m| m.contains("alpha = 3")));
+}
+
+#[test]
+fn every_parameter_with_a_widget_is_placed_exactly_once() {
+    use drape::sim::params::{FieldMut, PARAM_SPECS};
+    // Every stage a knob belongs to is on, so every knob is shown.
+    let mut p = Params::default();
+    for (name, value) in [
+        ("self_collision", "true"),
+        ("solid_pole", "true"),
+        ("integrator", "xpbd"),
+        ("mesh_scaling", "true"),
+        ("effort_follows_load", "true"),
+    ] {
+        p.set(name, value).unwrap();
+    }
+    let viewer = Viewer::new(p.clone()).unwrap();
+    let mut h = Harness::builder()
+        .with_size(egui::vec2(360.0, 2400.0))
+        .build_ui_state(
+            |ui, state: &mut State| panel_contents(ui, &mut state.0, &mut state.1),
+            (viewer, PanelState::default()),
+        );
+    h.run();
+    open_advanced(&mut h);
+    let mut placed = 0;
+    for spec in PARAM_SPECS {
+        let Some(widget) = spec.widget else { continue };
+        assert!(
+            (widget.shown)(&p),
+            "{} is shown with every stage on",
+            spec.name
+        );
+        let role = match p.clone().field_mut(spec.name) {
+            Some(FieldMut::Bool(_)) => egui::accesskit::Role::CheckBox,
+            _ => egui::accesskit::Role::Slider,
+        };
+        let found = h.query_all_by_role_and_label(role, widget.label).count();
+        assert_eq!(
+            found, 1,
+            "{} ({}) is on the panel once",
+            spec.name, widget.label
+        );
+        placed += 1;
+    }
+    assert!(placed > 40, "{placed} parameters have a control");
 }
 
 #[test]

@@ -3,7 +3,7 @@
 
 use crate::model::viewer::{DragMode, Viewer};
 use crate::model::ViewMode;
-use crate::sim::params::{self, range};
+use crate::sim::params::{self, range, Place, PARAM_SPECS};
 use crate::sim::params::{FieldMut, Widget};
 use crate::sim::{Attachment, Integrator, Method, Params};
 use egui::{Slider, Ui};
@@ -131,10 +131,17 @@ fn compare_row(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) {
 pub fn panel_contents(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) {
     let mut p = viewer.sim.params().clone();
     buttons(ui, viewer, state);
-    let mut changed = method_section(ui, &mut p);
-    changed |= solver_section(ui, &mut p, state);
-    changed |= cloth_section(ui, &mut p);
-    changed |= mouse_view_section(ui, viewer, &mut p);
+    let mut changed = false;
+    for place in Place::ALL {
+        ui.separator();
+        changed |= match place {
+            Place::Paper => paper_section(ui, &mut p, state),
+            Place::Solver => solver_section(ui, &mut p),
+            Place::Cloth => cloth_section(ui, &mut p),
+            Place::Mouse => mouse_view_section(ui, viewer, &mut p),
+            Place::Advanced => advanced_section(ui, &mut p),
+        };
+    }
     if changed {
         if let Err(e) = viewer.set_params(p) {
             viewer.message = Some(e.to_string());
@@ -227,10 +234,37 @@ fn buttons(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) {
     }
 }
 
-/// The method and the stage switches; true when a parameter changed.
-fn method_section(ui: &mut Ui, p: &mut Params) -> bool {
+/// The controls the table places at `place` and shows with `p`, in declaration order:
+/// the switches together first, then one slider a line (the mesh's own, which wait for
+/// the slider's release, apart); true when a parameter changed.
+fn placed(ui: &mut Ui, p: &mut Params, place: Place) -> bool {
+    let here: Vec<&'static str> = PARAM_SPECS
+        .iter()
+        .filter(|s| s.widget.is_some_and(|w| w.place == place && (w.shown)(p)))
+        .map(|s| s.name)
+        .filter(|name| !matches!(*name, "nx" | "ny"))
+        .collect();
+    let (switches, sliders): (Vec<_>, Vec<_>) = here
+        .into_iter()
+        .partition(|name| matches!(p.field_mut(name), Some(FieldMut::Bool(_))));
     let mut changed = false;
-    ui.separator();
+    if !switches.is_empty() {
+        ui.horizontal_wrapped(|ui| {
+            for name in switches {
+                changed |= control(ui, p, name);
+            }
+        });
+    }
+    for name in sliders {
+        changed |= control(ui, p, name);
+    }
+    changed
+}
+
+/// The method and the paper's own knobs (α, μ, k and the mesh), with the material they
+/// amount to; true when a parameter changed.
+fn paper_section(ui: &mut Ui, p: &mut Params, state: &mut PanelState) -> bool {
+    let mut changed = false;
     ui.label("Method");
     let method = p.method();
     egui::ComboBox::from_id_salt("method")
@@ -249,61 +283,8 @@ fn method_section(ui: &mut Ui, p: &mut Params) -> bool {
         })
         .response
         .on_hover_text("A preset of the stages: the paper's method or one of its baselines");
-    ui.horizontal_wrapped(|ui| {
-        for name in [
-            "distribution",
-            "smoothing",
-            "constraints",
-            "tethers",
-            "explicit_external",
-            "pass_last",
-            "outward",
-            "mesh_scaling",
-            "smoothing_keeps_momentum",
-            "smoothing_never_speeds",
-            "ground_friction",
-        ] {
-            changed |= control(ui, p, name);
-        }
-        let mut explicit = p.integrator == Integrator::Explicit;
-        if ui
-            .checkbox(&mut explicit, "explicit")
-            .on_hover_text("Symplectic Euler instead of Kang's implicit step: shows why the implicit step matters")
-            .changed()
-        {
-            p.integrator = if explicit { Integrator::Explicit } else { Integrator::Kang };
-            changed = true;
-        }
-    });
-
-    ui.horizontal_wrapped(|ui| {
-        changed |= control(ui, p, "self_collision");
-        changed |= control(ui, p, "solid_pole");
-    });
-    if p.self_collision {
-        changed |= control(ui, p, "thickness");
-    }
-    if p.self_collision || p.solid_pole {
-        changed |= control(ui, p, "contact_substeps");
-    }
-    if p.self_collision || p.solid_pole || p.ground_friction {
-        changed |= control(ui, p, "friction");
-    }
-    if p.solid_pole {
-        changed |= control(ui, p, "pole_friction");
-        changed |= control(ui, p, "pole_passes");
-    }
-    changed
-}
-
-/// The solver's controls; true when a parameter changed.
-fn solver_section(ui: &mut Ui, p: &mut Params, state: &mut PanelState) -> bool {
-    let mut changed = false;
-    ui.separator();
-    ui.label("Solver");
-    for name in ["alpha", "mu", "k"] {
-        changed |= control(ui, p, name);
-    }
+    changed |= placed(ui, p, Place::Paper);
+    changed |= mesh_size(ui, p, state);
     let material = p.material();
     ui.label(format!(
         "material: stretch {:.3} N/m, bending {:.2e} N·m, {:.3} kg/m²",
@@ -312,23 +293,13 @@ fn solver_section(ui: &mut Ui, p: &mut Params, state: &mut PanelState) -> bool {
     .on_hover_text(
         "What the springs amount to as a cloth: the same at any mesh size with mesh scaling on",
     );
-    if p.mesh_scaling {
-        changed |= control(ui, p, "bend_modulus");
-    }
-    if p.integrator == Integrator::Xpbd {
-        changed |= control(ui, p, "compliance");
-        changed |= control(ui, p, "bend_compliance");
-    }
-    for name in ["pass_margin", "tau_c", "max_iterations", "extra_iterations"] {
-        changed |= control(ui, p, name);
-    }
-    changed |= mesh_size(ui, p, state);
-    for name in ["time_step", "substeps", "effort_follows_load"] {
-        changed |= control(ui, p, name);
-    }
-    if p.effort_follows_load {
-        changed |= control(ui, p, "substeps_max");
-    }
+    changed
+}
+
+/// Steps, passes and τc, with the counts really taken; true when a parameter changed.
+fn solver_section(ui: &mut Ui, p: &mut Params) -> bool {
+    ui.label("Solver");
+    let changed = placed(ui, p, Place::Solver);
     if p.effective_substeps() != p.substeps
         || p.effective_iterations() != p.max_iterations
         || p.effective_extra_iterations() != p.extra_iterations
@@ -340,27 +311,13 @@ fn solver_section(ui: &mut Ui, p: &mut Params, state: &mut PanelState) -> bool {
             p.effective_extra_iterations()
         ));
     }
-    changed |= control(ui, p, "wind_every");
     changed
 }
 
-/// The cloth's and the air's controls; true when a parameter changed.
+/// The cloth's material, the air and the attachment; true when a parameter changed.
 fn cloth_section(ui: &mut Ui, p: &mut Params) -> bool {
-    let mut changed = false;
-    ui.separator();
     ui.label("Cloth and air");
-    for name in [
-        "mass",
-        "damping",
-        "gravity",
-        "air_drag",
-        "wind_speed",
-        "wind_direction",
-        "wind_gust",
-        "aero",
-    ] {
-        changed |= control(ui, p, name);
-    }
+    let mut changed = placed(ui, p, Place::Cloth);
     ui.horizontal(|ui| {
         ui.label("attached")
             .on_hover_text("Which points of the hoist edge hold the flag on the pole");
@@ -374,12 +331,38 @@ fn cloth_section(ui: &mut Ui, p: &mut Params) -> bool {
     changed
 }
 
+/// The stage switches and the additions' knobs, folded away; true when a parameter
+/// changed.
+fn advanced_section(ui: &mut Ui, p: &mut Params) -> bool {
+    let mut changed = false;
+    egui::CollapsingHeader::new("Advanced: stages and contact")
+        .id_salt("advanced")
+        .show(ui, |ui| {
+            changed |= placed(ui, p, Place::Advanced);
+            let mut explicit = p.integrator == Integrator::Explicit;
+            if ui
+                .checkbox(&mut explicit, "explicit")
+                .on_hover_text(
+                    "Symplectic Euler instead of Kang's implicit step: shows why the implicit \
+                     step matters",
+                )
+                .changed()
+            {
+                p.integrator = if explicit {
+                    Integrator::Explicit
+                } else {
+                    Integrator::Kang
+                };
+                changed = true;
+            }
+        });
+    changed
+}
+
 /// The mouse and the view; true when a parameter changed.
 fn mouse_view_section(ui: &mut Ui, viewer: &mut Viewer, p: &mut Params) -> bool {
-    let mut changed = false;
-    ui.separator();
     ui.label("Mouse and view");
-    changed |= control(ui, p, "grab_speed");
+    let changed = placed(ui, p, Place::Mouse);
     ui.horizontal(|ui| {
         ui.label("pole drag").on_hover_text("Follow: the pole goes where you drag it. Force: the drag sets a force on the pole, as in the paper's Fig. 3");
         ui.radio_value(&mut viewer.drag_mode, DragMode::Follow, "follow");

@@ -8,8 +8,36 @@ use serde::{Deserialize, Serialize};
 use std::fmt;
 pub use table::{
     check_range, number_text, parse_value, range_text, FieldMut, Group, ParamSpec, ParamValue,
-    Ranged, Widget,
+    Place, Ranged, Widget,
 };
+
+fn with_effort(p: &Params) -> bool {
+    p.effort_follows_load
+}
+
+fn with_mesh_scaling(p: &Params) -> bool {
+    p.mesh_scaling
+}
+
+fn with_xpbd(p: &Params) -> bool {
+    p.integrator == Integrator::Xpbd
+}
+
+fn with_contact(p: &Params) -> bool {
+    p.self_collision || p.solid_pole
+}
+
+fn with_self_collision(p: &Params) -> bool {
+    p.self_collision
+}
+
+fn with_friction(p: &Params) -> bool {
+    p.self_collision || p.solid_pole || p.ground_friction
+}
+
+fn with_solid_pole(p: &Params) -> bool {
+    p.solid_pole
+}
 
 /// A parameter that was rejected: which one, the value given and the range it must lie in.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -206,21 +234,21 @@ declare_params! {
     pub struct Params {
         /// Grid points along the flag's width (hoist to fly); changing it rebuilds the cloth.
         [Mesh] nx: usize = 50, range range::GRID,
-            widget Widget::new("mesh nx", "Mass points along the width; changing it rebuilds the cloth").log();
+            widget Widget::new("mesh nx", "Mass points along the width; changing it rebuilds the cloth").log().at(Place::Paper);
         /// Grid points along the flag's height; changing it rebuilds the cloth.
         [Mesh] ny: usize = 50, range range::GRID,
-            widget Widget::new("mesh ny", "Mass points along the height; changing it rebuilds the cloth").log();
+            widget Widget::new("mesh ny", "Mass points along the height; changing it rebuilds the cloth").log().at(Place::Paper);
         /// Flag width in m (cells are square, so the height is width·(ny − 1)/(nx − 1)).
         [Mesh] width: f32 = 1.0, range range::WIDTH;
         /// Total mass in kg, shared equally by the points (0.2 kg/m² on the default flag);
         /// heavier cloth needs more force to move.
         [Material] mass: f32 = 0.2, range range::MASS,
-            widget Widget::new("mass (kg)", "Total mass of the flag: heavier cloth hangs lower and needs more force to move").span(0.01, 5.0).log();
+            widget Widget::new("mass (kg)", "Total mass of the flag: heavier cloth hangs lower and needs more force to move").span(0.01, 5.0).log().at(Place::Cloth);
         /// Structural spring stiffness, N/m. On square cells it is also the cloth's stretch
         /// modulus in N per metre of width, at any mesh. Higher resists stretch, but Kang's
         /// step grows sluggish once `h²·Σk` exceeds a point's mass.
         [Material] k: f32 = 0.05, range range::K,
-            widget Widget::new("k (N/m)", "Spring stiffness: higher resists stretch, but Kang's step grows sluggish when h²k outweighs a point's mass").span(0.001, 100.0).log();
+            widget Widget::new("k (N/m)", "Spring stiffness: higher resists stretch, but Kang's step grows sluggish when h²k outweighs a point's mass").span(0.001, 100.0).log().at(Place::Paper);
         /// Shear spring stiffness as a fraction of `k`.
         [Material] shear_fraction: f32 = 0.5, range range::FRACTION;
         /// Bend spring stiffness as a fraction of `k` (without `mesh_scaling`); resists
@@ -230,46 +258,46 @@ declare_params! {
         /// `bend_modulus / d²` for cells `d` wide, so a finer mesh folds as stiffly (4e-6 is
         /// what the paper's constants give at 50 x 50).
         [Material] bend_modulus: f32 = 4.0e-6, range range::BEND_MODULUS,
-            widget Widget::new("bending (N·m)", "Bending modulus: each bend spring gets it over the cell size squared, so folds keep their stiffness at any mesh").span(1.0e-8, 1.0e-2).log();
+            widget Widget::new("bending (N·m)", "Bending modulus: each bend spring gets it over the cell size squared, so folds keep their stiffness at any mesh").span(1.0e-8, 1.0e-2).log().at(Place::Advanced).shown_if(with_mesh_scaling);
         /// The mesh slider changes resolution, not the cloth: sub-steps grow with the points
         /// across (`substeps` is the count at 50), passes with its square root
         /// (⌈√(n/50)⌉ times `max_iterations`), and bend springs take `bend_modulus`. Off,
         /// every number is literal (the paper's presets).
         [Solver] mesh_scaling: bool = false,
-            widget Widget::new("mesh scaling", "Sub-steps and bend springs follow the mesh, so a finer mesh is the same cloth, not a softer one");
+            widget Widget::new("mesh scaling", "Sub-steps and bend springs follow the mesh, so a finer mesh is the same cloth, not a softer one").at(Place::Advanced);
         /// XPBD's stretch compliance, m/N per structural spring (shear: over
         /// `shear_fraction`); 0 is inextensible.
         [Material] compliance: f32 = 0.0, range range::COMPLIANCE,
-            widget Widget::new("compliance (m/N)", "XPBD stretch compliance: 0 is inextensible").span(0.0, 0.1);
+            widget Widget::new("compliance (m/N)", "XPBD stretch compliance: 0 is inextensible").span(0.0, 0.1).at(Place::Advanced).shown_if(with_xpbd);
         /// XPBD's bending compliance, 1/(N·m): each bend spring gets `bend_compliance · d²`
         /// (2.5e5 matches `bend_modulus`).
         [Material] bend_compliance: f32 = 2.5e5, range range::BEND_COMPLIANCE,
-            widget Widget::new("bend compliance (1/N·m)", "XPBD bending compliance: higher folds more easily").span(1.0, 1.0e8).log();
+            widget Widget::new("bend compliance (1/N·m)", "XPBD bending compliance: higher folds more easily").span(1.0, 1.0e8).log().at(Place::Advanced).shown_if(with_xpbd);
         /// Spring damping, N·s/m, along each spring (treated implicitly); calms oscillation
         /// along springs.
         [Material] damping: f32 = 2.0e-5, range range::DAMPING,
-            widget Widget::new("damping", "Spring damping (N·s/m): calms oscillation along the springs").span(0.0, 0.01);
+            widget Widget::new("damping", "Spring damping (N·s/m): calms oscillation along the springs").span(0.0, 0.01).at(Place::Cloth);
         /// Gravitational acceleration, m/s², downward.
         [Air] gravity: f32 = 9.81, range range::GRAVITY,
-            widget Widget::new("gravity (m/s²)", "Pulls every point down");
+            widget Widget::new("gravity (m/s²)", "Pulls every point down").at(Place::Cloth);
         /// Linear air drag on every point, 1/s; slows every point.
         [Air] air_drag: f32 = 0.2, range range::AIR_DRAG,
-            widget Widget::new("air drag (1/s)", "Slows every point, as thick air would");
+            widget Widget::new("air drag (1/s)", "Slows every point, as thick air would").at(Place::Cloth);
         /// Mean wind speed, m/s.
         [Air] wind_speed: f32 = 6.0, range range::WIND_SPEED,
-            widget Widget::new("wind (m/s)", "Mean wind speed: the flag streams out and flutters").span(0.0, 20.0);
+            widget Widget::new("wind (m/s)", "Mean wind speed: the flag streams out and flutters").span(0.0, 20.0).at(Place::Cloth);
         /// Wind heading in degrees about the vertical; 0 blows along +x, away from the pole.
         [Air] wind_direction: f32 = 10.0, range range::WIND_DIRECTION,
-            widget Widget::new("wind heading (°)", "Where the wind blows: 0 is straight away from the pole").span(-180.0, 180.0);
+            widget Widget::new("wind heading (°)", "Where the wind blows: 0 is straight away from the pole").span(-180.0, 180.0).at(Place::Cloth);
         /// Relative gust strength; 0 is steady.
         [Air] wind_gust: f32 = 0.3, range range::WIND_GUST,
-            widget Widget::new("gusts", "How much the wind varies: 0 is steady");
+            widget Widget::new("gusts", "How much the wind varies: 0 is steady").at(Place::Cloth);
         /// Seed of the deterministic gust pattern.
         [Air] wind_seed: u64 = 1;
         /// ½ρC of the quadratic air drag, kg/m³ (air: about 0.6); how hard air pushes the
         /// cloth.
         [Air] aero: f32 = 0.6, range range::AERO,
-            widget Widget::new("aero (½ρC)", "How hard the air pushes on the cloth");
+            widget Widget::new("aero (½ρC)", "How hard the air pushes on the cloth").at(Place::Cloth);
         /// Frame time h, s (the paper steps once per frame).
         [Solver] time_step: f32 = 1.0 / 30.0, range range::TIME_STEP,
             widget Widget::new("time step (ms)", "Frame time h: the paper steps once per frame; larger is cheaper and less accurate").span(5.0, 100.0).scaled(1000.0);
@@ -286,20 +314,20 @@ declare_params! {
         /// Most sub-steps a frame when effort follows the load (at 50 points across with
         /// mesh scaling, like `substeps`): the budget of time a frame may take.
         [Solver] substeps_max: u32 = 48, range range::SUBSTEPS,
-            widget Widget::new("sub-step budget", "Most sub-steps a frame may take when effort follows the load: the frame's time budget");
+            widget Widget::new("sub-step budget", "Most sub-steps a frame may take when effort follows the load: the frame's time budget").shown_if(with_effort);
         /// The time integrator: Kang's approximate implicit step (paper eq. 4), symplectic
         /// Euler, or XPBD.
         [Solver] integrator: Integrator = Integrator::Kang;
         /// Force distribution (paper §3.1) on or off.
         [Solver] distribution: bool = true,
-            widget Widget::new("distribution", "Share strong forces on the pole with the whole cloth (paper §3.1)");
+            widget Widget::new("distribution", "Share strong forces on the pole with the whole cloth (paper §3.1)").at(Place::Advanced);
         /// Minimum acceleration μ, m/s². Force on S beyond `m·μ` moves the whole cloth;
         /// smaller μ makes the flag follow the pole more rigidly.
         [Solver] mu: f32 = 20.0, range range::MU,
-            widget Widget::new("μ (m/s²)", "Minimum acceleration: force on the pole beyond m·μ is shared by the whole cloth, so a lower μ makes the flag follow the pole more rigidly").span(0.0, 500.0);
+            widget Widget::new("μ (m/s²)", "Minimum acceleration: force on the pole beyond m·μ is shared by the whole cloth, so a lower μ makes the flag follow the pole more rigidly").span(0.0, 500.0).at(Place::Paper);
         /// Provot's deformation-constraint pass on or off.
         [Solver] constraints: bool = true,
-            widget Widget::new("constraints", "Provot's pass: no spring stretches more than τc");
+            widget Widget::new("constraints", "Provot's pass: no spring stretches more than τc").at(Place::Advanced);
         /// Critical deformation rate τc: springs stretch at most this fraction past their
         /// rest length.
         [Solver] tau_c: f32 = 0.1, range range::TAU_C,
@@ -319,25 +347,25 @@ declare_params! {
         /// Tethers (long-range attachments) before the constraint pass: an addition to the
         /// paper that keeps a hanging flag from sagging past τc.
         [Solver] tethers: bool = true,
-            widget Widget::new("tethers", "Long-range attachments: the flag cannot sag further than τc from the pole (an addition)");
+            widget Widget::new("tethers", "Long-range attachments: the flag cannot sag further than τc from the pole (an addition)").at(Place::Advanced);
         /// Angle smoothing (paper eq. 7) on or off.
         [Solver] smoothing: bool = true,
-            widget Widget::new("smoothing", "Angle smoothing against zigzags (paper eq. 7)");
+            widget Widget::new("smoothing", "Angle smoothing against zigzags (paper eq. 7)").at(Place::Advanced);
         /// Smoothing keeps a free cloth's momentum: once nothing holds the cloth (released,
         /// no grab), the mean of smoothing's displacements is taken out of the positions and
         /// of the velocity it makes, so it cannot push the whole cloth. Off (the paper's),
         /// smoothing every sub-step sends a dropped flag skating metres across the ground.
         [Solver] smoothing_keeps_momentum: bool = false,
-            widget Widget::new("smoothing keeps momentum", "Smoothing damps zigzags without pushing the whole cloth along (off: a dropped flag skates across the ground)");
+            widget Widget::new("smoothing keeps momentum", "Smoothing damps zigzags without pushing the whole cloth along (off: a dropped flag skates across the ground)").at(Place::Advanced);
         /// Smoothing never speeds a point up: it moves points as eq. 7 says, but the
         /// velocity it makes may only turn or slow a point. Off (the paper's), it feeds a
         /// hanging flag energy, and in still air the flag swings on and never rests.
         [Solver] smoothing_never_speeds: bool = false,
-            widget Widget::new("smoothing never speeds", "Smoothing may slow or turn a point, never speed it up (off: it keeps a hanging flag swinging in still air)");
+            widget Widget::new("smoothing never speeds", "Smoothing may slow or turn a point, never speed it up (off: it keeps a hanging flag swinging in still air)").at(Place::Advanced);
         /// Eq. 7's α: the weight a point keeps of itself. 1 is no smoothing; smaller is
         /// smoother.
         [Solver] alpha: f32 = 0.9, range range::ALPHA,
-            widget Widget::new("α (smoothing)", "Eq. 7: the weight a point keeps of itself. 1 = no smoothing; lower smooths zigzags harder");
+            widget Widget::new("α (smoothing)", "Eq. 7: the weight a point keeps of itself. 1 = no smoothing; lower smooths zigzags harder").at(Place::Paper);
         /// Which hoist-edge points are tied to the pole: the two corners, or the whole edge.
         [Mesh] attachment: Attachment = Attachment::Corners;
         /// The pole's radius, m; the cloth cannot enter it.
@@ -347,7 +375,7 @@ declare_params! {
         /// Kang's step takes only the springs; gravity, air and the pole's push act in full.
         /// Off, Kang divides them by `1 + h²Σk/m` too, and a stiff flag falls in slow motion.
         [Solver] explicit_external: bool = false,
-            widget Widget::new("explicit forces", "Kang's step treats only the springs; gravity, air and the pole's push act in full (without this a stiff flag falls in slow motion)");
+            widget Widget::new("explicit forces", "Kang's step treats only the springs; gravity, air and the pole's push act in full (without this a stiff flag falls in slow motion)").at(Place::Advanced);
         /// Sub-steps between updates of the air's forces, held in between (they change
         /// slowly); fewer updates cost less.
         [Solver] wind_every: u32 = 1, range range::SUBSTEPS,
@@ -355,49 +383,49 @@ declare_params! {
         /// The pass runs after smoothing and contacts, so the strain limit holds in the frame
         /// that is drawn (the paper's order ends with smoothing).
         [Solver] pass_last: bool = false,
-            widget Widget::new("pass last", "The constraint pass runs after smoothing and contacts, so the strain limit holds in the drawn frame");
+            widget Widget::new("pass last", "The constraint pass runs after smoothing and contacts, so the strain limit holds in the drawn frame").at(Place::Advanced);
         /// The pass takes the springs along rows column by column from the hoist out, so a
         /// correction crosses the width in one sweep (instead of two colours).
         [Solver] outward: bool = false,
-            widget Widget::new("outward", "The pass takes the springs along rows from the hoist out, so a correction crosses the width in one sweep");
+            widget Widget::new("outward", "The pass takes the springs along rows from the hoist out, so a correction crosses the width in one sweep").at(Place::Advanced);
         /// Sub-steps a frame at least while self-collision or the solid pole is on (at 50
         /// points across with mesh scaling; 0: no minimum): the contact stages hold layers
         /// apart only while a sub-step moves a point less than about the thickness.
         [Solver] contact_substeps: u32 = 0, range range::CONTACT_SUBSTEPS,
-            widget Widget::new("contact substeps", "Steps per frame at least while self-collision or the solid pole is on: contact holds layers apart only in small steps").span(0.0, 64.0);
+            widget Widget::new("contact substeps", "Steps per frame at least while self-collision or the solid pole is on: contact holds layers apart only in small steps").span(0.0, 64.0).at(Place::Advanced).shown_if(with_contact);
         /// Layers keep `thickness` apart, against the cloth passing through itself (an
         /// addition; experimental, off in every preset: README, "Self-collision").
         [Contact] self_collision: bool = false,
-            widget Widget::new("self-collision", "Layers keep the thickness apart, so the cloth does not pass through itself (an addition; experimental, see the README)");
+            widget Widget::new("self-collision", "Layers keep the thickness apart, so the cloth does not pass through itself (an addition; experimental, see the README)").at(Place::Advanced);
         /// The cloth's thickness, m (half a cell of the default flag): the least distance
         /// between layers, at most half a cell of the mesh.
         [Contact] thickness: f32 = DEFAULT_THICKNESS, range range::THICKNESS,
-            widget Widget::new("thickness (m)", "The least distance kept between two layers of cloth (at most half a cell: finer meshes are thinner)").log();
+            widget Widget::new("thickness (m)", "The least distance kept between two layers of cloth (at most half a cell: finer meshes are thinner)").log().at(Place::Advanced).shown_if(with_self_collision);
         /// Coulomb friction of the cloth on itself and, with `solid_pole`, on the ground.
         [Contact] friction: f32 = 0.3, range range::FRICTION,
-            widget Widget::new("friction", "Coulomb friction of the cloth on itself and on the ground: higher makes layers stick");
+            widget Widget::new("friction", "Coulomb friction of the cloth on itself and on the ground: higher makes layers stick").at(Place::Advanced).shown_if(with_friction);
         /// The paper's point contact takes `friction` on the ground too, so cloth lying on
         /// the ground grips it (an addition; the paper's ground is frictionless, and a
         /// dropped flag slides on it as on ice).
         [Contact] ground_friction: bool = false,
-            widget Widget::new("ground friction", "Cloth on the ground grips it with the friction below, instead of sliding as on ice (an addition)");
+            widget Widget::new("ground friction", "Cloth on the ground grips it with the friction below, instead of sliding as on ice (an addition)").at(Place::Advanced);
         /// The cloth's edges are held out of the pole too, not only its points; pole and
         /// ground get friction.
         [Contact] solid_pole: bool = false,
-            widget Widget::new("solid pole", "The cloth's edges are held out of the pole too, not only its points; pole and ground get friction");
+            widget Widget::new("solid pole", "The cloth's edges are held out of the pole too, not only its points; pole and ground get friction").at(Place::Advanced);
         /// Times Provot's pass and the solid pole's contacts run again after the contacts
         /// (with `solid_pole`): the pole's push stretches the springs wrapped round it, and
         /// another pass, with the pole holding again after it, lets them settle within τc.
         [Contact] pole_passes: u32 = 0, range range::POLE_PASSES,
-            widget Widget::new("pole passes", "Times the constraint pass and the solid pole run again after the contacts: springs wrapped round the pole settle within τc instead of staying stretched by its push").span(0.0, 4.0);
+            widget Widget::new("pole passes", "Times the constraint pass and the solid pole run again after the contacts: springs wrapped round the pole settle within τc instead of staying stretched by its push").span(0.0, 4.0).at(Place::Advanced).shown_if(with_solid_pole);
         /// Coulomb friction on the pole (with `solid_pole`): low lets a wrapped flag unwind.
         [Contact] pole_friction: f32 = 0.1, range range::FRICTION,
-            widget Widget::new("pole friction", "Coulomb friction on the pole: low lets a flag wrapped round the pole unwind in the wind");
+            widget Widget::new("pole friction", "Coulomb friction on the pole: low lets a flag wrapped round the pole unwind in the wind").at(Place::Advanced).shown_if(with_solid_pole);
         /// The fastest a grabbed point moves toward where it is pulled, m/s: a hand, not a
         /// jump. A corner dragged a metre in one frame (30 m/s) flings the cloth through
         /// itself faster than any contact can hold it.
         [Contact] grab_speed: f32 = 4.0, range range::GRAB_SPEED,
-            widget Widget::new("grab speed (m/s)", "The fastest a grabbed point follows the cursor: a hand, not a jump (a faster drag flings the cloth through itself)").span(0.5, 50.0).log();
+            widget Widget::new("grab speed (m/s)", "The fastest a grabbed point follows the cursor: a hand, not a jump (a faster drag flings the cloth through itself)").span(0.5, 50.0).log().at(Place::Mouse);
         /// Solver threads; 0 is automatic (one below 256 x 256 points, else one per core).
         /// Only speed changes: the cloth moves the same, bit for bit.
         [Solver] threads: u32 = 0, range range::THREADS;

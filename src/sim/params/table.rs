@@ -2,7 +2,7 @@
 //! the struct, its defaults, ranges, validation, `set` by name, field lookup by name (as
 //! bevy_reflect does), the README's table and the panel's widget specs.
 
-use crate::sim::params::{Attachment, Integrator, ParamError};
+use crate::sim::params::{Attachment, Integrator, ParamError, Params};
 use std::fmt::Display;
 use std::ops::RangeInclusive;
 
@@ -22,9 +22,41 @@ pub enum Group {
     Contact,
 }
 
-/// How the panel shows a parameter: label, tooltip and, for sliders, the range the slider
-/// spans (which may be narrower than the range that validation accepts).
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Where the panel shows a parameter, in the panel's order: the paper's own knobs first,
+/// the stage switches and the knobs of the additions last, folded away.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Place {
+    /// The paper's controls: α, μ, k and the mesh (under the method menu).
+    Paper,
+    /// Steps, passes and τc.
+    Solver,
+    /// The cloth's material and the air.
+    Cloth,
+    /// How the mouse pulls the cloth.
+    Mouse,
+    /// The stage switches and the knobs of the additions (contact, XPBD), folded away.
+    Advanced,
+}
+
+impl Place {
+    /// Every place in the panel's order.
+    pub const ALL: [Place; 5] = [
+        Place::Paper,
+        Place::Solver,
+        Place::Cloth,
+        Place::Mouse,
+        Place::Advanced,
+    ];
+}
+
+/// Always shown.
+fn always(_: &Params) -> bool {
+    true
+}
+
+/// How the panel shows a parameter: label, tooltip, where and when, and, for sliders, the
+/// range the slider spans (which may be narrower than the range that validation accepts).
+#[derive(Debug, Clone, Copy)]
 pub struct Widget {
     /// The label next to the control.
     pub label: &'static str,
@@ -36,6 +68,11 @@ pub struct Widget {
     pub log: bool,
     /// The slider shows the value times this (1000 shows seconds as milliseconds).
     pub scale: f64,
+    /// Where the panel shows it.
+    pub place: Place,
+    /// Whether the panel shows it with these parameters (a knob of a stage that is off is
+    /// hidden).
+    pub shown: fn(&Params) -> bool,
 }
 
 impl Widget {
@@ -47,7 +84,21 @@ impl Widget {
             span: None,
             log: false,
             scale: 1.0,
+            place: Place::Solver,
+            shown: always,
         }
+    }
+
+    /// Shown in `place` (the solver's by default).
+    pub const fn at(mut self, place: Place) -> Widget {
+        self.place = place;
+        self
+    }
+
+    /// Shown only while `shown` holds for the parameters.
+    pub const fn shown_if(mut self, shown: fn(&Params) -> bool) -> Widget {
+        self.shown = shown;
+        self
     }
 
     /// The slider spans `min ..= max` (displayed units) instead of the field's range.
@@ -70,7 +121,7 @@ impl Widget {
 }
 
 /// One parameter as the table declares it.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy)]
 pub struct ParamSpec {
     /// The field name, as in scenario files and `--set`.
     pub name: &'static str,

@@ -134,16 +134,8 @@ fn run_row(
         across.push(fly.dot(Vec3::Y.cross(w)));
     }
     let count = ms.len().max(1) as f64;
-    let mean = |v: &[f32]| v.iter().sum::<f32>() / v.len().max(1) as f32;
-    let middle = mean(&across);
-    let (lo, hi) = across
-        .iter()
-        .fold((f32::MAX, f32::MIN), |(l, h), &a| (l.min(a), h.max(a)));
-    let swings = across
-        .windows(2)
-        .filter(|w| (w[0] - middle) * (w[1] - middle) < 0.0)
-        .count();
-    let seconds = count * f64::from(sim.params().time_step);
+    let (flutter_amplitude_m, flutter_hz) =
+        flutter(&across, count * f64::from(sim.params().time_step));
     let ms_mean = ms.iter().sum::<f64>() / count;
     ms.sort_by(f64::total_cmp);
     Ok(WeatherRow {
@@ -157,13 +149,26 @@ fn run_row(
         substeps_mean: substeps / count,
         passes_mean: passes / count,
         plane_angle_deg: (angle / count) as f32,
-        flutter_amplitude_m: if across.is_empty() {
-            0.0
-        } else {
-            0.5 * (hi - lo)
-        },
-        flutter_hz: (swings as f64 / 2.0 / seconds) as f32,
+        flutter_amplitude_m,
+        flutter_hz,
     })
+}
+
+/// The fly edge's flutter from its offsets `across` the wind over `seconds`: half its
+/// swing, m, and how often it crosses its mean and back, Hz.
+fn flutter(across: &[f32], seconds: f64) -> (f32, f32) {
+    if across.is_empty() {
+        return (0.0, 0.0);
+    }
+    let middle = across.iter().sum::<f32>() / across.len() as f32;
+    let (lo, hi) = across
+        .iter()
+        .fold((f32::MAX, f32::MIN), |(l, h), &a| (l.min(a), h.max(a)));
+    let swings = across
+        .windows(2)
+        .filter(|w| (w[0] - middle) * (w[1] - middle) < 0.0)
+        .count();
+    (0.5 * (hi - lo), (swings as f64 / 2.0 / seconds) as f32)
 }
 
 /// Every row on top of `base` (its mesh and threads; each method sets its own stages),

@@ -77,6 +77,47 @@ struct App {
     recording_path: Option<PathBuf>,
 }
 
+/// The surface's configuration: an sRGB format where there is one, copies allowed for
+/// screenshots where the surface allows them, and a non-sRGB view for egui, which blends
+/// in gamma space.
+fn surface_config(
+    surface: &wgpu::Surface<'static>,
+    gpu: &Gpu,
+    size: winit::dpi::PhysicalSize<u32>,
+) -> Result<wgpu::SurfaceConfiguration, AppError> {
+    let caps = surface.get_capabilities(&gpu.adapter);
+    let format = caps
+        .formats
+        .iter()
+        .copied()
+        .find(|f| f.is_srgb())
+        .or(caps.formats.first().copied())
+        .ok_or(RenderError::NoAdapter)?;
+    let mut usage = wgpu::TextureUsages::RENDER_ATTACHMENT;
+    if caps.usages.contains(wgpu::TextureUsages::COPY_SRC) {
+        usage |= wgpu::TextureUsages::COPY_SRC;
+    }
+    Ok(wgpu::SurfaceConfiguration {
+        usage,
+        format,
+        color_space: wgpu::SurfaceColorSpace::Auto,
+        width: size.width.max(1),
+        height: size.height.max(1),
+        desired_maximum_frame_latency: 2,
+        present_mode: wgpu::PresentMode::AutoVsync,
+        alpha_mode: caps
+            .alpha_modes
+            .first()
+            .copied()
+            .unwrap_or(wgpu::CompositeAlphaMode::Auto),
+        view_formats: if gpu.supports_view_formats() {
+            vec![format.remove_srgb_suffix()]
+        } else {
+            vec![]
+        },
+    })
+}
+
 fn target_views(
     gpu: &Gpu,
     config: &wgpu::SurfaceConfiguration,
@@ -126,40 +167,8 @@ impl App {
         ))?;
         let gpu = pollster::block_on(Gpu::from_adapter(instance, adapter))?;
         log::info!("viewer on {}", gpu.describe());
-        let caps = surface.get_capabilities(&gpu.adapter);
-        let format = caps
-            .formats
-            .iter()
-            .copied()
-            .find(|f| f.is_srgb())
-            .or(caps.formats.first().copied())
-            .ok_or(RenderError::NoAdapter)?;
-        let size = window.inner_size();
-        let mut usage = wgpu::TextureUsages::RENDER_ATTACHMENT;
-        if caps.usages.contains(wgpu::TextureUsages::COPY_SRC) {
-            usage |= wgpu::TextureUsages::COPY_SRC;
-        }
-        let config = wgpu::SurfaceConfiguration {
-            usage,
-            format,
-            color_space: wgpu::SurfaceColorSpace::Auto,
-            width: size.width.max(1),
-            height: size.height.max(1),
-            desired_maximum_frame_latency: 2,
-            present_mode: wgpu::PresentMode::AutoVsync,
-            alpha_mode: caps
-                .alpha_modes
-                .first()
-                .copied()
-                .unwrap_or(wgpu::CompositeAlphaMode::Auto),
-            // egui blends in gamma space, so it draws through a non-sRGB view of the frame
-            // where the adapter allows one.
-            view_formats: if gpu.supports_view_formats() {
-                vec![format.remove_srgb_suffix()]
-            } else {
-                vec![]
-            },
-        };
+        let config = surface_config(&surface, &gpu, window.inner_size())?;
+        let format = config.format;
         let ui_format = config.view_formats.first().copied().unwrap_or(format);
         surface.configure(&gpu.device, &config);
         let samples = gpu.sample_count(format);
@@ -227,6 +236,68 @@ impl App {
                 Err(e) => e,
             },
         );
+    }
+
+    /// A button went down or up: a press (a double click when it repeats a left click
+    /// near it), or a release. A drag that began in the scene never counts as over the
+    /// panel.
+    fn mouse_button(
+        &mut self,
+        state: ElementState,
+        button: MouseButton,
+        scene_drag: bool,
+        event_loop: &ActiveEventLoop,
+    ) {
+        let button = match button {
+            MouseButton::Left => Button::Left,
+            MouseButton::Right => Button::Right,
+            MouseButton::Middle => Button::Middle,
+            _ => return,
+        };
+        if state == ElementState::Released {
+            return self.input(InputEvent::Release { button }, event_loop);
+        }
+        let over_panel = self.over_panel() && !scene_drag;
+        let now = Instant::now();
+        let double = button == Button::Left
+            && self.last_click.is_some_and(|(t, p)| {
+                now - t < Duration::from_millis(350) && p.distance(self.cursor) < 6.0
+            });
+        self.last_click = (button == Button::Left).then_some((now, self.cursor));
+        let event = if double {
+            InputEvent::DoubleClick {
+                pos: self.cursor,
+                over_panel,
+            }
+        } else {
+            InputEvent::Press {
+                button,
+                pos: self.cursor,
+                shift: self.shift,
+                over_panel,
+            }
+        };
+        self.input(event, event_loop);
+    }
+
+    /// Use the image file at `path` as the flag's texture (dropped on the window).
+    fn set_texture(&mut self, path: &std::path::Path) {
+        let Some(g) = &mut self.gfx else { return };
+        self.viewer.message = Some(match load_texture(path) {
+            Ok(image) => {
+                g.renderer.set_texture(&g.gpu, &image);
+                if let Some(right) = &mut g.compare_renderer {
+                    right.set_texture(&g.gpu, &image);
+                }
+                let mut png = std::io::Cursor::new(Vec::new());
+                if image.write_to(&mut png, image::ImageFormat::Png).is_ok() {
+                    self.texture_png = png.into_inner();
+                }
+                self.flag = image;
+                format!("texture {}", path.display())
+            }
+            Err(e) => e.to_string(),
+        });
     }
 
     /// The panel's file buttons pressed in the last frame.
@@ -546,46 +617,7 @@ impl ApplicationHandler for App {
                 self.input(InputEvent::Move { pos: self.cursor }, event_loop);
             }
             WindowEvent::MouseInput { state, button, .. } => {
-                let button = match button {
-                    MouseButton::Left => Button::Left,
-                    MouseButton::Right => Button::Right,
-                    MouseButton::Middle => Button::Middle,
-                    _ => return,
-                };
-                let over_panel = self.over_panel() && !scene_drag;
-                match state {
-                    ElementState::Pressed => {
-                        let now = Instant::now();
-                        let double = button == Button::Left
-                            && self.last_click.is_some_and(|(t, p)| {
-                                now - t < Duration::from_millis(350)
-                                    && p.distance(self.cursor) < 6.0
-                            });
-                        self.last_click = (button == Button::Left).then_some((now, self.cursor));
-                        if double {
-                            self.input(
-                                InputEvent::DoubleClick {
-                                    pos: self.cursor,
-                                    over_panel,
-                                },
-                                event_loop,
-                            );
-                        } else {
-                            self.input(
-                                InputEvent::Press {
-                                    button,
-                                    pos: self.cursor,
-                                    shift: self.shift,
-                                    over_panel,
-                                },
-                                event_loop,
-                            );
-                        }
-                    }
-                    ElementState::Released => {
-                        self.input(InputEvent::Release { button }, event_loop)
-                    }
-                }
+                self.mouse_button(state, button, scene_drag, event_loop);
             }
             WindowEvent::MouseWheel { delta, .. } => {
                 let lines = match delta {
@@ -604,25 +636,7 @@ impl ApplicationHandler for App {
                     self.input(InputEvent::Key(k), event_loop);
                 }
             }
-            WindowEvent::DroppedFile(path) => {
-                if let Some(g) = &mut self.gfx {
-                    self.viewer.message = Some(match load_texture(&path) {
-                        Ok(image) => {
-                            g.renderer.set_texture(&g.gpu, &image);
-                            if let Some(right) = &mut g.compare_renderer {
-                                right.set_texture(&g.gpu, &image);
-                            }
-                            let mut png = std::io::Cursor::new(Vec::new());
-                            if image.write_to(&mut png, image::ImageFormat::Png).is_ok() {
-                                self.texture_png = png.into_inner();
-                            }
-                            self.flag = image;
-                            format!("texture {}", path.display())
-                        }
-                        Err(e) => e.to_string(),
-                    });
-                }
-            }
+            WindowEvent::DroppedFile(path) => self.set_texture(&path),
             _ => {}
         }
     }

@@ -1024,6 +1024,19 @@ fn swept_pairs(scratch: &mut CollisionScratch) {
     scratch.pairs.sort_unstable();
 }
 
+/// The cells the cell ranges cover in all; a range upside down (a non-finite box) counts as
+/// too many.
+fn cells_covered(ranges: &[(glam::IVec3, glam::IVec3)]) -> usize {
+    ranges.iter().fold(0usize, |sum, (l, h)| {
+        let d = h.as_i64vec3() - l.as_i64vec3() + glam::I64Vec3::ONE;
+        if d.min_element() < 1 {
+            usize::MAX
+        } else {
+            sum.saturating_add(d.x.saturating_mul(d.y).saturating_mul(d.z) as usize)
+        }
+    })
+}
+
 /// [`broad_phase`] for many patches: their boxes go into a hashed grid of cells their median
 /// size, so a patch meets only the few others near it (a flat sheet gives a sweep along any
 /// one axis whole rows of overlapping intervals).
@@ -1044,15 +1057,7 @@ fn hashed_pairs(scratch: &mut CollisionScratch) {
     grid.ranges.clear();
     grid.ranges
         .extend(patches.iter().map(|p| (cell(p.lo), cell(p.hi))));
-    // Cells covered in all; a range upside down (a non-finite box) counts as too many.
-    let covered = grid.ranges.iter().fold(0usize, |sum, (l, h)| {
-        let d = h.as_i64vec3() - l.as_i64vec3() + glam::I64Vec3::ONE;
-        if d.min_element() < 1 {
-            usize::MAX
-        } else {
-            sum.saturating_add(d.x.saturating_mul(d.y).saturating_mul(d.z) as usize)
-        }
-    });
+    let covered = cells_covered(&grid.ranges);
     if covered > HASH_CELLS_MAX {
         swept_pairs(scratch);
         return;

@@ -235,6 +235,52 @@ fn friction_cut(slide: Vec3, depth: f32, mu: f32) -> Vec3 {
 /// Sweeps over the edges near the pole in a sub-step, at most.
 const EDGE_SWEEPS: usize = 8;
 
+/// Point `i` out of the ground and the solid pole, with friction on each (the first half of
+/// [`resolve_solid_contacts`]); true when it moved.
+fn solid_point(
+    positions: &mut Points,
+    previous: &Points,
+    i: usize,
+    ground: f32,
+    pole: &PoleCapsule,
+    solid: SolidContact,
+) -> bool {
+    let top = pole.foot.y + pole.length;
+    let mut x = positions.get(i);
+    let x0 = previous.get(i);
+    let mut touched = false;
+    if x.y < ground {
+        let depth = ground - x.y;
+        x.y = ground;
+        let slide = Vec3::new(x.x - x0.x, 0.0, x.z - x0.z);
+        x -= friction_cut(slide, depth, solid.ground_friction);
+        touched = true;
+    }
+    if x.y <= top && x.y >= pole.foot.y {
+        let before = x;
+        if let Some(normal) = push_out_of_solid_pole(&mut x, x0, pole) {
+            let depth = (x - before).length();
+            let rel = x - x0 - solid.pole_shift;
+            let slide = rel - normal * rel.dot(normal);
+            x -= friction_cut(slide, depth, solid.pole_friction);
+            // Nor into the ground: its slide may point up, out of the ground.
+            x.y = x.y.max(before.y.min(ground));
+            // Friction must not pull the point back into the pole.
+            let back = glam::Vec2::new(x.x - pole.foot.x, x.z - pole.foot.z);
+            if back.length() < pole.radius {
+                let dir = back.normalize_or(glam::Vec2::new(normal.x, normal.z));
+                x.x = pole.foot.x + dir.x * pole.radius;
+                x.z = pole.foot.z + dir.y * pole.radius;
+            }
+            touched = true;
+        }
+    }
+    if touched {
+        positions.set(i, x);
+    }
+    touched
+}
+
 /// Contacts with a solid pole and a ground with friction: points as [`resolve_contacts`]
 /// (swept), then every cloth edge held out of the pole's cylinder on the side it started
 /// on, so no edge passes through the pole however fast either moves. Returns how many
@@ -248,48 +294,13 @@ pub fn resolve_solid_contacts(
     pole: &PoleCapsule,
     solid: SolidContact,
 ) -> usize {
-    let top = pole.foot.y + pole.length;
     let mut moved = for_each_candidate(
         positions,
         previous,
         weights,
         ground,
         pole,
-        |positions, i| {
-            let mut x = positions.get(i);
-            let x0 = previous.get(i);
-            let mut touched = false;
-            if x.y < ground {
-                let depth = ground - x.y;
-                x.y = ground;
-                let slide = Vec3::new(x.x - x0.x, 0.0, x.z - x0.z);
-                x -= friction_cut(slide, depth, solid.ground_friction);
-                touched = true;
-            }
-            if x.y <= top && x.y >= pole.foot.y {
-                let before = x;
-                if let Some(normal) = push_out_of_solid_pole(&mut x, x0, pole) {
-                    let depth = (x - before).length();
-                    let rel = x - x0 - solid.pole_shift;
-                    let slide = rel - normal * rel.dot(normal);
-                    x -= friction_cut(slide, depth, solid.pole_friction);
-                    // Nor into the ground: its slide may point up, out of the ground.
-                    x.y = x.y.max(before.y.min(ground));
-                    // Friction must not pull the point back into the pole.
-                    let back = glam::Vec2::new(x.x - pole.foot.x, x.z - pole.foot.z);
-                    if back.length() < pole.radius {
-                        let dir = back.normalize_or(glam::Vec2::new(normal.x, normal.z));
-                        x.x = pole.foot.x + dir.x * pole.radius;
-                        x.z = pole.foot.z + dir.y * pole.radius;
-                    }
-                    touched = true;
-                }
-            }
-            if touched {
-                positions.set(i, x);
-            }
-            touched
-        },
+        |positions, i| solid_point(positions, previous, i, ground, pole, solid),
     );
     // Edges: only those with both ends near the axis can reach the pole.
     let n = positions.len();

@@ -16,7 +16,7 @@
 //! volumes here, a plane hit and a 2D test there, so the metric can still judge this stage.
 
 use super::layers::{
-    cell_lane, cell_triangles, patch_pairs, Cells, CollisionScratch, CONE_LIMIT, PATCH,
+    cell_lane, cell_triangles, patch_pairs, Cells, CollisionScratch, Patch, CONE_LIMIT, PATCH,
 };
 use super::pole::{nearest_to_axis, PoleCapsule};
 use crate::sim::kernels::lanes::Points;
@@ -98,6 +98,79 @@ pub struct UntangleScratch {
 }
 
 impl UntangleScratch {
+    /// Size the per-cell and per-patch buffers for `cells` cells in `count` patches, and
+    /// begin a call: every patch to be tested, no cell box up to date.
+    fn begin(&mut self, cells: usize, count: usize) {
+        self.cell_lo.resize(cells, Vec3::ZERO);
+        self.cell_hi.resize(cells, Vec3::ZERO);
+        self.cell_normals.resize(cells, [Vec3::ZERO; 2]);
+        if self.cell_seen.len() != cells || self.call == u32::MAX {
+            self.cell_seen.clear();
+            self.cell_seen.resize(cells, 0);
+            self.call = 0;
+        }
+        self.call += 1;
+        self.boxed.clear();
+        self.boxed.resize(count, false);
+        self.lanes.resize(count, Cells::default());
+        self.zones.dirty_patches.clear();
+        self.zones.dirty_patches.resize(count, true);
+    }
+
+    /// This round's new crossings into `found`, over the patch pairs of `shared`'s broad
+    /// phase, or of this stage's own with `None`.
+    fn find_crossings(
+        &mut self,
+        nx: usize,
+        xs: (&Points, &Points),
+        shared: Option<&CollisionScratch>,
+    ) {
+        let (pairs, patches) = shared.unwrap_or(&self.broad).pairs_and_patches();
+        self.found.clear();
+        let search = Search {
+            zones: &self.zones,
+            boxed: &mut self.boxed,
+            lanes: &mut self.lanes,
+            cell_lo: &mut self.cell_lo,
+            cell_hi: &mut self.cell_hi,
+            cell_normals: &mut self.cell_normals,
+            cell_seen: &mut self.cell_seen,
+            call: self.call,
+            found: &mut self.found,
+        };
+        search.find(nx, xs, pairs, patches);
+    }
+
+    /// A broad phase of this stage's own (the shared one no longer covers the cloth), and
+    /// every cell to be tested again.
+    fn own_broad_phase(
+        &mut self,
+        grid: (usize, usize),
+        (x, start): (&Points, &Points),
+        margin: f32,
+    ) {
+        patch_pairs(grid, (x, start), (0.0, margin), &mut self.broad);
+        self.zones.dirty.fill(true);
+        self.zones.dirty_patches.fill(true);
+        self.boxed.fill(false);
+    }
+
+    /// The boxes (and, when next asked for, the normals) of the cells a zone moved, anew.
+    fn rebox_dirty(&mut self, nx: usize, x: &Points) {
+        for c in 0..self.cell_lo.len() {
+            if self.zones.dirty[c] {
+                let (i, j) = (c % (nx - 1), c / (nx - 1));
+                (self.cell_lo[c], self.cell_hi[c]) = cell_box(nx, x, j * nx + i);
+                self.cell_seen[c] = 0;
+                let (p, lane) = cell_lane(nx, (i, j));
+                if self.boxed[p] {
+                    debug_assert_eq!(self.lanes[p].at[lane], (i as u32, j as u32));
+                    self.lanes[p].set(lane, self.cell_lo[c], self.cell_hi[c]);
+                }
+            }
+        }
+    }
+
     /// The free points the last sub-step put in impact zones: their velocity is the zone's.
     pub fn zoned_points(&self) -> &[u32] {
         &self.zones.free
@@ -142,6 +215,50 @@ struct Zones {
 }
 
 impl Zones {
+    /// Begin a call on `n` points and `cells` cells: no zones, the ground and the yielding
+    /// point from `limits`.
+    fn begin(&mut self, n: usize, cells: usize, limits: &ZoneLimits) {
+        self.reset(n, cells);
+        self.ground = limits.ground;
+        self.yielding = limits.yielding.filter(|&k| (k as usize) < n);
+    }
+
+    /// Take the crossings `found` into zones (each crossing's points joined), move the
+    /// zones that grew, and mark every crossing's cells for the next round's test; true
+    /// when a zone grew.
+    fn take_in(
+        &mut self,
+        nx: usize,
+        ny: usize,
+        x: &mut Points,
+        start: &Points,
+        weights: &[f32],
+        found: &[[u32; 5]],
+    ) -> bool {
+        self.dirty.fill(false);
+        self.dirty_patches.fill(false);
+        let mut grew = false;
+        for group in found {
+            for &k in group {
+                grew |= self.enter(k, x, weights);
+                grew |= self.join(group[0], k);
+            }
+        }
+        // Zones that did not change are where the last round put them, and the nudges
+        // since: moving them again would only undo those.
+        if grew {
+            self.apply(nx, ny, x, start, weights);
+        }
+        // The crossings found are tested again even where the zones did not move them: a
+        // zone moved as its driven point does can leave its free points where they were.
+        for group in found {
+            for &k in group {
+                self.mark(nx, ny, k as usize);
+            }
+        }
+        grew
+    }
+
     /// No zones, every cell to test. Only the last call's members need clearing (the sums
     /// are cleared after each use).
     fn reset(&mut self, n: usize, cells: usize) {
@@ -313,10 +430,8 @@ pub fn untangle(
     if nx < 2 || ny < 2 {
         return counts;
     }
-    let (n, cells) = (nx * ny, (nx - 1) * (ny - 1));
-    s.zones.reset(n, cells);
-    s.zones.ground = limits.ground;
-    s.zones.yielding = limits.yielding.filter(|&k| (k as usize) < n);
+    let cells = (nx - 1) * (ny - 1);
+    s.zones.begin(nx * ny, cells, limits);
     let pole = limits.pole.as_ref();
     // Self-collision's broad phase serves while no point is further than its margin from
     // where it saw them (its cones are only as good as the normals they saw); else, or once
@@ -333,107 +448,13 @@ pub fn untangle(
         patch_pairs((nx, ny), (x, start), (0.0, margin), &mut s.broad);
     }
     let mut stale = false;
-    s.cell_lo.resize(cells, Vec3::ZERO);
-    s.cell_hi.resize(cells, Vec3::ZERO);
-    s.cell_normals.resize(cells, [Vec3::ZERO; 2]);
-    if s.cell_seen.len() != cells || s.call == u32::MAX {
-        s.cell_seen.clear();
-        s.cell_seen.resize(cells, 0);
-        s.call = 0;
-    }
-    s.call += 1;
-    s.boxed.clear();
-    s.boxed.resize(count, false);
-    s.lanes.resize(count, Cells::default());
-    s.zones.dirty_patches.clear();
-    s.zones.dirty_patches.resize(count, true);
+    s.begin(cells, count);
     for round in 0..MAX_ROUNDS {
-        if stale {
-            patch_pairs((nx, ny), (x, start), (0.0, margin), &mut s.broad);
-            s.zones.dirty.fill(true);
-            s.zones.dirty_patches.fill(true);
-            s.boxed.fill(false);
-            (own, stale) = (true, false);
+        if std::mem::take(&mut stale) {
+            s.own_broad_phase((nx, ny), (x, start), margin);
+            own = true;
         }
-        let (pairs, patches) = if own {
-            s.broad.pairs_and_patches()
-        } else {
-            shared.pairs_and_patches()
-        };
-        s.found.clear();
-        for &[a, b] in pairs {
-            let (a, b) = (a as usize, b as usize);
-            if !(s.zones.dirty_patches[a] || s.zones.dirty_patches[b]) {
-                continue;
-            }
-            for p in [a, b] {
-                if !std::mem::replace(&mut s.boxed[p], true) {
-                    let ((i0, j0), (i1, j1)) = patches[p].cells();
-                    let lanes = &mut s.lanes[p];
-                    let was = lanes.begin();
-                    for j in j0..j1 {
-                        for i in i0..i1 {
-                            let c = j * (nx - 1) + i;
-                            (s.cell_lo[c], s.cell_hi[c]) = cell_box(nx, x, j * nx + i);
-                            lanes.push((i as u32, j as u32), s.cell_lo[c], s.cell_hi[c]);
-                        }
-                    }
-                    lanes.finish(was);
-                }
-            }
-            // The cells of each patch that meet the other's box, as lanes.
-            let (lanes_a, lanes_b) = (&s.lanes[a], &s.lanes[b]);
-            let near_a = lanes_a.meeting(patches[b].bounds().0, patches[b].bounds().1);
-            if near_a == 0 {
-                continue;
-            }
-            let near_b = lanes_b.meeting(patches[a].bounds().0, patches[a].bounds().1);
-            let cell_of = |lanes: &Cells, lane: usize| {
-                let (i, j) = lanes.at[lane];
-                (i as usize, j as usize)
-            };
-            let mut dirty_b = 0u32;
-            let mut left = near_b;
-            while left != 0 {
-                let lane = left.trailing_zeros() as usize;
-                left &= left - 1;
-                let (i, j) = cell_of(lanes_b, lane);
-                dirty_b |= u32::from(s.zones.dirty[j * (nx - 1) + i]) << lane;
-            }
-            let mut left_a = near_a;
-            while left_a != 0 {
-                let k = left_a.trailing_zeros() as usize;
-                left_a &= left_a - 1;
-                let at_a = cell_of(lanes_a, k);
-                let ca = at_a.1 * (nx - 1) + at_a.0;
-                let mut hits = lanes_b.meeting(s.cell_lo[ca], s.cell_hi[ca]) & near_b;
-                if !s.zones.dirty[ca] {
-                    hits &= dirty_b;
-                }
-                if a == b {
-                    // The same cells in the same order: each pair once, as (earlier, later).
-                    hits &= u32::MAX << (k + 1);
-                }
-                while hits != 0 {
-                    let lane = hits.trailing_zeros() as usize;
-                    hits &= hits - 1;
-                    let at_b = cell_of(lanes_b, lane);
-                    if gently_curved(
-                        nx,
-                        x,
-                        (at_a, at_b),
-                        s.call,
-                        &mut s.cell_normals,
-                        &mut s.cell_seen,
-                    ) {
-                        continue;
-                    }
-                    let (qa, qb) = (at_a.1 * nx + at_a.0, at_b.1 * nx + at_b.0);
-                    new_crossings(nx, x, start, qa, qb, &mut s.found);
-                    new_crossings(nx, x, start, qb, qa, &mut s.found);
-                }
-            }
-        }
+        s.find_crossings(nx, (x, start), if own { None } else { Some(shared) });
         let crossings = s.found.len() as u32;
         if round == 0 {
             counts.crossings = crossings;
@@ -441,47 +462,16 @@ pub fn untangle(
         if crossings == 0 {
             return counts;
         }
+        let mut grew = s.zones.take_in(nx, ny, x, start, weights, &s.found);
         let zones = &mut s.zones;
-        zones.dirty.fill(false);
-        zones.dirty_patches.fill(false);
-        let mut grew = false;
-        for group in &s.found {
-            for &k in group {
-                grew |= zones.enter(k, x, weights);
-                grew |= zones.join(group[0], k);
-            }
-        }
-        // Zones that did not change are where the last round put them, and the nudges
-        // since: moving them again would only undo those.
-        if grew {
-            zones.apply(nx, ny, x, start, weights);
-        }
-        // The crossings found are tested again even where the zones did not move them: a
-        // zone moved as its driven point does can leave its free points where they were.
-        for group in &s.found {
-            for &k in group {
-                zones.mark(nx, ny, k as usize);
-            }
-        }
         if let Some(guard) = pole {
             grew |= guard_pole(nx, ny, x, start, weights, guard, zones);
         }
         if let Some(springs) = limits.springs {
             grew |= hold_springs((nx, ny), x, start, weights, springs, pole, zones);
         }
-        for c in 0..cells {
-            if zones.dirty[c] {
-                let (i, j) = (c % (nx - 1), c / (nx - 1));
-                (s.cell_lo[c], s.cell_hi[c]) = cell_box(nx, x, j * nx + i);
-                // Its normals too are found again when next asked for.
-                s.cell_seen[c] = 0;
-                let (p, lane) = cell_lane(nx, (i, j));
-                if s.boxed[p] {
-                    debug_assert_eq!(s.lanes[p].at[lane], (i as u32, j as u32));
-                    s.lanes[p].set(lane, s.cell_lo[c], s.cell_hi[c]);
-                }
-            }
-        }
+        s.rebox_dirty(nx, x);
+        let zones = &mut s.zones;
         // A zone that moved further than the broad phase allows can leave its patch's box,
         // or bend the cloth at its border past the patch's normal cone (`start` has not moved
         // since it was found covered).
@@ -501,6 +491,101 @@ pub fn untangle(
         }
     }
     counts
+}
+
+/// The parts of [`UntangleScratch`] a round's search for new crossings works in: all but
+/// the broad phase it searches over.
+struct Search<'s> {
+    zones: &'s Zones,
+    boxed: &'s mut [bool],
+    lanes: &'s mut [Cells],
+    cell_lo: &'s mut [Vec3],
+    cell_hi: &'s mut [Vec3],
+    cell_normals: &'s mut [[Vec3; 2]],
+    cell_seen: &'s mut [u32],
+    call: u32,
+    found: &'s mut Vec<[u32; 5]>,
+}
+
+impl Search<'_> {
+    /// Every new crossing between the cells of the patch pairs where a zone moved (all, the
+    /// first round) into `found`: each patch's cell boxes brought up to date when first
+    /// needed, then the cells of each that meet the other's box tested in lanes.
+    fn find(
+        self,
+        nx: usize,
+        (x, start): (&Points, &Points),
+        pairs: &[[u32; 2]],
+        patches: &[Patch],
+    ) {
+        let q = self;
+        for &[a, b] in pairs {
+            let (a, b) = (a as usize, b as usize);
+            if !(q.zones.dirty_patches[a] || q.zones.dirty_patches[b]) {
+                continue;
+            }
+            for p in [a, b] {
+                if !std::mem::replace(&mut q.boxed[p], true) {
+                    let ((i0, j0), (i1, j1)) = patches[p].cells();
+                    let lanes = &mut q.lanes[p];
+                    let was = lanes.begin();
+                    for j in j0..j1 {
+                        for i in i0..i1 {
+                            let c = j * (nx - 1) + i;
+                            (q.cell_lo[c], q.cell_hi[c]) = cell_box(nx, x, j * nx + i);
+                            lanes.push((i as u32, j as u32), q.cell_lo[c], q.cell_hi[c]);
+                        }
+                    }
+                    lanes.finish(was);
+                }
+            }
+            // The cells of each patch that meet the other's box, as lanes.
+            let (lanes_a, lanes_b) = (&q.lanes[a], &q.lanes[b]);
+            let near_a = lanes_a.meeting(patches[b].bounds().0, patches[b].bounds().1);
+            if near_a == 0 {
+                continue;
+            }
+            let near_b = lanes_b.meeting(patches[a].bounds().0, patches[a].bounds().1);
+            let cell_of = |lanes: &Cells, lane: usize| {
+                let (i, j) = lanes.at[lane];
+                (i as usize, j as usize)
+            };
+            let mut dirty_b = 0u32;
+            let mut left = near_b;
+            while left != 0 {
+                let lane = left.trailing_zeros() as usize;
+                left &= left - 1;
+                let (i, j) = cell_of(lanes_b, lane);
+                dirty_b |= u32::from(q.zones.dirty[j * (nx - 1) + i]) << lane;
+            }
+            let mut left_a = near_a;
+            while left_a != 0 {
+                let k = left_a.trailing_zeros() as usize;
+                left_a &= left_a - 1;
+                let at_a = cell_of(lanes_a, k);
+                let ca = at_a.1 * (nx - 1) + at_a.0;
+                let mut hits = lanes_b.meeting(q.cell_lo[ca], q.cell_hi[ca]) & near_b;
+                if !q.zones.dirty[ca] {
+                    hits &= dirty_b;
+                }
+                if a == b {
+                    // The same cells in the same order: each pair once, as (earlier, later).
+                    hits &= u32::MAX << (k + 1);
+                }
+                while hits != 0 {
+                    let lane = hits.trailing_zeros() as usize;
+                    hits &= hits - 1;
+                    let at_b = cell_of(lanes_b, lane);
+                    if gently_curved(nx, x, (at_a, at_b), q.call, q.cell_normals, q.cell_seen) {
+                        continue;
+                    }
+                    let (qa, qb) = (at_a.1 * nx + at_a.0, at_b.1 * nx + at_b.0);
+                    new_crossings(nx, x, start, qa, qb, q.found);
+                    new_crossings(nx, x, start, qb, qa, q.found);
+                }
+            }
+        }
+    }
 }
 
 /// How near a triangle's plane (or an edge to a side's line) counts as in it, m; a nudge

@@ -1055,7 +1055,18 @@ mod avx2 {
             }
             i += 16;
         }
-        let mut found = found_of(any);
+        found_of(any) | project_pairs_tail(p, &w[..n], lim, i)
+    }
+
+    /// The pairs of [`project_pairs`] from `start` on, fewer than eight, with the portable
+    /// formula.
+    ///
+    /// # Safety
+    /// `p` are the row's three axes, each `w.len()` long.
+    unsafe fn project_pairs_tail(p: [*mut f32; 3], w: &[f32], lim: Limit, start: usize) -> Found {
+        let n = w.len();
+        let mut found = 0;
+        let mut i = start;
         let (x, y, z) = (p[0], p[1], p[2]);
         while i + 2 <= n {
             let (a, b) = (i, i + 1);

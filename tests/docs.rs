@@ -157,7 +157,7 @@ fn no_module_imports_one_above_it() {
         let top = relative.iter().next().unwrap().to_string_lossy();
         let module = top.trim_end_matches(".rs");
         let Some(own) = rank(module) else {
-            continue; // lib.rs and main.rs sit above every layer.
+            continue; // lib.rs and the binary (bin/) sit above every layer.
         };
         let text = std::fs::read_to_string(&path).unwrap();
         for (line_no, line) in text.lines().enumerate() {

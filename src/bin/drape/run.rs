@@ -1,0 +1,119 @@
+//! `drape run`: the simulation without a GPU, its metrics, exports and a compared flag.
+
+use crate::frames::{
+    check_writable_dir, compare_and_metrics, prepare_run, step_frame, warn_recoveries,
+};
+use crate::UsageError;
+use anyhow::Result;
+use drape::model::scenario::Player;
+use drape::render::headless;
+use drape::sim::Simulation;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+#[derive(clap::Args, Debug)]
+pub(crate) struct RunArgs {
+    /// A scenario file (RON) scripting pole moves, forces, grabs and parameter changes.
+    #[arg(long, value_name = "FILE.ron")]
+    scenario: Option<PathBuf>,
+    /// Frames to simulate, 1..=100000 (default: the scenario's, else 90).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    frames: Option<u32>,
+    /// Set a parameter by its field name, e.g. --set method=xpbd --set nx=30 (repeatable).
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    set: Vec<String>,
+    /// Solver threads, 0..=256 (0 = automatic); the same as --set threads=N.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(0..=256))]
+    threads: Option<u32>,
+    /// Where to write the per-frame metrics CSV; `-` writes to standard output.
+    #[arg(long, value_name = "FILE.csv")]
+    metrics: Option<PathBuf>,
+    /// Write the run as a glTF 2.0 binary: the cloth (a morph target a frame, played by one
+    /// animation), the pole and the flag's texture; at most 2000 frames.
+    #[arg(long, value_name = "FILE.glb")]
+    export: Option<PathBuf>,
+    /// Write the run as an OBJ sequence: DIR/frame_0001.obj, ..., drape.mtl and flag.png.
+    #[arg(long, value_name = "DIR")]
+    export_dir: Option<PathBuf>,
+    /// Use this PNG or JPEG as the exported flag's texture.
+    #[arg(long, value_name = "PATH")]
+    texture: Option<PathBuf>,
+    /// Run a second flag beside the first with these settings over the same parameters,
+    /// e.g. "method=paper,alpha=1"; --metrics then writes both, with a `side` column.
+    #[arg(long, value_name = "NAME=VALUE,...")]
+    compare: Option<String>,
+}
+
+pub(crate) fn run_headless(args: &RunArgs) -> Result<()> {
+    if args.metrics.is_none() && args.export.is_none() && args.export_dir.is_none() {
+        return Err(UsageError(
+            "drape run needs --metrics FILE.csv, --export FILE.glb or --export-dir DIR".into(),
+        )
+        .into());
+    }
+    let (scenario, params, frames) = prepare_run(
+        args.scenario.as_deref(),
+        &args.set,
+        args.threads,
+        args.frames,
+    )?;
+    if args.export.is_some() && frames as usize > drape::export::MAX_GLB_FRAMES {
+        return Err(UsageError(format!(
+            "--export holds 1 ..= {} frames; this run has {frames}: use --frames, or \
+             --export-dir for an OBJ sequence",
+            drape::export::MAX_GLB_FRAMES
+        ))
+        .into());
+    }
+    if let Some(path) = &args.export {
+        check_writable_dir(path, "the export")?;
+    }
+    if let Some(dir) = &args.export_dir {
+        let probe = if dir.is_dir() {
+            dir.join("frame_0001.obj")
+        } else {
+            dir.clone()
+        };
+        check_writable_dir(&probe, "the export")?;
+    }
+    let texture = export_texture(args.texture.as_deref())?;
+    let (mut side, mut sink) =
+        compare_and_metrics(args.compare.as_deref(), &params, args.metrics.as_deref())?;
+    let mut sim = Simulation::new(params).map_err(|e| UsageError(e.to_string()))?;
+    let mut player = Player::new(scenario);
+    let exporting = args.export.is_some() || args.export_dir.is_some();
+    let mut take = drape::export::Take::new(&sim);
+    for _ in 0..frames {
+        let (report, ms, side_ms) = step_frame(&mut player, &mut sim, side.as_mut())?;
+        if let Some(sink) = &mut sink {
+            sink.rows(&sim, &report, ms, side.as_ref().map(|s| (s, side_ms)))?;
+        }
+        if exporting {
+            take.capture(&sim).map_err(|e| UsageError(e.to_string()))?;
+        }
+    }
+    if let Some(sink) = &mut sink {
+        sink.out.flush()?;
+    }
+    if let Some(path) = &args.export {
+        drape::export::write_glb(&take, &texture, path)?;
+    }
+    if let Some(dir) = &args.export_dir {
+        drape::export::write_obj_sequence(&take, &texture, dir)?;
+    }
+    warn_recoveries(&sim);
+    Ok(())
+}
+
+/// The exported flag's texture as PNG bytes: the bundled flag, or `path` re-encoded.
+pub(crate) fn export_texture(path: Option<&Path>) -> Result<Vec<u8>> {
+    let Some(path) = path else {
+        return Ok(headless::FLAG_PNG.to_vec());
+    };
+    let image = headless::load_texture(path)?;
+    let mut bytes = std::io::Cursor::new(Vec::new());
+    image
+        .write_to(&mut bytes, image::ImageFormat::Png)
+        .map_err(|e| anyhow::anyhow!("cannot encode texture {}: {e}", path.display()))?;
+    Ok(bytes.into_inner())
+}

@@ -227,23 +227,42 @@ fn the_command_line_writes_both_sides_and_refuses_bad_settings() {
 
     let dir = std::env::temp_dir().join(format!("drape-compare-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let out = dir.join("pair.png");
-    let o = drape(&[
-        "render",
-        "--frames",
-        "4",
-        "--width",
-        "161",
-        "--height",
-        "90",
-        "--compare",
-        "method=paper",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let image = image::open(&out).unwrap().to_rgba8();
-    assert_eq!(image.dimensions(), (161, 90));
+    // Two flags side by side: with the same settings the halves show the same flag (below
+    // the status lines, which name the settings), with the paper's method another.
+    let pair = |compare: &str| {
+        let out = dir.join("pair.png");
+        let o = drape(&[
+            "render",
+            "--scenario",
+            concat!(env!("CARGO_MANIFEST_DIR"), "/assets/scenarios/wave.ron"),
+            "--frames",
+            "20",
+            "--width",
+            "321",
+            "--height",
+            "180",
+            "--compare",
+            compare,
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        image::open(&out).unwrap().to_rgba8()
+    };
+    let differing = |image: &image::RgbaImage| {
+        assert_eq!(image.dimensions(), (321, 180));
+        let half = 160;
+        // Each half is 160 pixels; the line between them covers the columns 159 and 160.
+        (1..half - 1)
+            .flat_map(|x| (70..180).map(move |y| (x, y)))
+            .filter(|&(x, y)| image.get_pixel(x, y) != image.get_pixel(x + half, y))
+            .count()
+    };
+    assert_eq!(differing(&pair("method=drape")), 0, "the same flag twice");
+    assert!(
+        differing(&pair("method=paper")) > 200,
+        "the paper's flag hangs elsewhere"
+    );
     let run = |compare: &'static str| {
         vec![
             "run",

@@ -100,7 +100,7 @@ fn bench_json_is_exactly_one_object_with_the_rows_fields() {
 }
 
 #[test]
-fn bench_contact_plays_every_scene_and_with_both_stages_crosses_nothing() {
+fn bench_contact_with_both_stages_crosses_nothing() {
     let o = drape(&[
         "bench",
         "contact",
@@ -466,7 +466,7 @@ fn run_writes_one_metrics_row_per_frame_and_rejects_bad_input() {
 }
 
 #[test]
-fn without_a_display_the_viewer_says_so_in_one_line_and_names_the_ways_on() {
+fn without_a_display_the_viewer_says_so() {
     let home = temp("no-display");
     let o = Command::new(env!("CARGO_BIN_EXE_drape"))
         .env("RUST_LOG", "off")

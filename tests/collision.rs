@@ -144,7 +144,7 @@ fn layer_gap(g: &ClothGrid, x: &[Vec3]) -> f32 {
 }
 
 #[test]
-fn parallel_sheets_thrown_together_keep_the_thickness_never_intersect_and_gain_no_energy() {
+fn thrown_sheets_keep_apart_and_gain_no_energy() {
     for (n, shift) in [(20, 0.0), (20, 0.5), (50, 0.0), (50, 0.37)] {
         let g = grid(n, n, 1.0);
         let start = folded(&g, 0.06, shift * g.cell);
@@ -177,7 +177,7 @@ fn parallel_sheets_thrown_together_keep_the_thickness_never_intersect_and_gain_n
 }
 
 #[test]
-fn intersection_metric_is_zero_on_a_flat_grid_and_one_for_one_edge_through_one_triangle() {
+fn intersection_metric_counts_edges_through_triangles() {
     let g = grid(6, 6, 1.0);
     let flat: Vec<Vec3> = g
         .rest_positions
@@ -478,7 +478,7 @@ fn cloth_wrapped_tight_round_the_pole_has_no_edge_left_through_it() {
 }
 
 #[test]
-fn untangling_leaves_no_new_crossing_keeps_momentum_and_moves_no_held_point() {
+fn untangling_leaves_no_new_crossing() {
     use drape::sim::testing::intersecting_pairs;
     use drape::sim::testing::{untangle, UntangleScratch, ZoneLimits};
     let g = grid(12, 12, 0.24);
@@ -650,7 +650,7 @@ fn stretched_by_untangling(
 }
 
 #[test]
-fn an_impact_zone_stretches_no_spring_that_ties_it_to_the_rest_of_the_cloth() {
+fn an_impact_zone_stretches_no_spring() {
     use drape::sim::testing::{ZoneLimits, ZoneSprings};
     let g = grid(12, 12, 0.24);
     let stretch = 1.05;
@@ -689,7 +689,7 @@ fn an_impact_zone_never_takes_a_point_below_the_ground() {
 }
 
 #[test]
-fn with_both_stages_a_flag_in_still_air_settles_within_tau_c_round_the_pole() {
+fn a_flag_in_still_air_settles_within_tau_c() {
     // The top hoist corner wraps round the solid pole. The pole's push used to leave the
     // springs wrapped round it stretched to twice τc; the pass and the pole settle them
     // between them now (`pole_passes`).
@@ -720,7 +720,7 @@ fn with_both_stages_a_flag_in_still_air_settles_within_tau_c_round_the_pole() {
 }
 
 #[test]
-fn a_dropped_flag_piles_on_itself_with_no_crossing_of_itself_or_the_pole_on_any_frame() {
+fn a_dropped_flag_piles_up_crossing_nothing() {
     let (mut sim, mut player) = with_stages("drop", 1);
     let mut lowest = f32::MAX;
     for frame in 1..=120 {
@@ -847,7 +847,7 @@ fn grab_across_the_flag_tears_nothing(substeps: u32, frames: u32) {
 }
 
 #[test]
-fn a_corner_grabbed_across_the_flag_tears_nothing_at_18_contact_sub_steps() {
+fn a_corner_grabbed_across_tears_nothing() {
     // The grab once held still in contacts and drove impact zones: at 18 sub-steps it
     // ploughed the cloth ahead of it (a spring in the fold at a strain of 1.2 from frame
     // 46), then dragged a zone through the cloth round it and tore (5.8 from frame 49).
@@ -856,7 +856,7 @@ fn a_corner_grabbed_across_the_flag_tears_nothing_at_18_contact_sub_steps() {
 }
 
 #[test]
-fn the_pole_s_settling_passes_do_not_drag_a_grabbed_fold_through_itself() {
+fn settling_passes_keep_a_grabbed_fold_apart() {
     // The settling passes after the contacts once moved the points self-collision had
     // just pushed, dragging the cloth round the grab back through its other layer: at 28
     // sub-steps the zones grew over the whole cloth and it tore from frame 81 (4.8).
@@ -881,7 +881,7 @@ fn the_contacts_keep_at_most_half_a_cell_of_thickness() {
 }
 
 #[test]
-fn a_zone_moved_with_its_driven_corner_leaves_no_crossing_that_rounding_made() {
+fn a_driven_zone_leaves_no_rounding_crossing() {
     use drape::sim::testing::ZoneLimits;
     // The flag's bottom hoist corner crumpled against the pole (`wrap` at 28 contact
     // sub-steps, frame 56, cells (0..2, 47..50)): the edge (0, 47)-(0, 48) ends within

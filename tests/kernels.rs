@@ -246,7 +246,7 @@ fn worst_strain(grid: &ClothGrid, x: &[Vec3], held: &[bool]) -> f32 {
 }
 
 #[test]
-fn constraint_pass_meets_the_reference_criterion_on_any_thread_count() {
+fn constraint_pass_meets_the_reference_criterion() {
     for (nx, ny) in SIZES {
         let c = case(nx, ny);
         let tau_c = 0.1;

@@ -823,7 +823,7 @@ fn drape_and_xpbd_are_deterministic_on_any_thread_count() {
 }
 
 #[test]
-fn the_workspace_drops_at_any_time_and_stage_timing_is_off_unless_asked() {
+fn the_workspace_drops_at_any_time() {
     use drape::sim::{FrameInput, PoleDrive, Simulation};
     let p = Params {
         nx: 20,
@@ -860,7 +860,7 @@ fn the_workspace_drops_at_any_time_and_stage_timing_is_off_unless_asked() {
 }
 
 #[test]
-fn smoothing_keeps_a_free_cloths_momentum_so_a_dropped_flag_stays_where_it_falls() {
+fn smoothing_keeps_a_free_cloths_momentum() {
     use drape::sim::testing::{keep_momentum, never_speed_up};
     // By hand: two free points moved by (0.3, 0, 0) and (0.1, 0.2, 0), one held point by
     // (1, 1, 1), and the cap already took (0.1, 0, 0) of the second one's move. What is
@@ -966,7 +966,7 @@ fn contact_stages_take_at_least_the_contact_sub_steps() {
 }
 
 #[test]
-fn smoothing_that_never_speeds_a_point_up_lets_a_flag_come_to_rest_in_still_air() {
+fn smoothing_that_never_speeds_lets_a_flag_rest() {
     use drape::sim::testing::never_speed_up;
     // By hand on a 2 x 2 grid, all starts at 0: point 0 was moving at 1 and smoothing took
     // it to 2 (sped up: its start shifts to bring it back to 1, in its new direction);
@@ -1051,7 +1051,7 @@ fn a_grabbed_point_follows_its_target_no_faster_than_the_grab_speed() {
 }
 
 #[test]
-fn smoothing_cannot_move_a_free_cloths_centre_so_a_dropped_pile_comes_to_rest() {
+fn smoothing_cannot_move_a_free_cloths_centre() {
     use drape::sim::testing::hold_centre;
     // By hand: two free points smoothed by (0.3, 0, 0) and (0.1, 0.2, 0), one held point by
     // (1, 1, 1). The free moves' mean, (0.2, 0.1, 0), comes out of the free points only.
@@ -1165,7 +1165,7 @@ fn the_effort_chosen_is_the_same_on_one_two_and_three_threads() {
 }
 
 #[test]
-fn effort_comes_back_once_the_wind_drops_and_does_not_flicker_in_a_steady_gale() {
+fn effort_comes_back_and_does_not_flicker() {
     let mut p = in_wind(12.0, 1).params().clone();
     p.wind_gust = 0.0;
     let mut sim = Simulation::new(p.clone()).unwrap();

@@ -85,7 +85,7 @@ fn switches_and_method_change_the_stages() {
 }
 
 #[test]
-fn a_corrupt_preset_shows_an_error_and_changes_nothing_and_a_good_one_loads() {
+fn presets_load_and_a_corrupt_one_changes_nothing() {
     let dir = std::env::temp_dir().join(format!("drape-ui-test-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let corrupt = dir.join("corrupt.ron");

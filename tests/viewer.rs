@@ -211,7 +211,7 @@ fn right_drag_orbits_middle_pans_wheel_zooms_and_f_resets() {
 }
 
 #[test]
-fn events_over_the_panel_do_not_reach_the_scene_but_a_scene_drag_continues_over_it() {
+fn the_panel_keeps_presses_but_not_a_scene_drag() {
     let mut v = viewer();
     let start = pole_on_screen(&v, 1.0);
     press(&mut v, start, true);
@@ -308,7 +308,7 @@ fn fixed_step_is_independent_of_display_rate_and_catch_up_is_capped() {
 }
 
 #[test]
-fn settings_round_trip_and_a_corrupt_file_is_kept_as_bak_with_defaults_used() {
+fn settings_round_trip_and_a_corrupt_file_is_kept() {
     use drape::model::settings::{load, save, Settings};
     let dir = std::env::temp_dir().join(format!("drape-settings-test-{}", std::process::id()));
     let path = dir.join("settings.ron");
@@ -455,7 +455,7 @@ fn the_display_interpolates_between_solver_states_at_any_rate() {
 }
 
 #[test]
-fn a_scenario_that_does_not_fit_the_cloth_is_refused_and_changes_nothing() {
+fn a_scenario_that_does_not_fit_is_refused() {
     use drape::model::scenario::{Scenario, ScenarioError};
     let mut v = viewer();
     let before = v.sim.params().clone();
@@ -480,7 +480,7 @@ fn a_scenario_that_does_not_fit_the_cloth_is_refused_and_changes_nothing() {
 }
 
 #[test]
-fn a_mesh_shrunk_under_a_playing_grab_stops_the_scenario_naming_its_line() {
+fn a_mesh_shrunk_under_a_grab_stops_the_scenario() {
     use drape::model::scenario::Scenario;
     let mut v = viewer();
     let text = "Scenario(\n  events: [\n    Event(start: 1, end: 9, action: Grab(point: (40, 40), to: (0.5, 1.0, 0.0))),\n  ],\n)\n";

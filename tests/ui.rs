@@ -85,15 +85,15 @@ fn switches_and_method_change_the_stages() {
 }
 
 #[test]
-fn presets_load_and_a_corrupt_one_changes_nothing() {
+fn parameter_files_load_and_a_corrupt_one_changes_nothing() {
     let dir = std::env::temp_dir().join(format!("drape-ui-test-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let corrupt = dir.join("corrupt.ron");
     std::fs::write(&corrupt, "(k: 0.3, alpha: ").unwrap();
     let mut h = harness();
     let before = h.state().0.sim.params().clone();
-    h.state_mut().1.preset_path = corrupt.display().to_string();
-    h.get_by_label("Load preset").click();
+    h.state_mut().1.params_path = corrupt.display().to_string();
+    h.get_by_label("Load parameters").click();
     h.run();
     assert_eq!(
         h.state().0.sim.params(),
@@ -116,9 +116,9 @@ fn presets_load_and_a_corrupt_one_changes_nothing() {
         nx: 24,
         ..Params::default()
     };
-    drape::ui::panel::save_preset(&p, &good).unwrap();
-    h.state_mut().1.preset_path = good.display().to_string();
-    h.get_by_label("Load preset").click();
+    drape::ui::panel::save_params(&p, &good).unwrap();
+    h.state_mut().1.params_path = good.display().to_string();
+    h.get_by_label("Load parameters").click();
     h.run();
     assert_eq!(
         h.state().0.sim.params(),
@@ -127,8 +127,8 @@ fn presets_load_and_a_corrupt_one_changes_nothing() {
     );
     let out_of_range = dir.join("bad-range.ron");
     std::fs::write(&out_of_range, "(alpha: 3.0)").unwrap();
-    h.state_mut().1.preset_path = out_of_range.display().to_string();
-    h.get_by_label("Load preset").click();
+    h.state_mut().1.params_path = out_of_range.display().to_string();
+    h.get_by_label("Load parameters").click();
     h.run();
     assert_eq!(h.state().0.sim.params(), &p);
     assert!(h

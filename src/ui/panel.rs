@@ -9,11 +9,11 @@ use crate::sim::{Attachment, Integrator, Method, Params};
 use egui::{Slider, Ui};
 use std::path::PathBuf;
 
-/// Panel state that is not the viewer's: the preset path, pending button actions.
+/// Panel state that is not the viewer's: the parameter file's path, pending button actions.
 #[derive(Debug, Clone)]
 pub struct PanelState {
-    /// Where Save and Load preset write and read (RON).
-    pub preset_path: String,
+    /// Where Save and Load parameters write and read (RON).
+    pub params_path: String,
     /// Set when the Screenshot button was pressed; the window takes it.
     pub screenshot_requested: bool,
     /// Set when Record or Stop was pressed; the window starts or saves the recording.
@@ -33,7 +33,7 @@ pub struct PanelState {
 impl Default for PanelState {
     fn default() -> Self {
         PanelState {
-            preset_path: "drape-preset.ron".into(),
+            params_path: "drape-params.ron".into(),
             screenshot_requested: false,
             record_requested: false,
             export_frame_requested: false,
@@ -150,7 +150,7 @@ pub fn panel_contents(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) 
 
     ui.separator();
     stats(ui, viewer);
-    preset_section(ui, viewer, state);
+    params_file_section(ui, viewer, state);
 }
 
 /// The heading, the buttons, Compare and the last message.
@@ -386,26 +386,26 @@ fn mouse_view_section(ui: &mut Ui, viewer: &mut Viewer, p: &mut Params) -> bool 
     changed
 }
 
-/// Save or load every parameter as a RON preset.
-fn preset_section(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) {
+/// Save or load every parameter as a RON file.
+fn params_file_section(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) {
     ui.separator();
-    ui.label("Preset");
-    ui.text_edit_singleline(&mut state.preset_path)
+    ui.label("Parameter file");
+    ui.text_edit_singleline(&mut state.params_path)
         .on_hover_text("A RON file holding every parameter");
     ui.horizontal(|ui| {
-        if ui.button("Save preset").clicked() {
+        if ui.button("Save parameters").clicked() {
             viewer.message = Some(
-                match save_preset(viewer.sim.params(), &PathBuf::from(&state.preset_path)) {
-                    Ok(()) => format!("saved {}", state.preset_path),
+                match save_params(viewer.sim.params(), &PathBuf::from(&state.params_path)) {
+                    Ok(()) => format!("saved {}", state.params_path),
                     Err(e) => e,
                 },
             );
         }
-        if ui.button("Load preset").clicked() {
-            match load_preset(&PathBuf::from(&state.preset_path)) {
+        if ui.button("Load parameters").clicked() {
+            match load_params(&PathBuf::from(&state.params_path)) {
                 Ok(params) => {
                     viewer.message = Some(match viewer.set_params(params) {
-                        Ok(()) => format!("loaded {}", state.preset_path),
+                        Ok(()) => format!("loaded {}", state.params_path),
                         Err(e) => e.to_string(),
                     });
                 }
@@ -578,16 +578,17 @@ fn history_plot(ui: &mut Ui, label: &str, values: &[f32], reference: Option<f64>
 }
 
 /// Write every parameter to `path` as RON.
-pub fn save_preset(params: &Params, path: &std::path::Path) -> Result<(), String> {
+pub fn save_params(params: &Params, path: &std::path::Path) -> Result<(), String> {
     let text = ron::ser::to_string_pretty(params, ron::ser::PrettyConfig::default())
-        .map_err(|e| format!("cannot save preset: {e}"))?;
-    std::fs::write(path, text).map_err(|e| format!("cannot save preset {}: {e}", path.display()))
+        .map_err(|e| format!("cannot save parameters: {e}"))?;
+    std::fs::write(path, text)
+        .map_err(|e| format!("cannot save parameters {}: {e}", path.display()))
 }
 
-/// Read a preset; a corrupt or out-of-range one is an error and changes nothing.
-pub fn load_preset(path: &std::path::Path) -> Result<Params, String> {
+/// Read a parameter file; a corrupt or out-of-range one is an error and changes nothing.
+pub fn load_params(path: &std::path::Path) -> Result<Params, String> {
     let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("cannot load preset {}: {e}", path.display()))?;
+        .map_err(|e| format!("cannot load parameters {}: {e}", path.display()))?;
     let params: Params =
         ron::from_str(&text).map_err(|e| crate::model::settings::ron_error(path, &e))?;
     params

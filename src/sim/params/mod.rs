@@ -153,7 +153,7 @@ pub enum Attachment {
 #[serde(rename_all = "snake_case")]
 pub enum Method {
     /// The viewer's default: the paper's four stages in small steps, tuned by measurement
-    /// (README, "The drape preset").
+    /// (docs/how-it-works.md, "The drape preset").
     Drape,
     /// Force distribution + Kang + Provot capped at 10 iterations + angle smoothing.
     Paper,
@@ -186,7 +186,7 @@ pub const EFFORT_LEVELS: [u32; 5] = [2, 3, 4, 6, 8];
 /// Default cloth thickness, m: about half a cell of the default 50 x 50 flag, 1 m wide.
 pub const DEFAULT_THICKNESS: f32 = 0.01;
 
-/// Sub-steps per frame of the `drape` preset at 50 points across (README, "The drape preset").
+/// Sub-steps per frame of the `drape` preset at 50 points across (docs/how-it-works.md, "The drape preset").
 pub const DRAPE_SUBSTEPS: u32 = 12;
 /// Most sub-steps a frame of the `drape` preset at 50 points across, as effort follows the
 /// load: a 20 m/s gale holds τc at 36.
@@ -394,9 +394,9 @@ declare_params! {
         [Solver] contact_substeps: u32 = 0, range range::CONTACT_SUBSTEPS,
             widget Widget::new("contact substeps", "Steps per frame at least while self-collision or the solid pole is on: contact holds layers apart only in small steps").span(0.0, 64.0).at(Place::Advanced).shown_if(with_contact);
         /// Layers keep `thickness` apart, against the cloth passing through itself (an
-        /// addition; experimental, off in every preset: README, "Self-collision").
+        /// addition; experimental, off in every preset: docs/how-it-works.md).
         [Contact] self_collision: bool = false,
-            widget Widget::new("self-collision", "Layers keep the thickness apart, so the cloth does not pass through itself (an addition; experimental, see the README)").at(Place::Advanced);
+            widget Widget::new("self-collision", "Layers keep the thickness apart, so the cloth does not pass through itself (an addition; off in every preset: it costs 4 to 45 ms a frame)").at(Place::Advanced);
         /// The cloth's thickness, m (half a cell of the default flag): the least distance
         /// between layers, at most half a cell of the mesh.
         [Contact] thickness: f32 = DEFAULT_THICKNESS, range range::THICKNESS,

@@ -281,9 +281,8 @@ fn the_command_line_writes_both_sides_and_refuses_bad_settings() {
             "render",
             "--out",
             "x.png",
-            "--ui",
             "--compare",
-            "method=paper",
+            "method=paper,mass=0",
         ],
     ] {
         let o = drape(&args);

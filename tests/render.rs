@@ -243,6 +243,23 @@ fn snapshot_of_the_whole_window_layout() {
     let mut panel = drape::ui::PanelState::default();
     let image = drape::app::offscreen::render_with_panel(&mut h, &mut viewer, &mut panel).unwrap();
     check_snapshot("window_ui", &image);
+
+    // Compare on: the paper's flag beside drape's, each with its status, the same pole.
+    viewer.set_compare(Some("method=paper")).unwrap();
+    // Solver times would print a different status every run.
+    viewer.sim.set_stage_timing(false);
+    if let Some(side) = &mut viewer.compare {
+        side.sim.set_stage_timing(false);
+    }
+    for _ in 0..45 {
+        viewer.step_now();
+    }
+    viewer.stats.metrics = viewer.sim.metrics();
+    if let Some(side) = &mut viewer.compare {
+        side.metrics = side.sim.metrics();
+    }
+    let image = drape::app::offscreen::render_with_panel(&mut h, &mut viewer, &mut panel).unwrap();
+    check_snapshot("window_compare", &image);
 }
 
 #[test]

@@ -1,5 +1,6 @@
-//! The whole window layout drawn offscreen (`drape render --ui`): the scene left of the
-//! side panel, the panel and overlays drawn by egui-wgpu into the same image.
+//! The whole window layout drawn offscreen (`drape render --ui`): the scene (one flag, or
+//! two with Compare) left of the side panel, the panel and overlays drawn by egui-wgpu into
+//! the same image.
 
 use crate::model::{SceneView, Viewer};
 use crate::render::headless::Headless;
@@ -35,13 +36,16 @@ pub fn render_with_panel(
     });
     textures.append(output.textures_delta);
     let jobs = ctx.tessellate(output.shapes, output.pixels_per_point);
-    let scene_width = viewer.viewport.x.max(1.0) as u32;
+    let flag_width = viewer.scene_viewport().x.max(1.0) as u32;
     let options = viewer.frame_options();
-    let scene = SceneView::of(&viewer.sim);
-    headless.render_with(
-        &scene,
+    let tau_c = viewer.sim.params().tau_c;
+    let left = SceneView::of(&viewer.sim);
+    let right = viewer.compare.as_mut().map(|side| side.scene(1.0, tau_c));
+    let scenes: Vec<&SceneView> = std::iter::once(&left).chain(right.as_ref()).collect();
+    headless.render_flags_with(
+        &scenes,
         &options,
-        scene_width,
+        flag_width,
         |gpu, encoder, view, format| {
             let mut renderer = egui_wgpu::Renderer::new(
                 &gpu.device,

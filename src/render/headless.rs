@@ -28,6 +28,10 @@ pub struct Headless {
     pub gpu: Gpu,
     /// The renderer.
     pub renderer: Renderer,
+    /// The second flag's renderer (Compare), made on first use.
+    second: Option<Renderer>,
+    /// The flag's texture, for the second renderer.
+    flag: image::RgbaImage,
     target: OffscreenTarget,
 }
 
@@ -42,6 +46,8 @@ impl Headless {
         Ok(Headless {
             gpu,
             renderer,
+            second: None,
+            flag: flag.clone(),
             target,
         })
     }
@@ -97,15 +103,43 @@ impl Headless {
         scene_width: u32,
         overlay: impl FnOnce(&Gpu, &mut wgpu::CommandEncoder, &wgpu::TextureView, wgpu::TextureFormat),
     ) -> Result<image::RgbaImage, RenderError> {
+        self.render_flags_with(&[scene], options, scene_width, overlay)
+    }
+
+    /// As [`Headless::render_with`] for one flag or two side by side (Compare): each drawn
+    /// into `flag_width` pixels, the second right of the first, with the same options.
+    pub fn render_flags_with(
+        &mut self,
+        scenes: &[&SceneView<'_>],
+        options: &FrameOptions,
+        flag_width: u32,
+        overlay: impl FnOnce(&Gpu, &mut wgpu::CommandEncoder, &wgpu::TextureView, wgpu::TextureFormat),
+    ) -> Result<image::RgbaImage, RenderError> {
         let (w, h) = self.size();
-        let scene_width = scene_width.clamp(1, w);
+        let flag_width = flag_width.clamp(1, w);
         self.renderer
-            .prepare(&self.gpu, scene, options, scene_width, h);
+            .prepare(&self.gpu, scenes[0], options, flag_width, h);
+        if let Some(scene) = scenes.get(1) {
+            let (gpu, flag, samples) = (&self.gpu, &self.flag, self.renderer.sample_count());
+            let second = self
+                .second
+                .get_or_insert_with(|| Renderer::new(gpu, OFFSCREEN_FORMAT, samples, flag));
+            second.prepare(gpu, scene, options, flag_width, h);
+        }
         let mut encoder = self.gpu.device.create_command_encoder(&Default::default());
         let (color, resolve, depth) = self.target.views();
-        let viewport = (scene_width < w).then_some([0.0, 0.0, scene_width as f32, h as f32]);
+        let viewport = (flag_width < w).then_some([0.0, 0.0, flag_width as f32, h as f32]);
         self.renderer
             .render_viewport(&mut encoder, color, resolve, depth, viewport, true);
+        if let (Some(second), true) = (&self.second, scenes.len() > 1) {
+            let right = [
+                flag_width as f32,
+                0.0,
+                (w - flag_width).min(flag_width).max(1) as f32,
+                h as f32,
+            ];
+            second.render_viewport(&mut encoder, color, resolve, depth, Some(right), false);
+        }
         let (ui_view, ui_format) = self.target.ui_view();
         overlay(&self.gpu, &mut encoder, &ui_view, ui_format);
         self.target.copy_out(&mut encoder);

@@ -82,12 +82,6 @@ pub(crate) fn run_render(args: &RenderArgs) -> Result<()> {
         args.threads,
         args.frames,
     )?;
-    if args.ui && args.compare.is_some() {
-        return Err(UsageError(
-            "--ui draws one flag with the panel; leave out --ui or --compare".into(),
-        )
-        .into());
-    }
     let (mut side, mut sink) =
         compare_and_metrics(args.compare.as_deref(), &params, args.metrics.as_deref())?;
     if let Some(out) = &args.out {
@@ -126,7 +120,7 @@ pub(crate) fn run_render(args: &RenderArgs) -> Result<()> {
     }
     if let Some(out) = &args.out {
         let image = if args.ui {
-            pictures.with_panel(&sim, last, &options)?
+            pictures.with_panel(&sim, side.as_ref(), last, &options)?
         } else {
             pictures.picture(&sim, side.as_mut(), &options)?
         };
@@ -203,6 +197,7 @@ impl Pictures {
     fn with_panel(
         &mut self,
         sim: &Simulation,
+        side: Option<&Side>,
         last: drape::sim::StepReport,
         options: &FrameOptions,
     ) -> Result<image::RgbaImage> {
@@ -214,6 +209,10 @@ impl Pictures {
         viewer.wireframe = options.wireframe;
         viewer.stats.report = last;
         viewer.stats.metrics = sim.metrics();
+        viewer.compare = side.cloned();
+        if let Some(side) = &mut viewer.compare {
+            side.metrics = side.sim.metrics();
+        }
         let mut panel = drape::ui::PanelState::default();
         Ok(drape::app::offscreen::render_with_panel(
             &mut self.renderer,

@@ -3,6 +3,7 @@
 //! [`crate::model`], the panel in [`crate::ui`].
 
 pub mod files;
+mod gfx;
 pub mod offscreen;
 pub mod window;
 

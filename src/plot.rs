@@ -84,14 +84,7 @@ fn frames_chart(
             .draw_series(points.into_iter().map(|p| Circle::new(p, 4, c.filled())))
             .map_err(|e| err(&e))?;
     }
-    chart
-        .configure_series_labels()
-        .position(legend)
-        .background_style(WHITE.mix(0.9))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 16))
-        .draw()
-        .map_err(|e| err(&e))?;
+    draw_legend(&mut chart, legend, 16).map_err(|e| err(&e))?;
     root.present().map_err(|e| err(&e))?;
     Ok(())
 }
@@ -238,14 +231,7 @@ pub fn quality_plot(report: &crate::quality::QualityReport, path: &Path) -> Resu
             points.sort_by(|a, b| a.0.total_cmp(&b.0));
             method_line(&mut chart, m, points).map_err(|e| err(&e))?;
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 15))
-            .draw()
-            .map_err(|e| err(&e))?;
+        draw_legend(&mut chart, SeriesLabelPosition::UpperRight, 15).map_err(|e| err(&e))?;
     }
     root.present().map_err(|e| err(&e))?;
     Ok(())
@@ -297,6 +283,7 @@ pub fn weather_plot(report: &crate::weather::WeatherReport, path: &Path) -> Resu
             .configure_mesh()
             .x_desc("wind, m/s")
             .y_desc(label)
+            .y_label_formatter(&|v| crate::sim::params::number_text(*v as f32))
             .label_style(("sans-serif", 14))
             .draw()
             .map_err(|e| err(&e))?;
@@ -308,17 +295,29 @@ pub fn weather_plot(report: &crate::weather::WeatherReport, path: &Path) -> Resu
                 .collect();
             method_line(&mut chart, m, points).map_err(|e| err(&e))?;
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 15))
-            .draw()
-            .map_err(|e| err(&e))?;
+        draw_legend(&mut chart, SeriesLabelPosition::UpperLeft, 15).map_err(|e| err(&e))?;
     }
     root.present().map_err(|e| err(&e))?;
     Ok(())
+}
+
+/// The chart's legend at `position`, in `size`-point type on a light box.
+fn draw_legend<'a, X, Y>(
+    chart: &mut ChartContext<'a, BitMapBackend<'a>, Cartesian2d<X, Y>>,
+    position: SeriesLabelPosition,
+    size: u32,
+) -> Result<(), DrawingAreaErrorKind<<BitMapBackend<'a> as DrawingBackend>::ErrorType>>
+where
+    X: Ranged<ValueType = f64>,
+    Y: Ranged<ValueType = f64>,
+{
+    chart
+        .configure_series_labels()
+        .position(position)
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .label_font(("sans-serif", size))
+        .draw()
 }
 
 /// One method's line with its points and its legend entry, in the method's colour.

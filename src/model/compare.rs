@@ -106,6 +106,8 @@ pub struct Side {
     /// Its settings as written (`method=paper,alpha=1`).
     pub text: String,
     settings: Vec<(String, String)>,
+    /// The left flag's parameters this side last followed.
+    left_seen: Params,
     /// Its last step's report.
     pub report: StepReport,
     /// Its metrics after the last step.
@@ -129,6 +131,7 @@ impl Side {
             sim,
             text: text.to_string(),
             settings,
+            left_seen: left.clone(),
             report: StepReport::default(),
             metrics: Metrics::default(),
             previous: Vec::new(),
@@ -140,6 +143,7 @@ impl Side {
     /// Follow the left flag's new parameters (with this side's settings over them).
     pub fn follow_params(&mut self, left: &Params) -> Result<(), CompareError> {
         let params = side_params(left, &self.settings)?;
+        self.left_seen.clone_from(left);
         if self.sim.params().needs_rebuild(&params) {
             self.previous.clear();
         }
@@ -162,7 +166,7 @@ impl Side {
         if left.frame() == 0 && self.sim.frame() > 0 {
             self.reset();
         }
-        if side_params(left.params(), &self.settings)? != *self.sim.params() {
+        if *left.params() != self.left_seen {
             self.follow_params(left.params())?;
         }
         if left.released() && !self.sim.released() {

@@ -75,6 +75,9 @@ impl Recorder {
     /// Record the parameters now in force: a `Set` for each field changed since the last
     /// call, at the coming frame.
     pub fn params(&mut self, params: &Params) {
+        if self.params == *params {
+            return;
+        }
         for (name, value) in changes(&self.params, params) {
             self.push(Action::Set(name, value));
         }

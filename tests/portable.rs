@@ -1,17 +1,20 @@
-//! The portable constraint kernels, which processors without AVX2 run: forced on here (a
-//! switch global to this test process, so these tests live in their own binary).
+//! The portable copies of the SIMD kernels, which processors without AVX2 run: forced on
+//! here (a switch global to this test process, so these tests live in their own binary).
 
-use drape::sim::testing::use_portable_kernels;
+use drape::sim::testing::{simd_level, use_portable_kernels, SimdLevel};
 use drape::sim::{FrameInput, Grab, Params, PoleDrive, Simulation};
 use glam::Vec3;
 
-/// A strongly driven `paper` flag over 70 rows (three constraint bands), on `threads`.
-fn run(threads: u32, portable: bool) -> (Vec<Vec3>, f32, u64) {
+/// A strongly driven flag over 70 rows (three constraint bands), on `threads`: the pass in
+/// `drape`'s outward order (columns transposed) or, with `!outward`, the row springs in two
+/// colours.
+fn run(threads: u32, portable: bool, outward: bool) -> (Vec<Vec3>, f32, u64) {
     use_portable_kernels(portable);
     let p = Params {
         nx: 33,
         ny: 70,
         tethers: true,
+        outward,
         threads,
         ..Params::default()
     };
@@ -34,26 +37,29 @@ fn run(threads: u32, portable: bool) -> (Vec<Vec3>, f32, u64) {
 }
 
 #[test]
-fn portable_kernels_are_deterministic_and_agree_with_the_simd_ones() {
-    let (simd, simd_strain, _) = run(1, false);
-    let (one, strain, recoveries) = run(1, true);
-    for threads in [2, 3] {
-        assert!(
-            run(threads, true).0 == one,
-            "portable: {threads} threads differ from one"
-        );
-    }
-    assert_eq!(recoveries, 0);
-    assert!(one.iter().all(|p| p.is_finite()));
-    // The two paths round differently, so the states drift apart, but not far.
-    let worst = one
-        .iter()
-        .zip(&simd)
-        .map(|(a, b)| a.distance(*b))
-        .fold(0.0, f32::max);
-    assert!(worst < 0.05, "largest gap between the paths {worst} m");
+fn portable_kernels_give_the_simd_bits_on_any_thread_count() {
+    use_portable_kernels(false);
     assert!(
-        (strain - simd_strain).abs() < 0.25 * simd_strain.max(0.1),
-        "max strain {strain} against {simd_strain}"
+        simd_level() > SimdLevel::Portable,
+        "this processor has no SIMD copy to compare the portable kernels with"
     );
+    for outward in [true, false] {
+        let (simd, simd_strain, _) = run(1, false, outward);
+        let (one, strain, recoveries) = run(1, true, outward);
+        assert_eq!(simd_level(), SimdLevel::Portable);
+        for threads in [2, 3] {
+            assert!(
+                run(threads, true, outward).0 == one,
+                "portable, outward {outward}: {threads} threads differ from one"
+            );
+        }
+        assert_eq!(recoveries, 0);
+        assert!(one.iter().all(|p| p.is_finite()));
+        // One formula, no FMA: every copy rounds alike.
+        assert!(
+            one == simd,
+            "outward {outward}: the portable kernels' positions differ from the SIMD ones"
+        );
+        assert_eq!(strain.to_bits(), simd_strain.to_bits());
+    }
 }

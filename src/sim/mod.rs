@@ -44,9 +44,8 @@ pub mod testing {
         UntangleCounts, UntangleScratch, ZoneLimits, ZoneSprings,
     };
     pub use super::dynamics::constraints::{
-        strain_limit, strain_limit_budget, strain_limit_ordered, tether, transpose_plane,
-        use_portable_kernels, Budget, ConstraintReport, ConstraintScratch, RowOrder,
-        STRAIN_TOLERANCE,
+        strain_limit, strain_limit_budget, strain_limit_ordered, tether, transpose_plane, Budget,
+        ConstraintReport, ConstraintScratch, RowOrder, STRAIN_TOLERANCE,
     };
     pub use super::dynamics::distribute::{distribute_force, DrivenForce};
     pub use super::dynamics::forces::{
@@ -65,7 +64,9 @@ pub mod testing {
         self_intersections,
     };
     pub use super::judge::metrics::{strain_stats, zigzag_score};
-    pub use super::kernels::lanes::{constrained_count, spring_count, Exec, Points};
+    pub use super::kernels::lanes::{
+        constrained_count, simd_level, spring_count, use_portable_kernels, Exec, Points, SimdLevel,
+    };
     pub use super::mesh::cloth::stiffness_by_kind;
 }
 

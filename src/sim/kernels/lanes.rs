@@ -11,10 +11,47 @@ use glam::Vec3;
 use std::ops::Range;
 use std::sync::Arc;
 
-/// Define a kernel once and compile it twice: for the baseline target and for AVX2, chosen
-/// at run time. The body must be branch-free straight-line loops for the AVX2 copy to pay.
-/// No FMA is enabled, so both copies round identically. A kernel marked `wide` gets an
-/// AVX-512 copy too, for the loops that measured faster with sixteen lanes.
+/// The SIMD copies a kernel has, best last: the one place the processor's features are read.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum SimdLevel {
+    /// The baseline target's instructions only (SSE2 on x86_64).
+    Portable,
+    /// AVX2 (eight lanes).
+    Avx2,
+    /// AVX-512F (sixteen lanes), for the kernels marked `wide`.
+    Avx512,
+}
+
+static PORTABLE_ONLY: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Run every kernel's portable copy even where the processor has more: for testing the path
+/// other processors take. Global to the process.
+pub fn use_portable_kernels(on: bool) {
+    PORTABLE_ONLY.store(on, std::sync::atomic::Ordering::Relaxed);
+}
+
+/// The best SIMD level this processor runs, or [`SimdLevel::Portable`] when forced.
+#[inline]
+pub fn simd_level() -> SimdLevel {
+    if PORTABLE_ONLY.load(std::sync::atomic::Ordering::Relaxed) {
+        return SimdLevel::Portable;
+    }
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            return SimdLevel::Avx512;
+        }
+        if std::arch::is_x86_feature_detected!("avx2") {
+            return SimdLevel::Avx2;
+        }
+    }
+    SimdLevel::Portable
+}
+
+/// Define a kernel once and compile it for the baseline target and for AVX2, chosen at run
+/// time by [`simd_level`]. The body must be branch-free straight-line loops for the AVX2 copy
+/// to pay. No FMA is enabled, so every copy rounds identically. A kernel marked `wide` gets
+/// an AVX-512 copy too, for the loops that measured faster with sixteen lanes.
 macro_rules! simd_kernel {
     (wide $(#[$m:meta])* $vis:vis fn $name:ident($($arg:ident : $ty:ty),* $(,)?) $(-> $ret:ty)? $body:block) => {
         $(#[$m])*
@@ -23,17 +60,17 @@ macro_rules! simd_kernel {
             fn body($($arg: $ty),*) $(-> $ret)? $body
             #[cfg(target_arch = "x86_64")]
             {
+                use $crate::sim::kernels::lanes::{simd_level, SimdLevel};
                 #[target_feature(enable = "avx512f")]
                 unsafe fn avx512($($arg: $ty),*) $(-> $ret)? { body($($arg),*) }
-                if std::arch::is_x86_feature_detected!("avx512f") {
-                    // SAFETY: the processor supports AVX-512F, checked just above.
-                    return unsafe { avx512($($arg),*) };
-                }
                 #[target_feature(enable = "avx2")]
                 unsafe fn avx2($($arg: $ty),*) $(-> $ret)? { body($($arg),*) }
-                if std::arch::is_x86_feature_detected!("avx2") {
-                    // SAFETY: the processor supports AVX2, checked just above.
-                    return unsafe { avx2($($arg),*) };
+                match simd_level() {
+                    // SAFETY: the processor supports AVX-512F, as `simd_level` read.
+                    SimdLevel::Avx512 => return unsafe { avx512($($arg),*) },
+                    // SAFETY: the processor supports AVX2, as `simd_level` read.
+                    SimdLevel::Avx2 => return unsafe { avx2($($arg),*) },
+                    SimdLevel::Portable => {}
                 }
             }
             body($($arg),*)
@@ -46,10 +83,12 @@ macro_rules! simd_kernel {
             fn body($($arg: $ty),*) $(-> $ret)? $body
             #[cfg(target_arch = "x86_64")]
             {
+                use $crate::sim::kernels::lanes::{simd_level, SimdLevel};
                 #[target_feature(enable = "avx2")]
                 unsafe fn avx2($($arg: $ty),*) $(-> $ret)? { body($($arg),*) }
-                if std::arch::is_x86_feature_detected!("avx2") {
-                    // SAFETY: the processor supports AVX2, checked just above.
+                if simd_level() >= SimdLevel::Avx2 {
+                    // SAFETY: the processor supports AVX2 (AVX-512F implies it), as
+                    // `simd_level` read.
                     return unsafe { avx2($($arg),*) };
                 }
             }

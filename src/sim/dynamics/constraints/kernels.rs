@@ -140,7 +140,13 @@ fn avx2() -> bool {
 
 /// Project each spring `a[i]–b[i]` back to `target` where it is longer than the trigger;
 /// `wa`, `wb` are the ends' inverse-mass weights (0 = held).
-pub(super) fn project_rows(a: XyzMut<'_>, b: XyzMut<'_>, wa: &[f32], wb: &[f32], lim: Limit) -> Found {
+pub(super) fn project_rows(
+    a: XyzMut<'_>,
+    b: XyzMut<'_>,
+    wa: &[f32],
+    wb: &[f32],
+    lim: Limit,
+) -> Found {
     #[cfg(target_arch = "x86_64")]
     if avx2() {
         // SAFETY: the processor supports AVX2, as `simd_level` read.

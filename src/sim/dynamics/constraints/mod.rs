@@ -11,11 +11,11 @@ use crate::sim::kernels::lanes::{
     Exec, Family, Points, Xyz, XyzMut, ANTI_DIAGONAL, DIAGONAL, HORIZONTAL, VERTICAL,
 };
 use crate::sim::mesh::cloth::ClothGrid;
+pub use kernels::transpose_plane;
 use kernels::{
     any_over, project_pairs, project_rows, project_rows_free, tether_row, Found, Limit, OVER,
     PAST_HOLD,
 };
-pub use kernels::transpose_plane;
 
 #[cfg(target_arch = "x86_64")]
 mod avx2;

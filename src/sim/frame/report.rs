@@ -7,7 +7,7 @@ use glam::Vec3;
 use serde::Serialize;
 
 /// Wall-clock seconds each stage took in the last frame (summed over sub-steps), when stage
-/// timing is on ([`Simulation::set_stage_timing`]); all zero otherwise.
+/// timing is on ([`crate::sim::Simulation::set_stage_timing`]); all zero otherwise.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
 pub struct StageTimes {
     /// Spring, gravity, drag and wind forces.

@@ -9,6 +9,11 @@ use glam::Vec3;
 use serde::Serialize;
 use std::time::Instant;
 
+mod render;
+mod scale;
+pub use render::*;
+pub use scale::*;
+
 /// The paper's forces are unitless; drape's benchmark force unit is this many newtons.
 pub const FORCE_UNIT_N: f32 = 1.0e-3;
 /// Frames the flag hangs still before the force starts.
@@ -382,130 +387,6 @@ pub fn run(
     }
 }
 
-/// Mesh sizes of `drape bench scale`.
-pub const SCALE_SIZES: [usize; 4] = [50, 128, 256, 512];
-
-/// Nanoseconds per spring in each stage (the constraint pass: per spring visit).
-#[derive(Debug, Clone, Copy, Default, Serialize)]
-pub struct StageNs {
-    /// Spring, gravity and wind forces, per spring of the mesh.
-    pub forces: f64,
-    /// The time integrator, per spring of the mesh.
-    pub integration: f64,
-    /// Provot's pass, per constrained spring visited (sweeps x structural and shear springs).
-    pub constraints: f64,
-    /// Angle smoothing, per spring of the mesh.
-    pub smoothing: f64,
-    /// Contacts and the velocity update, per spring of the mesh.
-    pub contacts: f64,
-}
-
-/// One row of `drape bench scale`.
-#[derive(Debug, Clone, Serialize)]
-pub struct ScaleRow {
-    /// Method preset (`paper`, tethers off).
-    pub method: String,
-    /// Grid points along the width.
-    pub nx: usize,
-    /// Grid points along the height.
-    pub ny: usize,
-    /// Solver threads.
-    pub threads: usize,
-    /// Solver frames per second (median of the repeats).
-    pub frames_per_sec: f64,
-    /// Time per spring per stage (from the median run).
-    pub ns_per_spring: StageNs,
-}
-
-/// The whole `drape bench scale` report.
-#[derive(Debug, Clone, Serialize)]
-pub struct ScaleReport {
-    /// The scene (Figure 4's, at force 20).
-    pub scenario: Scenario,
-    /// One row per mesh size.
-    pub rows: Vec<ScaleRow>,
-}
-
-/// `paper` (tethers off) at each of [`SCALE_SIZES`] with the Figure 4 scene at force 20.
-/// Meshes from 256² up run a quarter of the frames.
-pub fn run_scale(threads: u32, frames: usize, mut progress: impl FnMut(&ScaleRow)) -> ScaleReport {
-    warm_up(threads);
-    let mut rows = Vec::new();
-    for n in SCALE_SIZES {
-        let frames = if n >= 256 {
-            frames.div_ceil(4).max(1)
-        } else {
-            frames
-        };
-        let mid = &median_run(RowSpec {
-            method: Method::Paper,
-            force: 20.0,
-            n,
-            frames,
-            tethers: false,
-            threads,
-            scene: BenchScene::PaperFrame,
-        });
-        let springs = crate::sim::testing::spring_count(n, n) as f64 * frames as f64;
-        let constrained = crate::sim::testing::constrained_count(n, n) as f64;
-        let per = |s: f64| s * 1e9 / springs;
-        let row = ScaleRow {
-            method: Method::Paper.name().to_string(),
-            nx: n,
-            ny: n,
-            threads: mid.row.threads,
-            frames_per_sec: frames as f64 / mid.seconds.max(1e-12),
-            ns_per_spring: StageNs {
-                forces: per(mid.stages.forces + mid.stages.distribution),
-                integration: per(mid.stages.integration),
-                constraints: mid.stages.constraints * 1e9
-                    / (mid.sweeps as f64 * constrained).max(1.0),
-                smoothing: per(mid.stages.smoothing),
-                contacts: per(mid.stages.contacts),
-            },
-        };
-        progress(&row);
-        rows.push(row);
-    }
-    ScaleReport {
-        scenario: scenario(Figure::Fig4b, frames, false),
-        rows,
-    }
-}
-
-/// The scale report as an aligned text table.
-pub fn scale_table(report: &ScaleReport) -> String {
-    let mut out = format!(
-        "{:<7} {:>9} {:>7} {:>10} {:>8} {:>8} {:>11} {:>8} {:>8}\n",
-        "method",
-        "mesh",
-        "threads",
-        "frames/s",
-        "forces",
-        "integr",
-        "constraints",
-        "smooth",
-        "contacts"
-    );
-    for r in &report.rows {
-        let ns = r.ns_per_spring;
-        out += &format!(
-            "{:<7} {:>9} {:>7} {:>10.1} {:>8.2} {:>8.2} {:>11.2} {:>8.2} {:>8.2}\n",
-            r.method,
-            format!("{}x{}", r.nx, r.ny),
-            r.threads,
-            r.frames_per_sec,
-            ns.forces,
-            ns.integration,
-            ns.constraints,
-            ns.smoothing,
-            ns.contacts
-        );
-    }
-    out += "(ns per spring per stage; constraints: ns per spring visit)\n";
-    out
-}
-
 /// The report as an aligned text table.
 pub fn table(report: &Report) -> String {
     let mut out = format!(
@@ -539,92 +420,6 @@ pub fn table(report: &Report) -> String {
         );
     }
     out
-}
-
-/// The render benchmark's setting, stated next to its numbers.
-#[derive(Debug, Clone, Serialize)]
-pub struct RenderBenchScenario {
-    /// The adapter that rendered.
-    pub adapter: String,
-    /// Samples per pixel.
-    pub samples: u32,
-    /// Frames timed per row.
-    pub frames: usize,
-    /// Frames rendered before timing.
-    pub warmup_frames: usize,
-}
-
-/// One mesh size's render timing.
-#[derive(Debug, Clone, Serialize)]
-pub struct RenderBenchRow {
-    /// Grid points along the width.
-    pub nx: usize,
-    /// Grid points along the height.
-    pub ny: usize,
-    /// Image width.
-    pub width: u32,
-    /// Image height.
-    pub height: u32,
-    /// Rendered frames per second: upload, draw and waiting for the GPU; no readback.
-    pub frames_per_sec: f64,
-}
-
-/// The render benchmark's result.
-#[derive(Debug, Clone, Serialize)]
-pub struct RenderBenchReport {
-    /// The setting.
-    pub scenario: RenderBenchScenario,
-    /// One row per mesh.
-    pub rows: Vec<RenderBenchRow>,
-}
-
-/// Time offscreen frames of `width × height` at 50 × 50 and 256 × 256 cloth meshes.
-pub fn bench_render(
-    frames: usize,
-    width: u32,
-    height: u32,
-) -> Result<RenderBenchReport, RenderError> {
-    let mut h = Headless::new(width, height, &default_flag())?;
-    let samples = h.renderer.sample_count();
-    let warmup = 5;
-    let mut rows = Vec::new();
-    for n in [50usize, 256] {
-        let params = Params {
-            nx: n,
-            ny: n,
-            ..Params::default()
-        };
-        let mut sim = Simulation::new(params).expect("benchmark parameters are valid");
-        for _ in 0..20 {
-            sim.step(&FrameInput::default());
-        }
-        let options = FrameOptions::default();
-        let mut elapsed = 0.0;
-        for f in 0..warmup + frames {
-            sim.step(&FrameInput::default());
-            let t = Instant::now();
-            h.draw(&SceneView::of(&sim), &options)?;
-            if f >= warmup {
-                elapsed += t.elapsed().as_secs_f64();
-            }
-        }
-        rows.push(RenderBenchRow {
-            nx: n,
-            ny: n,
-            width,
-            height,
-            frames_per_sec: frames as f64 / elapsed.max(1e-9),
-        });
-    }
-    Ok(RenderBenchReport {
-        scenario: RenderBenchScenario {
-            adapter: h.gpu.describe(),
-            samples,
-            frames,
-            warmup_frames: warmup,
-        },
-        rows,
-    })
 }
 
 /// Constraint iterations over 30 frames of `drive` (after 60 still frames) on a 30 x 30

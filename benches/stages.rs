@@ -265,6 +265,7 @@ fn stages(c: &mut Criterion) {
         let contact = SelfContact {
             thickness: drape::sim::params::DEFAULT_THICKNESS * 49.0 / (n - 1) as f32,
             friction: 0.3,
+            yielding: None,
         };
         let grid = (n, n);
         let mut kept = CollisionScratch::default();

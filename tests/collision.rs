@@ -46,6 +46,7 @@ fn throw_together(
     let contact = SelfContact {
         thickness: 0.01,
         friction: 0.3,
+        yielding: None,
     };
     let h = 1.0 / 900.0;
     let m = g.ny / 2;

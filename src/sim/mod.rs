@@ -126,11 +126,10 @@ struct Workspace {
     /// The frame's air and wind forces when they are held over the sub-steps.
     held_external: Points,
     substep_start: Points,
-    /// Where smoothing's velocities move the sub-step's start (taken at the velocities).
-    start_shift: Points,
-    /// Whether `start_shift` holds this sub-step's shift.
-    start_shifted: bool,
+    /// 0 for a held point (S unless released, a grabbed point), 1 for a free one.
     weights: Vec<f32>,
+    /// What a stage hands to a later one within the sub-step.
+    signals: frame::context::Signals,
     smooth: Points,
     force_scratch: ForceScratch,
     kang: KangScratch,
@@ -142,14 +141,9 @@ struct Workspace {
     /// The positions at the sub-step's start, untouched by the stages (with self-collision).
     untangle_start: Points,
     untangle: collide::UntangleScratch,
-    /// What the last solid contacts (pole and ground) moved, points and edges: the
-    /// settling passes stop once it is nothing.
-    pole_moved: usize,
-    /// The positions before self-collision, while a grab needs the settling passes to know
-    /// which points self-collision pushed.
-    before_collision: Points,
-    /// The weights of the settling passes under a grab: 0 where self-collision pushed.
-    settle_weights: Vec<f32>,
+    /// Weights a stage takes instead of the sub-step's: the settling passes' under a grab
+    /// (0 also where self-collision pushed), and XPBD's under a pushed pole (1 on S).
+    stage_weights: Vec<f32>,
     /// The pole's offset at the sub-step's start.
     pole_start: Vec3,
     /// The pole's prescribed velocity this sub-step in follow mode.

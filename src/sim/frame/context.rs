@@ -1,7 +1,7 @@
 //! What the stages of one sub-step share: the mesh, the knobs, the step length, the point
 //! mass and the held points, in one value instead of long argument lists.
 
-use crate::sim::kernels::lanes::Exec;
+use crate::sim::kernels::lanes::{Exec, Points};
 use crate::sim::mesh::cloth::{stiffness_by_kind, ClothGrid};
 use crate::sim::params::Params;
 
@@ -61,4 +61,21 @@ impl<'a> StepContext<'a> {
     pub fn held(&self, i: usize) -> bool {
         self.weights[i] == 0.0
     }
+}
+
+/// What a stage hands to a later stage of the same sub-step: every hand-off between stages
+/// is named here, so no stage reads another's scratch.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Signals {
+    /// Smoothing to the velocities: where smoothing's velocities move the sub-step's start,
+    /// when `start_shifted`.
+    pub start_shift: Points,
+    /// Whether `start_shift` holds this sub-step's shift.
+    pub start_shifted: bool,
+    /// The solid contacts to the settling passes: what the last call moved (points and
+    /// edges); the passes stop once it is nothing.
+    pub pole_moved: usize,
+    /// Self-collision to the settling passes under a grab: the positions before
+    /// self-collision, which tell the points it pushed.
+    pub before_collision: Points,
 }

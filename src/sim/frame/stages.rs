@@ -18,7 +18,7 @@ use crate::sim::dynamics::xpbd;
 use crate::sim::frame::context::StepContext;
 use crate::sim::kernels::lanes::banded_points;
 use crate::sim::params::Integrator;
-use crate::sim::{Grab, PoleDrive, Simulation};
+use crate::sim::{PoleDrive, Simulation};
 use glam::Vec3;
 
 impl Simulation {
@@ -38,7 +38,8 @@ impl Simulation {
     /// Springs, gravity, drag and wind. With `explicit_external` the springs go to `forces`
     /// and the rest to `external`; with `wind_every` above 1 the air's forces are computed
     /// every that many sub-steps and held.
-    pub(super) fn stage_forces(&mut self, h: f32, substep: u32) {
+    pub(super) fn stage_forces(&mut self, sub: &SubstepInput, _report: &mut StepReport) {
+        let (h, substep) = (sub.h, sub.index);
         let ws = &mut self.ws;
         let ctx = StepContext::new(&self.exec, &self.grid, &self.params, h, &ws.weights);
         let params = ctx.params;
@@ -72,12 +73,8 @@ impl Simulation {
 
     /// The driven forces (pole, grab) and their distribution; in follow mode the pole's
     /// prescribed velocity is kept for the integrator.
-    pub(super) fn stage_driven_forces(
-        &mut self,
-        h: f32,
-        sub: &SubstepInput,
-        report: &mut StepReport,
-    ) {
+    pub(super) fn stage_driven_forces(&mut self, sub: &SubstepInput, report: &mut StepReport) {
+        let h = sub.h;
         let m = self.point_mass();
         let attached = &self.grid.attached;
         let s_mass = m * attached.len() as f32;
@@ -128,7 +125,8 @@ impl Simulation {
     }
 
     /// Integrate, then move S rigidly with the pole and a grabbed point to its target.
-    pub(super) fn stage_integrate(&mut self, h: f32, sub: &SubstepInput) {
+    pub(super) fn stage_integrate(&mut self, sub: &SubstepInput, _report: &mut StepReport) {
+        let h = sub.h;
         let ws = &mut self.ws;
         let ctx = StepContext::new(&self.exec, &self.grid, &self.params, h, &ws.weights);
         let params = ctx.params;
@@ -187,11 +185,12 @@ impl Simulation {
     }
 
     /// XPBD's constraints (with that integrator), then tethers and Provot's pass.
-    pub(super) fn stage_constraints(&mut self, h: f32, drive: PoleDrive, report: &mut StepReport) {
+    pub(super) fn stage_constraints(&mut self, sub: &SubstepInput, report: &mut StepReport) {
+        let (h, drive) = (sub.h, sub.drive);
         if self.params.integrator == Integrator::Xpbd {
             self.stage_xpbd(h, drive);
         }
-        self.provot_pass(h, report);
+        self.provot_pass(h, false, report);
     }
 
     /// Whether the solid pole's contacts are followed by settling passes.
@@ -209,47 +208,47 @@ impl Simulation {
     /// strains of 1.1 to 8.7 so, as untangling's zones grew over the whole cloth).
     pub(super) fn settle_on_pole(
         &mut self,
-        h: f32,
-        grabbed: bool,
+        sub: &SubstepInput,
         report: &mut StepReport,
         clock: &mut StageClock,
         times: &mut StageTimes,
     ) {
+        let (h, grabbed) = (sub.h, sub.grab.is_some());
         if !self.settles_on_pole() {
             return;
         }
         let hold_pressed = grabbed && self.params.self_collision;
         if hold_pressed {
             let ws = &mut self.ws;
-            ws.settle_weights.clone_from(&ws.weights);
-            for (i, w) in ws.settle_weights.iter_mut().enumerate() {
-                if ws.x.get(i) != ws.before_collision.get(i) {
+            ws.stage_weights.clone_from(&ws.weights);
+            for (i, w) in ws.stage_weights.iter_mut().enumerate() {
+                if ws.x.get(i) != ws.signals.before_collision.get(i) {
                     *w = 0.0;
                 }
             }
         }
         for _ in 0..self.params.pole_passes {
             // Nothing pushed, nothing to settle.
-            if self.ws.pole_moved == 0 {
+            if self.ws.signals.pole_moved == 0 {
                 break;
             }
-            if hold_pressed {
-                std::mem::swap(&mut self.ws.weights, &mut self.ws.settle_weights);
-            }
-            self.provot_pass(h, report);
-            if hold_pressed {
-                std::mem::swap(&mut self.ws.weights, &mut self.ws.settle_weights);
-            }
+            self.provot_pass(h, hold_pressed, report);
             clock.lap(times.slot(Constraints));
-            self.stage_contacts();
+            self.stage_contacts(sub, report);
             clock.lap(times.slot(Contacts));
         }
     }
 
-    /// Tethers and Provot's pass (with `constraints`).
-    pub(super) fn provot_pass(&mut self, h: f32, report: &mut StepReport) {
+    /// Tethers and Provot's pass (with `constraints`), with the sub-step's held points, or
+    /// with the settling passes' (`pressed`: also the points self-collision pushed).
+    pub(super) fn provot_pass(&mut self, h: f32, pressed: bool, report: &mut StepReport) {
         let ws = &mut self.ws;
-        let ctx = StepContext::new(&self.exec, &self.grid, &self.params, h, &ws.weights);
+        let weights = if pressed {
+            &ws.stage_weights
+        } else {
+            &ws.weights
+        };
+        let ctx = StepContext::new(&self.exec, &self.grid, &self.params, h, weights);
         let params = ctx.params;
         if !params.constraints {
             return;
@@ -279,12 +278,19 @@ impl Simulation {
     /// correction: the pole stays rigid.
     pub(super) fn stage_xpbd(&mut self, h: f32, drive: PoleDrive) {
         let (params, grid, ws) = (&self.params, &self.grid, &mut self.ws);
+        // Pushed, the pole's points take part as free points.
         let pushed = matches!(drive, PoleDrive::Force(_)) && !self.released;
         if pushed {
+            ws.stage_weights.clone_from(&ws.weights);
             for &s in &grid.attached {
-                ws.weights[s as usize] = 1.0;
+                ws.stage_weights[s as usize] = 1.0;
             }
         }
+        let weights = if pushed {
+            &ws.stage_weights
+        } else {
+            &ws.weights
+        };
         let d = grid.cell;
         let shear = if params.shear_fraction > 0.0 {
             params.compliance / params.shear_fraction
@@ -292,7 +298,7 @@ impl Simulation {
             f32::INFINITY
         };
         let compliance = [params.compliance, shear, params.bend_compliance * d * d];
-        let ctx = StepContext::new(&self.exec, grid, params, h, &ws.weights);
+        let ctx = StepContext::new(&self.exec, grid, params, h, weights);
         let iterations = params.effective_iterations();
         xpbd::xpbd_project(&ctx, &mut ws.x, compliance, iterations, &mut ws.xpbd);
         if !pushed {
@@ -310,12 +316,12 @@ impl Simulation {
             let s = s as usize;
             ws.x.set(s, grid.rest_positions[s] + self.pole.offset);
             ws.v.set(s, self.pole.velocity);
-            ws.weights[s] = 0.0;
         }
     }
 
     /// Angle smoothing (eq. 7); `ungrabbed` when no point is pulled this sub-step.
-    pub(super) fn stage_smoothing(&mut self, ungrabbed: bool) {
+    pub(super) fn stage_smoothing(&mut self, sub: &SubstepInput, _report: &mut StepReport) {
+        let ungrabbed = sub.grab.is_none();
         if !self.params.smoothing {
             return;
         }
@@ -338,13 +344,13 @@ impl Simulation {
         }
         // What smoothing's velocities lose is a shift of the sub-step's start, applied only
         // when the velocities are taken: the contacts in between sweep from the true start.
-        ws.start_shift.resize(self.grid.len());
+        ws.signals.start_shift.resize(self.grid.len());
         if !never {
             // The cap writes every point's shift; the mean alone adds to zeros.
-            ws.start_shift.fill_zero();
+            ws.signals.start_shift.fill_zero();
         }
-        ws.start_shifted = true;
-        let (shift, after, before) = (&mut ws.start_shift, &ws.x, &ws.smooth);
+        ws.signals.start_shifted = true;
+        let (shift, after, before) = (&mut ws.signals.start_shift, &ws.x, &ws.smooth);
         if never {
             let start = &ws.substep_start;
             crate::sim::dynamics::smoothing::never_speed_up(
@@ -357,25 +363,20 @@ impl Simulation {
     }
 
     /// Self-collision (with `self_collision`).
-    pub(super) fn stage_self_collision(&mut self, grab: Option<Grab>, report: &mut StepReport) {
+    pub(super) fn stage_self_collision(&mut self, sub: &SubstepInput, report: &mut StepReport) {
+        let grab = sub.grab;
         if !self.params.self_collision {
             return;
         }
         let settles = self.settles_on_pole();
         let ws = &mut self.ws;
-        // A grabbed point gives way to the cloth it presses into: held still, it would
-        // plough the points ahead of it along until their springs tear (`fold` at 18
-        // sub-steps).
-        let grabbed = grab.map(|g| g.point as usize);
-        if let Some(k) = grabbed {
-            ws.weights[k] = 1.0;
-            if settles {
-                ws.before_collision.copy_from(&ws.x);
-            }
+        if grab.is_some() && settles {
+            ws.signals.before_collision.copy_from(&ws.x);
         }
         let contact = SelfContact {
             thickness: self.params.contact_thickness(),
             friction: self.params.friction,
+            yielding: grab.map(|g| g.point),
         };
         let counts = resolve_self_collisions(
             (self.grid.nx, self.grid.ny),
@@ -385,15 +386,13 @@ impl Simulation {
             contact,
             &mut ws.collision,
         );
-        if let Some(k) = grabbed {
-            ws.weights[k] = 0.0;
-        }
         report.self_contacts += counts.contacts;
     }
 
     /// Untangling (with `self_collision`): the points of each new crossing moved as one
     /// impact zone, so the sub-step ends with no crossing its start did not have.
-    pub(super) fn stage_untangle(&mut self, grab: Option<Grab>, report: &mut StepReport) {
+    pub(super) fn stage_untangle(&mut self, sub: &SubstepInput, report: &mut StepReport) {
+        let grab = sub.grab;
         self.ws.untangle.clear_zones();
         if !self.params.self_collision {
             return;
@@ -428,7 +427,7 @@ impl Simulation {
 
     /// The ground and the pole: the paper's point contact, or the solid pole's (which
     /// keeps what it moved for the settling passes).
-    pub(super) fn stage_contacts(&mut self) {
+    pub(super) fn stage_contacts(&mut self, _sub: &SubstepInput, _report: &mut StepReport) {
         let capsule = self.pole_capsule();
         let (params, ws) = (&self.params, &mut self.ws);
         if !params.solid_pole {
@@ -450,7 +449,7 @@ impl Simulation {
             // cloth, which recovery catches.
             edge_reach: params.pole_radius + 3.0 * self.grid.cell,
         };
-        ws.pole_moved = resolve_solid_contacts(
+        ws.signals.pole_moved = resolve_solid_contacts(
             &mut ws.x,
             &ws.substep_start,
             &ws.weights,
@@ -462,10 +461,11 @@ impl Simulation {
     }
 
     /// Velocities consistent with the sub-step's corrected positions.
-    pub(super) fn stage_velocities(&mut self, h: f32, grab: Option<Grab>) {
+    pub(super) fn stage_velocities(&mut self, sub: &SubstepInput, _report: &mut StepReport) {
+        let (h, grab) = (sub.h, sub.grab);
         let (grid, ws) = (&self.grid, &mut self.ws);
-        if std::mem::take(&mut ws.start_shifted) {
-            ws.substep_start.add(&ws.start_shift);
+        if std::mem::take(&mut ws.signals.start_shifted) {
+            ws.substep_start.add(&ws.signals.start_shift);
         }
         let inv_h = 1.0 / h;
         let (x, x0, w) = (&ws.x, &ws.substep_start, &ws.weights);

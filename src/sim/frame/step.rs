@@ -87,9 +87,11 @@ const EFFORT_CALM: f32 = 1.05;
 /// Calm frames in a row before the effort takes a level back (a second at 30 frames/s).
 const CALM_FRAMES: u32 = 30;
 
-/// One sub-step's share of the frame's input.
+/// One sub-step's share of the frame's input: what every stage takes.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct SubstepInput {
+    /// The sub-step's length, s.
+    pub(super) h: f32,
     /// Its index in the frame.
     pub(super) index: u32,
     /// What the pole does.
@@ -100,6 +102,9 @@ pub(super) struct SubstepInput {
 
 /// Adds each stage's wall-clock time to its slot, or does nothing when timing is off.
 pub(super) struct StageClock(Option<Instant>);
+
+/// A stage of a sub-step: every stage takes the same arguments.
+type StageFn = fn(&mut Simulation, &SubstepInput, &mut StepReport);
 
 impl StageClock {
     pub(super) fn start(on: bool) -> StageClock {
@@ -240,8 +245,13 @@ impl Simulation {
                 point: g.point,
                 target: from.lerp(g.target, fraction),
             });
-            let sub = SubstepInput { index, drive, grab };
-            if !self.substep(h, &sub, report) {
+            let sub = SubstepInput {
+                h,
+                index,
+                drive,
+                grab,
+            };
+            if !self.substep(&sub, report) {
                 // The frame is rolled back: the rest of its work would be spent on garbage.
                 // The clock (the wind's gusts) still moves on by the whole frame.
                 for _ in index..n {
@@ -256,7 +266,7 @@ impl Simulation {
     /// contact stage on, the integrator blew the cloth up (non-finite, or a point past
     /// [`BLOWUP_DISTANCE`]): the stages after it are skipped, since contacts and untangling
     /// on such a cloth cost minutes a frame at 512 x 512, and the frame is rolled back.
-    fn substep(&mut self, h: f32, sub: &SubstepInput, report: &mut StepReport) -> bool {
+    fn substep(&mut self, sub: &SubstepInput, report: &mut StepReport) -> bool {
         self.begin_substep(sub.grab);
         let order = match (self.params.pass_last, self.params.solid_pole) {
             (false, _) => &PAPER_ORDER,
@@ -267,33 +277,35 @@ impl Simulation {
         let mut clock = StageClock::start(self.stage_timing);
         let mut times = StageTimes::default();
         for &stage in order {
-            self.run_stage(stage, h, sub, report);
+            self.run_stage(stage, sub, report);
             clock.lap(times.slot(stage));
             if stage == Integrate && contacts && !self.is_finite() {
                 return false;
             }
             if stage == Contacts {
-                self.settle_on_pole(h, sub.grab.is_some(), report, &mut clock, &mut times);
+                self.settle_on_pole(sub, report, &mut clock, &mut times);
             }
         }
-        self.time += f64::from(h);
+        self.time += f64::from(sub.h);
         report.times.add(&times);
         report.substeps_completed += 1;
         true
     }
 
-    fn run_stage(&mut self, stage: Stage, h: f32, sub: &SubstepInput, report: &mut StepReport) {
-        match stage {
-            Forces => self.stage_forces(h, sub.index),
-            Driven => self.stage_driven_forces(h, sub, report),
-            Integrate => self.stage_integrate(h, sub),
-            Constraints => self.stage_constraints(h, sub.drive, report),
-            Smoothing => self.stage_smoothing(sub.grab.is_none()),
-            SelfCollision => self.stage_self_collision(sub.grab, report),
-            Untangle => self.stage_untangle(sub.grab, report),
-            Contacts => self.stage_contacts(),
-            Velocities => self.stage_velocities(h, sub.grab),
-        }
+    /// Run one stage: every stage takes the sub-step's input and adds to its report.
+    fn run_stage(&mut self, stage: Stage, sub: &SubstepInput, report: &mut StepReport) {
+        let run: StageFn = match stage {
+            Forces => Simulation::stage_forces,
+            Driven => Simulation::stage_driven_forces,
+            Integrate => Simulation::stage_integrate,
+            Constraints => Simulation::stage_constraints,
+            Smoothing => Simulation::stage_smoothing,
+            SelfCollision => Simulation::stage_self_collision,
+            Untangle => Simulation::stage_untangle,
+            Contacts => Simulation::stage_contacts,
+            Velocities => Simulation::stage_velocities,
+        };
+        run(self, sub, report);
     }
 
     /// The sub-step's start: positions kept for the contacts and velocities, and the held

@@ -68,6 +68,22 @@ pub struct SelfContact {
     pub thickness: f32,
     /// Coulomb friction coefficient between layers.
     pub friction: f32,
+    /// A held point that gives way to the cloth it presses into (a grabbed point): it moves
+    /// here as a free one, since held still it would plough the points ahead of it along
+    /// until their springs tear.
+    pub yielding: Option<u32>,
+}
+
+impl SelfContact {
+    /// Point `k`'s weight in this stage: its own, or 1 where it gives way.
+    #[inline]
+    fn weight(&self, weights: &[f32], k: usize) -> f32 {
+        if self.yielding == Some(k as u32) {
+            1.0
+        } else {
+            weights[k]
+        }
+    }
 }
 
 /// What the self-collision stage found in one sub-step.

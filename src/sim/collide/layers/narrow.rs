@@ -40,7 +40,7 @@ pub(super) fn rub(
     p: usize,
     tri: [usize; 3],
     touch: &Touch,
-    friction: f32,
+    contact: SelfContact,
 ) {
     let Touch {
         bary,
@@ -48,8 +48,8 @@ pub(super) fn rub(
         depth,
         denom,
     } = *touch;
-    let wp = weights[p];
-    let wt = tri.map(|k| weights[k]);
+    let wp = contact.weight(weights, p);
+    let wt = tri.map(|k| contact.weight(weights, k));
     let slide = (x.get(p) - x0.get(p))
         - tri
             .iter()
@@ -59,7 +59,7 @@ pub(super) fn rub(
     let tangential = slide - normal * slide.dot(normal);
     let len = tangential.length();
     if len > 0.0 {
-        let cut = (friction * depth / len).min(1.0);
+        let cut = (contact.friction * depth / len).min(1.0);
         let mu = cut / denom;
         x.set(p, x.get(p) - tangential * (wp * mu));
         for (c, &k) in tri.iter().enumerate() {
@@ -222,8 +222,8 @@ pub(super) fn point_triangle(
             return false;
         }
     }
-    let wp = weights[p];
-    let wt = tri.map(|k| weights[k]);
+    let wp = contact.weight(weights, p);
+    let wt = tri.map(|k| contact.weight(weights, k));
     let denom =
         wp + wt[0] * bary[0] * bary[0] + wt[1] * bary[1] * bary[1] + wt[2] * bary[2] * bary[2];
     if denom <= 0.0 {
@@ -250,7 +250,7 @@ pub(super) fn point_triangle(
             depth,
             denom,
         };
-        rub(x, x0, weights, p, tri, &touch, contact.friction);
+        rub(x, x0, weights, p, tri, &touch, contact);
     }
     true
 }

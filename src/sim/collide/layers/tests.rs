@@ -87,6 +87,7 @@ fn a_broad_phase_that_met_nothing_is_kept_over_the_wide_margin_and_one_that_met_
     let contact = SelfContact {
         thickness: t,
         friction: 0.0,
+        yielding: None,
     };
     // One sub-step of self-collision on `at` moved by `shift` along x, at rest.
     let step = |at: &[Vec3], shift: f32, scratch: &mut CollisionScratch| {

@@ -201,7 +201,7 @@ fn stages(c: &mut Criterion) {
             let mut scratch = Points::default();
             b.iter_batched_ref(
                 || x.clone(),
-                |xx| smooth_angles(&exec, &s.grid, xx, &s.weights, 0.9, &mut scratch),
+                |xx| smooth_angles(&ctx, xx, 0.9, &mut scratch),
                 BatchSize::SmallInput,
             )
         });
@@ -267,16 +267,12 @@ fn stages(c: &mut Criterion) {
             friction: 0.3,
             yielding: None,
         };
-        let grid = (n, n);
+        let hung = StepContext::new(&exec, &s.grid, &s.params, s.params.time_step, &weights);
         let mut kept = CollisionScratch::default();
         g.bench_function(BenchmarkId::new("self_collision/kept", n), |b| {
             b.iter_batched_ref(
                 || (x.clone(), x.clone()),
-                |(xx, x0)| {
-                    black_box(resolve_self_collisions(
-                        grid, xx, x0, &weights, contact, &mut kept,
-                    ))
-                },
+                |(xx, x0)| black_box(resolve_self_collisions(&hung, xx, x0, contact, &mut kept)),
                 BatchSize::SmallInput,
             )
         });
@@ -295,10 +291,9 @@ fn stages(c: &mut Criterion) {
                 },
                 |(xx, x0)| {
                     black_box(resolve_self_collisions(
-                        grid,
+                        &hung,
                         xx,
                         x0,
-                        &weights,
                         contact,
                         &mut rebuilt,
                     ))

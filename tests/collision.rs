@@ -1,11 +1,16 @@
 //! Self-collision, the solid pole and the intersection metric, on hand-made cloth.
 
-use drape::sim::testing::Points;
 use drape::sim::testing::{resolve_self_collisions, CollisionScratch, SelfContact};
 use drape::sim::testing::{segment_hits_triangle, self_intersections};
+use drape::sim::testing::{Exec, Points, StepContext};
 use drape::sim::ClothGrid;
 use drape::sim::Params;
 use glam::Vec3;
+
+/// The context a grid stage takes on `g` with `weights` (its knobs the defaults).
+fn on<'a>(g: &'a ClothGrid, params: &'a Params, exec: &'a Exec, w: &'a [f32]) -> StepContext<'a> {
+    StepContext::new(exec, g, params, params.time_step, w)
+}
 
 fn grid(nx: usize, ny: usize, width: f32) -> ClothGrid {
     ClothGrid::new(&Params {
@@ -71,10 +76,9 @@ fn throw_together(
             x.set(p, x.get(p) + *v * h);
         }
         resolve_self_collisions(
-            (g.nx, g.ny),
+            &on(g, &Params::default(), &Exec::serial(), &weights),
             &mut x,
             &mut x0,
-            &weights,
             contact,
             &mut scratch,
         );
@@ -509,10 +513,9 @@ fn untangling_leaves_no_new_crossing() {
     let mut scratch = UntangleScratch::default();
     let none = CollisionScratch::default();
     let counts = untangle(
-        (g.nx, g.ny),
+        &on(&g, &Params::default(), &Exec::serial(), &weights),
         &mut x,
         &x0,
-        &weights,
         &ZoneLimits::NONE,
         &none,
         &mut scratch,
@@ -563,10 +566,9 @@ fn untangling_without_crossings_moves_nothing() {
     x0.load(&start);
     let weights = vec![1.0; g.len()];
     let counts = untangle(
-        (g.nx, g.ny),
+        &on(&g, &Params::default(), &Exec::serial(), &weights),
         &mut x,
         &x0,
-        &weights,
         &ZoneLimits::NONE,
         &CollisionScratch::default(),
         &mut UntangleScratch::default(),
@@ -621,10 +623,9 @@ fn untangled(
     x0.load(start);
     let mut scratch = UntangleScratch::default();
     let counts = untangle(
-        (g.nx, g.ny),
+        &on(&g, &Params::default(), &Exec::serial(), weights),
         &mut x,
         &x0,
-        weights,
         limits,
         &CollisionScratch::default(),
         &mut scratch,

@@ -194,16 +194,11 @@ fn smoothing_and_contacts_match_the_reference_bit_for_bit() {
         let ground = c.x[c.grid.len() * 3 / 4].y;
         let mut contacted = c.x.clone();
         reference::resolve_contacts(&mut contacted, &c.v, &c.held, ground, &pole);
+        let w = weights(&c.held);
         for exec in executors(c.grid.len()) {
             let mut x = points(&c.x);
-            smooth_angles(
-                &exec,
-                &c.grid,
-                &mut x,
-                &weights(&c.held),
-                0.7,
-                &mut Points::default(),
-            );
+            let ctx = StepContext::new(&exec, &c.grid, &c.params, c.params.time_step, &w);
+            smooth_angles(&ctx, &mut x, 0.7, &mut Points::default());
             assert_eq!(x.to_vec3(), expected, "smoothing {nx} x {ny}");
         }
         let mut x = points(&c.x);

@@ -41,14 +41,9 @@ fn project(
 /// The fast smoothing on `Vec3` positions, on one thread.
 fn smooth(grid: &ClothGrid, x: &mut Vec<Vec3>, held: &[bool], alpha: f32) {
     let mut p = points(x);
-    smooth_angles(
-        &Exec::serial(),
-        grid,
-        &mut p,
-        &weights(held),
-        alpha,
-        &mut Points::default(),
-    );
+    let (params, w, exec) = (Params::default(), weights(held), Exec::serial());
+    let ctx = StepContext::new(&exec, grid, &params, params.time_step, &w);
+    smooth_angles(&ctx, &mut p, alpha, &mut Points::default());
     *x = p.to_vec3();
 }
 

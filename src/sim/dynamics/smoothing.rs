@@ -1,6 +1,7 @@
 //! Angle smoothing against zigzags (paper §3.2, eq. 7):
 //! `P'_i = α P_i + (1 − α) (P_{i−1} + P_{i+1}) / 2` along rows and columns.
 
+use crate::sim::frame::context::StepContext;
 use crate::sim::kernels::lanes::{banded_points, simd_kernel, Exec, Points, Xyz, XyzMut};
 use crate::sim::mesh::cloth::ClothGrid;
 
@@ -55,14 +56,8 @@ simd_kernel! {
 /// direction it has; corners and held points (`weights[i] == 0`) stay. New positions are
 /// computed from a copy (`scratch`), so the result does not depend on the order points are
 /// visited. Agrees bit for bit with [`crate::sim::reference::smooth_angles`].
-pub fn smooth_angles(
-    exec: &Exec,
-    grid: &ClothGrid,
-    positions: &mut Points,
-    weights: &[f32],
-    alpha: f32,
-    scratch: &mut Points,
-) {
+pub fn smooth_angles(ctx: &StepContext, positions: &mut Points, alpha: f32, scratch: &mut Points) {
+    let (exec, grid, weights) = (ctx.exec, ctx.grid, ctx.weights);
     if alpha >= 1.0 {
         return;
     }

@@ -327,10 +327,9 @@ impl Simulation {
         }
         let ws = &mut self.ws;
         let alpha = self.params.alpha;
-        let (x, w, scratch) = (&mut ws.x, &ws.weights, &mut ws.smooth);
-        crate::sim::dynamics::smoothing::smooth_angles(
-            &self.exec, &self.grid, x, w, alpha, scratch,
-        );
+        let ctx = StepContext::new(&self.exec, &self.grid, &self.params, sub.h, &ws.weights);
+        let (x, scratch) = (&mut ws.x, &mut ws.smooth);
+        crate::sim::dynamics::smoothing::smooth_angles(&ctx, x, alpha, scratch);
         // A held point anchors the cloth (the pole takes up any push); a free cloth, let go
         // of the pole and not grabbed, has nothing to take it up.
         let free = self.released && ungrabbed;
@@ -378,11 +377,11 @@ impl Simulation {
             friction: self.params.friction,
             yielding: grab.map(|g| g.point),
         };
+        let ctx = StepContext::new(&self.exec, &self.grid, &self.params, sub.h, &ws.weights);
         let counts = resolve_self_collisions(
-            (self.grid.nx, self.grid.ny),
+            &ctx,
             &mut ws.x,
             &mut ws.substep_start,
-            &ws.weights,
             contact,
             &mut ws.collision,
         );
@@ -413,11 +412,11 @@ impl Simulation {
             yielding: grab.map(|g| g.point),
         };
         let ws = &mut self.ws;
+        let ctx = StepContext::new(&self.exec, &self.grid, &self.params, sub.h, &ws.weights);
         let counts = untangle(
-            (self.grid.nx, self.grid.ny),
+            &ctx,
             &mut ws.x,
             &ws.untangle_start,
-            &ws.weights,
             &limits,
             &ws.collision,
             &mut ws.untangle,

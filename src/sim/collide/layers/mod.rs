@@ -12,6 +12,7 @@
 //! Contacts are resolved once each in a fixed order (Gauss–Seidel), on one thread: the same
 //! positions for any thread count.
 
+use crate::sim::frame::context::StepContext;
 use crate::sim::kernels::lanes::{simd_kernel, Points};
 use glam::Vec3;
 
@@ -246,13 +247,13 @@ pub(super) fn cell_lane(nx: usize, (i, j): (usize, usize)) -> (usize, usize) {
 /// start, that part of the push moves `x0` too, so resolving old overlap adds no speed:
 /// contact never adds energy.
 pub fn resolve_self_collisions(
-    (nx, ny): (usize, usize),
+    ctx: &StepContext,
     x: &mut Points,
     x0: &mut Points,
-    weights: &[f32],
     contact: SelfContact,
     scratch: &mut CollisionScratch,
 ) -> CollisionCounts {
+    let ((nx, ny), weights) = ((ctx.grid.nx, ctx.grid.ny), ctx.weights);
     let mut counts = CollisionCounts::default();
     if nx < 2 || ny < 2 {
         return counts;

@@ -1,6 +1,9 @@
 //! Tests of the self-collision stage's parts.
 
 use super::*;
+use crate::sim::kernels::lanes::Exec;
+use crate::sim::mesh::cloth::ClothGrid;
+use crate::sim::Params;
 
 /// The broad phase's two ways (sweep and hash) on one cloth.
 fn both_ways(nx: usize, ny: usize, at: impl Fn(usize, usize) -> Vec3) -> [Vec<[u32; 2]>; 2] {
@@ -84,6 +87,13 @@ fn a_broad_phase_that_met_nothing_is_kept_over_the_wide_margin_and_one_that_met_
     let (nx, ny, cell, t) = (20, 20, 0.02, 0.01);
     let (usual, wide) = (REUSE_MARGIN * t, WIDE_REUSE_MARGIN * t);
     let weights = vec![1.0; nx * ny];
+    let params = Params {
+        nx,
+        ny,
+        ..Params::default()
+    };
+    let (grid, exec) = (ClothGrid::new(&params), Exec::serial());
+    let ctx = StepContext::new(&exec, &grid, &params, params.time_step, &weights);
     let contact = SelfContact {
         thickness: t,
         friction: 0.0,
@@ -95,7 +105,7 @@ fn a_broad_phase_that_met_nothing_is_kept_over_the_wide_margin_and_one_that_met_
         let (mut x, mut x0) = (Points::default(), Points::default());
         x.load(&moved);
         x0.load(&moved);
-        resolve_self_collisions((nx, ny), &mut x, &mut x0, &weights, contact, scratch)
+        resolve_self_collisions(&ctx, &mut x, &mut x0, contact, scratch)
     };
     let flat: Vec<Vec3> = (0..nx * ny)
         .map(|p| {

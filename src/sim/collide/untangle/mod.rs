@@ -19,6 +19,7 @@ use super::layers::{
     cell_lane, cell_triangles, patch_pairs, Cells, CollisionScratch, Patch, CONE_LIMIT, PATCH,
 };
 use super::pole::{nearest_to_axis, PoleCapsule};
+use crate::sim::frame::context::StepContext;
 use crate::sim::kernels::lanes::Points;
 use glam::{DVec3, Vec3};
 
@@ -198,14 +199,14 @@ impl UntangleScratch {
 /// leave through it brings its other end into the zone, and with springs, so does a spring
 /// the zone would stretch past its limit.
 pub fn untangle(
-    (nx, ny): (usize, usize),
+    ctx: &StepContext,
     x: &mut Points,
     start: &Points,
-    weights: &[f32],
     limits: &ZoneLimits,
     shared: &CollisionScratch,
     s: &mut UntangleScratch,
 ) -> UntangleCounts {
+    let ((nx, ny), weights) = ((ctx.grid.nx, ctx.grid.ny), ctx.weights);
     let mut counts = UntangleCounts::default();
     s.zones.free.clear();
     if nx < 2 || ny < 2 {

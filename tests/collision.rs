@@ -623,7 +623,7 @@ fn untangled(
     x0.load(start);
     let mut scratch = UntangleScratch::default();
     let counts = untangle(
-        &on(&g, &Params::default(), &Exec::serial(), weights),
+        &on(g, &Params::default(), &Exec::serial(), weights),
         &mut x,
         &x0,
         limits,

@@ -4,7 +4,8 @@
 //! point–triangle narrow phase. `pole`: the ground and the pole, the paper's point contact
 //! and the solid pole that holds edges out too. `untangle`: self-collision's fail-safe,
 //! impact zones that leave no new crossing. Each runs once a sub-step, in the order the
-//! frame's stage list gives (`frame/step.rs`).
+//! frame's stage list gives (`frame/step.rs`); the stages that call them are in
+//! `frame/stages.rs`.
 
 mod layers;
 mod pole;

@@ -146,8 +146,8 @@ pub fn never_speed_up(
 /// (`after − before`) still add to the velocities past the `shift` already there (the
 /// cap of `never_speed_up`, or zero). Smoothing then keeps the cloth's momentum
 /// (`smoothing_keeps_momentum`, for a cloth nothing holds) and cannot move it along, while
-/// its pull on zigzags still damps them. Taking the whole push's mean on top of the cap
-/// took the capped part out twice, a drag on the cloth's fall.
+/// its pull on zigzags still damps them. Only what the cap left is taken, so the capped
+/// part is not taken out twice (a drag on the cloth's fall).
 pub fn keep_momentum(shift: &mut Points, after: &Points, before: &Points, weights: &[f32]) {
     let mean = free_mean(weights, |i| {
         [
@@ -162,8 +162,8 @@ pub fn keep_momentum(shift: &mut Points, after: &Points, before: &Points, weight
 /// Take smoothing's net move out of a free cloth's positions: every free point of `after`
 /// goes back by the mean over the free points of `after − before`. Smoothing is the
 /// cloth's own doing and cannot move its centre; on a pile lying on the ground its net push
-/// otherwise crept the pile along (3.5 cm in 10 s at 50 x 50), with every point carrying the
-/// speed that [`keep_momentum`] took back each sub-step (3 cm/s, while it barely moved).
+/// would otherwise creep the pile along, every point carrying the speed that
+/// [`keep_momentum`] takes back each sub-step.
 pub fn hold_centre(after: &mut Points, before: &Points, weights: &[f32]) {
     let mean = free_mean(weights, |i| {
         [

@@ -204,8 +204,8 @@ impl Simulation {
     ///
     /// While a point is `grabbed`, the points self-collision pushed this sub-step stay
     /// where it put them in these passes: the pass would drag the cloth round the grab back
-    /// through the layer it was just held off (`fold` at 21 to 28 contact sub-steps tore to
-    /// strains of 1.1 to 8.7 so, as untangling's zones grew over the whole cloth).
+    /// through the layer it was just held off, and untangling's zones would grow over the
+    /// whole cloth and tear it.
     pub(super) fn settle_on_pole(
         &mut self,
         sub: &SubstepInput,

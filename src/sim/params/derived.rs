@@ -153,8 +153,7 @@ impl Params {
     /// The least distance self-collision keeps between layers: `thickness`, but at most
     /// half a cell. The contacts skip only a point's own ring of cells, so past two cells a
     /// gently curving sheet touches itself, and the tests grow with the cells the thickness
-    /// spans (the default 1 cm is 2.5 cells at 256 x 256 and five at 512 x 512, where a
-    /// frame then took seconds and minutes).
+    /// spans (the default 1 cm is 2.5 cells at 256 x 256 and five at 512 x 512).
     pub fn contact_thickness(&self) -> f32 {
         self.thickness.min(0.5 * self.cell_size())
     }

@@ -242,7 +242,7 @@ pub enum RowOrder {
     #[default]
     Banded,
     /// Even spring rows, then odd ones: maximal parallelism, but a sweep moves a correction
-    /// only two rows (measured: far slower to lift a hanging cloth).
+    /// only two rows, so it lifts a hanging cloth far more slowly.
     RedBlack,
     /// As `Banded`, and the springs along rows too go in order, column by column from the
     /// hoist out, instead of in two colours: a correction then crosses the whole width in

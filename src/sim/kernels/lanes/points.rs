@@ -119,8 +119,7 @@ impl Points {
     }
 
     /// The points `k`, for the contacts' hot loops: written out, since `[_; N]::map` over
-    /// [`Points::get`] is not always inlined there (5 % of still air's frame with both
-    /// contact stages went to the call).
+    /// [`Points::get`] is not always inlined there.
     #[inline(always)]
     pub fn get_n<const N: usize>(&self, k: [usize; N]) -> [Vec3; N] {
         let mut out = [Vec3::ZERO; N];

@@ -81,9 +81,32 @@ fn a_kept_broad_phase_holds_every_pair_while_points_stay_within_its_margin() {
     }
 }
 
+/// A `nx` x `ny` sheet of cells `cell` wide: gently waved, folded across its middle row onto
+/// itself 6 mm apart, and waved hard.
+fn flat_folded_waved(nx: usize, ny: usize, cell: f32) -> [Vec<Vec3>; 3] {
+    let wave = |amplitude: f32, k: f32| -> Vec<Vec3> {
+        (0..nx * ny)
+            .map(|p| {
+                let (u, v) = ((p % nx) as f32 * cell, (p / nx) as f32 * cell);
+                Vec3::new(u, v, amplitude * (u * k).sin())
+            })
+            .collect()
+    };
+    let folded = (0..nx * ny)
+        .map(|p| {
+            let (i, j) = (p % nx, p / nx);
+            let u = i as f32 * cell;
+            match j.checked_sub(ny / 2) {
+                None => Vec3::new(u, j as f32 * cell, 0.0),
+                Some(k) => Vec3::new(u, (ny / 2 - 1 - k) as f32 * cell, 0.006),
+            }
+        })
+        .collect();
+    [wave(0.01, 4.0), folded, wave(0.03, 20.0)]
+}
+
 #[test]
-fn a_broad_phase_that_met_nothing_is_kept_over_the_wide_margin_and_one_that_met_something_over_the_usual(
-) {
+fn a_broad_phase_keeps_the_wide_margin_only_while_it_meets_nothing() {
     let (nx, ny, cell, t) = (20, 20, 0.02, 0.01);
     let (usual, wide) = (REUSE_MARGIN * t, WIDE_REUSE_MARGIN * t);
     let weights = vec![1.0; nx * ny];
@@ -107,23 +130,7 @@ fn a_broad_phase_that_met_nothing_is_kept_over_the_wide_margin_and_one_that_met_
         x0.load(&moved);
         resolve_self_collisions(&ctx, &mut x, &mut x0, contact, scratch)
     };
-    let flat: Vec<Vec3> = (0..nx * ny)
-        .map(|p| {
-            let (u, v) = ((p % nx) as f32 * cell, (p / nx) as f32 * cell);
-            Vec3::new(u, v, 0.01 * (u * 4.0).sin())
-        })
-        .collect();
-    // Folded across the middle row onto itself, 6 mm apart.
-    let folded: Vec<Vec3> = (0..nx * ny)
-        .map(|p| {
-            let (i, j) = (p % nx, p / nx);
-            let u = i as f32 * cell;
-            match j.checked_sub(ny / 2) {
-                None => Vec3::new(u, j as f32 * cell, 0.0),
-                Some(k) => Vec3::new(u, (ny / 2 - 1 - k) as f32 * cell, 0.006),
-            }
-        })
-        .collect();
+    let [flat, folded, waved] = flat_folded_waved(nx, ny, cell);
     let mut s = CollisionScratch::default();
     let first = step(&flat, 0.0, &mut s);
     assert!(!first.reused && first.patch_pairs == 0);
@@ -138,12 +145,6 @@ fn a_broad_phase_that_met_nothing_is_kept_over_the_wide_margin_and_one_that_met_
     // Waved so that the wide margin's cones pass the limit but the usual's do not: the
     // wide try meets something, the usual margin nothing, and the next broad phase
     // skips the try.
-    let waved: Vec<Vec3> = (0..nx * ny)
-        .map(|p| {
-            let (u, v) = ((p % nx) as f32 * cell, (p / nx) as f32 * cell);
-            Vec3::new(u, v, 0.03 * (u * 20.0).sin())
-        })
-        .collect();
     let mut s = CollisionScratch::default();
     assert_eq!(step(&flat, 0.0, &mut s).broad_phases, 1);
     let failed = step(&waved, 0.0, &mut s);

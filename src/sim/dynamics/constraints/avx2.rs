@@ -229,10 +229,9 @@ pub unsafe fn project_free(a: XyzMut<'_>, b: XyzMut<'_>, lim: Limit) -> Found {
     project_impl::<false>(a, b, &[], &[], lim)
 }
 
-/// Project the springs `(2m, 2m + 1)` of one row window, eight at a time: sixteen points
-/// are loaded as two vectors and split into first and second ends by shuffles, then put
-/// back. The last few pairs (fewer than eight, fixed by the row's length) use the
-/// portable formula.
+/// Project the springs `(2m, 2m + 1)` of one row window of whole groups of eight pairs,
+/// eight at a time: sixteen points are loaded as two vectors and split into first and
+/// second ends by shuffles, then put back.
 #[target_feature(enable = "avx2")]
 pub unsafe fn project_pairs(row: XyzMut<'_>, w: &[f32], lim: Limit) -> Found {
     let n = row.x.len();
@@ -288,42 +287,6 @@ pub unsafe fn project_pairs(row: XyzMut<'_>, w: &[f32], lim: Limit) -> Found {
         }
         i += 16;
     }
-    found_of(any) | project_pairs_tail(p, &w[..n], lim, i)
-}
-
-/// The pairs of [`project_pairs`] from `start` on, fewer than eight, with the portable
-/// formula.
-///
-/// # Safety
-/// `p` are the row's three axes, each `w.len()` long.
-unsafe fn project_pairs_tail(p: [*mut f32; 3], w: &[f32], lim: Limit, start: usize) -> Found {
-    let n = w.len();
-    let mut found = 0;
-    let mut i = start;
-    let (x, y, z) = (p[0], p[1], p[2]);
-    while i + 2 <= n {
-        let (a, b) = (i, i + 1);
-        let (dx, dy, dz) = (
-            *x.add(b) - *x.add(a),
-            *y.add(b) - *y.add(a),
-            *z.add(b) - *z.add(a),
-        );
-        let len2 = dx * dx + dy * dy + dz * dz;
-        let wsum = w[a] + w[b];
-        found |= super::kernels::found_bits(false, len2 > lim.hold2 && wsum > 0.0);
-        if len2 > lim.trigger2 && wsum > 0.0 {
-            found |= super::kernels::OVER;
-            let len = len2.sqrt();
-            let s = (len - lim.target) / (len * wsum);
-            let (cx, cy, cz) = (dx * s, dy * s, dz * s);
-            *x.add(a) += cx * w[a];
-            *y.add(a) += cy * w[a];
-            *z.add(a) += cz * w[a];
-            *x.add(b) -= cx * w[b];
-            *y.add(b) -= cy * w[b];
-            *z.add(b) -= cz * w[b];
-        }
-        i += 2;
-    }
-    found
+    debug_assert_eq!(i, n, "whole groups only");
+    found_of(any)
 }

@@ -168,63 +168,74 @@ pub(super) fn project_rows_free(a: XyzMut<'_>, b: XyzMut<'_>, lim: Limit) -> Fou
 /// Project the springs `(2m, 2m + 1)` of one row window with weights `w`: as
 /// [`project_rows`] over the pairs of whole groups of [`GROUP`], and the last few pairs
 /// (fewer than a group, fixed by the row's length) with the direct formula.
-pub(super) fn project_pairs(row: XyzMut<'_>, w: &[f32], lim: Limit) -> Found {
+pub(super) fn project_pairs(mut row: XyzMut<'_>, w: &[f32], lim: Limit) -> Found {
+    let n = row.x.len();
+    let whole = n / (2 * GROUP) * (2 * GROUP);
+    let groups = row.sub(0..whole);
     #[cfg(target_arch = "x86_64")]
-    if avx2() {
+    let found = if avx2() {
         // SAFETY: the processor supports AVX2, as `simd_level` read.
-        return unsafe { super::avx2::project_pairs(row, w, lim) };
-    }
-    project_pairs_portable(row, w, lim)
+        unsafe { super::avx2::project_pairs(groups, &w[..whole], lim) }
+    } else {
+        project_pair_groups(groups, &w[..whole], lim)
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let found = project_pair_groups(groups, &w[..whole], lim);
+    found | project_pairs_direct(row.sub(whole..n), &w[whole..n], lim)
 }
 
-/// The portable copy of [`project_pairs`].
-fn project_pairs_portable(row: XyzMut<'_>, w: &[f32], lim: Limit) -> Found {
+/// Move the ends `a`, `b` of a spring `d = b − a` by `d · s`, each by its weight `w`.
+#[inline(always)]
+fn apply_pair(p: &mut [&mut [f32]; 3], w: &[f32], (a, b): (usize, usize), d: [f32; 3], s: f32) {
+    for (axis, p) in p.iter_mut().enumerate() {
+        let c = d[axis] * s;
+        p[a] += c * w[a];
+        p[b] -= c * w[b];
+    }
+}
+
+/// The pairs of [`project_pairs`] over whole groups, as plain loops (the portable copy).
+fn project_pair_groups(row: XyzMut<'_>, w: &[f32], lim: Limit) -> Found {
     let n = row.x.len();
-    let [x, y, z] = [row.x, row.y, row.z].map(|p| &mut p[..n]);
+    let mut p = [row.x, row.y, row.z].map(|p| &mut p[..n]);
     let w = &w[..n];
-    let pairs = n / (2 * GROUP) * GROUP;
     let (mut over, mut past) = (0, 0);
-    for m in 0..pairs {
+    for m in 0..n / 2 {
         let (a, b) = (2 * m, 2 * m + 1);
-        let d = [x[b] - x[a], y[b] - y[a], z[b] - z[a]];
-        let (o, p) = over_past::<true>(d, w[a], w[b], lim);
+        let d = [0, 1, 2].map(|axis| p[axis][b] - p[axis][a]);
+        let (o, q) = over_past::<true>(d, w[a], w[b], lim);
         over += o;
-        past += p;
+        past += q;
     }
     if over > 0 {
-        for m in 0..pairs {
+        for m in 0..n / 2 {
             let (a, b) = (2 * m, 2 * m + 1);
-            let d = [x[b] - x[a], y[b] - y[a], z[b] - z[a]];
+            let d = [0, 1, 2].map(|axis| p[axis][b] - p[axis][a]);
             let s = correction::<true>(d, w[a], w[b], lim);
-            let c = d.map(|d| d * s);
-            x[a] += c[0] * w[a];
-            y[a] += c[1] * w[a];
-            z[a] += c[2] * w[a];
-            x[b] -= c[0] * w[b];
-            y[b] -= c[1] * w[b];
-            z[b] -= c[2] * w[b];
-        }
-    }
-    for m in pairs..n / 2 {
-        let (a, b) = (2 * m, 2 * m + 1);
-        let d = [x[b] - x[a], y[b] - y[a], z[b] - z[a]];
-        let len2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-        let wsum = w[a] + w[b];
-        past += (len2 > lim.hold2 && wsum > 0.0) as u32;
-        if len2 > lim.trigger2 && wsum > 0.0 {
-            over += 1;
-            let len = len2.sqrt();
-            let s = (len - lim.target) / (len * wsum);
-            let c = d.map(|d| d * s);
-            x[a] += c[0] * w[a];
-            y[a] += c[1] * w[a];
-            z[a] += c[2] * w[a];
-            x[b] -= c[0] * w[b];
-            y[b] -= c[1] * w[b];
-            z[b] -= c[2] * w[b];
+            apply_pair(&mut p, w, (a, b), d, s);
         }
     }
     found_bits(over > 0, past > 0)
+}
+
+/// The last pairs of [`project_pairs`], fewer than a group, with the direct formula.
+fn project_pairs_direct(row: XyzMut<'_>, w: &[f32], lim: Limit) -> Found {
+    let n = row.x.len();
+    let mut p = [row.x, row.y, row.z].map(|p| &mut p[..n]);
+    let mut found = 0;
+    for m in 0..n / 2 {
+        let (a, b) = (2 * m, 2 * m + 1);
+        let d = [0, 1, 2].map(|axis| p[axis][b] - p[axis][a]);
+        let len2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+        let wsum = w[a] + w[b];
+        found |= found_bits(false, len2 > lim.hold2 && wsum > 0.0);
+        if len2 > lim.trigger2 && wsum > 0.0 {
+            found |= OVER;
+            let len = len2.sqrt();
+            apply_pair(&mut p, w, (a, b), d, (len - lim.target) / (len * wsum));
+        }
+    }
+    found
 }
 
 simd_kernel! {

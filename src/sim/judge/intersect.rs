@@ -6,19 +6,6 @@ use crate::sim::collide::PoleCapsule;
 use crate::sim::mesh::cloth::ClothGrid;
 use glam::{DVec3, Vec3};
 
-/// Every edge of these triangles once, as point pairs with `a < b` (for the grid: the rows,
-/// the columns and each cell's diagonal).
-pub fn edges_of(triangles: &[[u32; 3]]) -> Vec<[u32; 2]> {
-    let mut edges: Vec<[u32; 2]> = triangles
-        .iter()
-        .flat_map(|t| [[t[0], t[1]], [t[1], t[2]], [t[2], t[0]]])
-        .map(|[a, b]| [a.min(b), a.max(b)])
-        .collect();
-    edges.sort_unstable();
-    edges.dedup();
-    edges
-}
-
 /// Share of the largest possible volume below which a segment and a triangle count as
 /// coplanar: f64 rounding of f32 input, not geometry.
 const COPLANAR: f64 = 1.0e-9;

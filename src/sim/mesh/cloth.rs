@@ -143,7 +143,7 @@ impl ClothGrid {
             Attachment::Edge => (0..ny).map(|j| (j * nx) as u32).collect(),
         };
         let (tethers, tether_passes) = tethers_of(params, &attached, &rest_positions);
-        let edges = crate::sim::judge::intersect::edges_of(&triangles);
+        let edges = edges_of(&triangles);
         ClothGrid {
             edges,
             tethers,
@@ -236,16 +236,45 @@ fn springs_per_point(springs: &Springs, n: usize) -> Vec<[u8; 3]> {
     spring_counts
 }
 
-/// Two triangles per cell, counter-clockwise from +z.
+/// The two triangles of the cell with top-left point `q` on a grid `nx` wide,
+/// counter-clockwise from +z (rows go down, −y, as they grow): the grid's one definition of
+/// its triangles, behind the mesh's triangle list (the renderer's) and the contact stages.
+pub(crate) fn cell_triangles(nx: usize, q: usize) -> [[usize; 3]; 2] {
+    [[q, q + nx, q + 1], [q + 1, q + nx, q + nx + 1]]
+}
+
+/// The edges of the cell with top-left point `q`: top, left, diagonal, right, bottom.
+pub(crate) fn cell_edges(nx: usize, q: usize) -> [[usize; 2]; 5] {
+    [
+        [q, q + 1],
+        [q, q + nx],
+        [q + 1, q + nx],
+        [q + 1, q + nx + 1],
+        [q + nx, q + nx + 1],
+    ]
+}
+
+/// Every edge of these triangles once, as point pairs with `a < b` (for the grid: the rows,
+/// the columns and each cell's diagonal).
+pub fn edges_of(triangles: &[[u32; 3]]) -> Vec<[u32; 2]> {
+    let mut edges: Vec<[u32; 2]> = triangles
+        .iter()
+        .flat_map(|t| [[t[0], t[1]], [t[1], t[2]], [t[2], t[0]]])
+        .map(|[a, b]| [a.min(b), a.max(b)])
+        .collect();
+    edges.sort_unstable();
+    edges.dedup();
+    edges
+}
+
+/// Two triangles per cell, as [`cell_triangles`] gives them.
 fn grid_triangles(nx: usize, ny: usize) -> Vec<[u32; 3]> {
-    let idx = |i: usize, j: usize| j * nx + i;
     let mut triangles = Vec::with_capacity(2 * (nx - 1) * (ny - 1));
     for j in 0..ny - 1 {
         for i in 0..nx - 1 {
-            let (a, b, c, d) = (idx(i, j), idx(i + 1, j), idx(i, j + 1), idx(i + 1, j + 1));
-            // Rows go down (−y) as j grows, so (a, c, b) is counter-clockwise from +z.
-            triangles.push([a as u32, c as u32, b as u32]);
-            triangles.push([b as u32, c as u32, d as u32]);
+            for tri in cell_triangles(nx, j * nx + i) {
+                triangles.push(tri.map(|k| k as u32));
+            }
         }
     }
     triangles

@@ -14,6 +14,7 @@
 
 use crate::sim::frame::context::StepContext;
 use crate::sim::kernels::lanes::{simd_kernel, Points};
+pub(super) use crate::sim::mesh::cloth::cell_triangles;
 use glam::Vec3;
 
 mod boxes;
@@ -381,11 +382,6 @@ impl Patch {
     pub(super) fn bounds(&self) -> (Vec3, Vec3) {
         (self.lo, self.hi)
     }
-}
-
-/// The two triangles of the cell with top-left point `q`, as the grid builds them.
-pub(super) fn cell_triangles(nx: usize, q: usize) -> [[usize; 3]; 2] {
-    [[q, q + nx, q + 1], [q + 1, q + nx, q + nx + 1]]
 }
 
 #[cfg(test)]

@@ -76,17 +76,6 @@ pub(super) fn cell_box(nx: usize, x: &Points, q: usize) -> (Vec3, Vec3) {
     )
 }
 
-/// The edges of the cell with top-left corner `q`: top, left, diagonal, right, bottom.
-pub(super) fn cell_edges(nx: usize, q: usize) -> [[usize; 2]; 5] {
-    [
-        [q, q + 1],
-        [q, q + nx],
-        [q + 1, q + nx],
-        [q + 1, q + nx + 1],
-        [q + nx, q + nx + 1],
-    ]
-}
-
 /// The edges of cell `qa` against the triangles of cell `qb`: pushes the points of each
 /// pair that crosses at `x` but not at `start`.
 pub(super) fn new_crossings(

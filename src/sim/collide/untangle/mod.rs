@@ -21,6 +21,7 @@ use super::layers::{
 use super::pole::{nearest_to_axis, PoleCapsule};
 use crate::sim::frame::context::StepContext;
 use crate::sim::kernels::lanes::Points;
+use crate::sim::mesh::cloth::cell_edges;
 use glam::{DVec3, Vec3};
 
 mod cells;

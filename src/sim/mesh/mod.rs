@@ -2,3 +2,4 @@
 //! the grid's topology.
 
 pub(crate) mod cloth;
+pub(crate) mod families;

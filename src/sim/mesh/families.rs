@@ -1,5 +1,8 @@
-//! The grid's spring families as constant index offsets, and their counts.
-use super::*;
+//! The grid's spring families as constant index offsets, so the kernels reach a point's
+//! springs without index lists, and their counts.
+
+use crate::sim::mesh::cloth::SpringKind;
+use std::ops::Range;
 
 /// One family of springs on the regular grid: each joins point `(i, j)` to `(i + di, j + dj)`.
 /// Springs are keyed by their first end `a`; the second end is `a + offset`.

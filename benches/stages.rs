@@ -13,6 +13,7 @@ use drape::sim::testing::{resolve_contacts, resolve_solid_contacts, PoleCapsule,
 use drape::sim::testing::{resolve_self_collisions, CollisionScratch, SelfContact};
 use drape::sim::testing::{strain_limit, ConstraintScratch};
 use drape::sim::testing::{Exec, Points};
+use drape::sim::testing::{Reach, Window};
 use drape::sim::ClothGrid;
 use drape::sim::{reference, Method, Params};
 use glam::Vec3;
@@ -301,6 +302,21 @@ fn stages(c: &mut Criterion) {
                 BatchSize::SmallInput,
             )
         });
+
+        // Contact's motion bounds rebuilt on the flag streaming in the wind (50 x 50 only: at
+        // 256 x 256 one rebuild takes longer than the group's time).
+        if n == 50 {
+            let reach = Reach {
+                query: 0.7 * s.grid.cell,
+            };
+            let mut window = Window::default();
+            g.bench_function(BenchmarkId::new("bounds/rebuild", n), |b| {
+                b.iter(|| {
+                    window.rebuild(&s.grid, &x, &s.pole, &s.grid.attached, reach);
+                    black_box(window.bounds()[0])
+                })
+            });
+        }
     }
     g.finish();
 }

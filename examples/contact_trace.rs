@@ -1,5 +1,5 @@
-//! A contact scene frame by frame (a tuning aid): solver and contact ms, pushes, rebuilds,
-//! truncated points, strain, the exact crossing counts and kinetic energy. `cargo run --release --example contact_trace -- SCENE [FROM-TO] [name=value ...]`,
+//! A contact scene frame by frame (a tuning aid): solver and contact-stage ms, contacts,
+//! points in impact zones, strain, the exact crossing counts and kinetic energy. `cargo run --release --example contact_trace -- SCENE [FROM-TO] [name=value ...]`,
 //! SCENE one of `drape bench contact`'s (hang, wave, yank, fold, wrap, drop, still).
 
 use drape::contact_bench::contact_scene;
@@ -31,7 +31,7 @@ fn main() {
     let mut sim = Simulation::new(params).expect("valid parameters");
     sim.set_stage_timing(true);
     let mut player = Player::new(scenario);
-    println!("frame ms contact_ms pushes rebuilds truncated strain self pole energy");
+    println!("frame ms contact_ms contacts zoned strain self pole energy");
     for frame in 1..=to {
         let t = Instant::now();
         let r = player.step(&mut sim).expect("the scene plays");
@@ -41,11 +41,10 @@ fn main() {
         }
         let m = sim.metrics();
         println!(
-            "{frame} {ms:.2} {:.2} {} {} {} {:.3} {} {} {:.2e}",
-            (r.times.bounds + r.times.contacts) * 1e3,
-            r.contact_pushes,
-            r.rebuilds,
-            r.truncated,
+            "{frame} {ms:.2} {:.2} {} {} {:.3} {} {} {:.2e}",
+            (r.times.self_collision + r.times.contacts) * 1e3,
+            r.self_contacts,
+            r.untangle_zoned,
             m.max_strain,
             m.self_intersections,
             m.pole_crossings,

@@ -1,7 +1,7 @@
 //! Where a scenario's solver time goes: stage times, ms a frame, over the whole scenario or
 //! the frames `FROM-TO` (counted from 1).
 //!
-//! `cargo run --release --example stage_cost -- assets/scenarios/wave.ron [75-90] contact=false`
+//! `cargo run --release --example stage_cost -- assets/scenarios/wave.ron [75-90] solid_pole=true`
 
 use drape::model::scenario::{Player, Scenario};
 use drape::sim::{Params, Simulation, StageTimes};
@@ -40,13 +40,13 @@ fn main() {
     }
     let ms = |s: f64| s * 1e3 / frames;
     println!(
-        "ms a frame: forces {:.2} distr {:.2} integ {:.2} constr {:.2} smooth {:.2} contacts {:.2} bounds {:.2}",
+        "ms a frame: forces {:.2} distr {:.2} integ {:.2} constr {:.2} smooth {:.2} contacts {:.2} self {:.2}",
         ms(t.forces),
         ms(t.distribution),
         ms(t.integration),
         ms(t.constraints),
         ms(t.smoothing),
         ms(t.contacts),
-        ms(t.bounds)
+        ms(t.self_collision)
     );
 }

@@ -108,7 +108,7 @@ pub fn run_contact_scene(base: &Params, name: &str) -> Result<ContactRow, Scenar
         let t = Instant::now();
         let report = player.step(&mut sim)?;
         ms.push(t.elapsed().as_secs_f64() * 1e3);
-        contact += (report.times.bounds + report.times.contacts) * 1e3;
+        contact += (report.times.self_collision + report.times.contacts) * 1e3;
         let m = sim.metrics();
         row.frames_with_crossings += u32::from(m.self_intersections + m.pole_crossings > 0);
         row.max_self_intersections = row.max_self_intersections.max(m.self_intersections);

@@ -350,6 +350,10 @@ pub fn run_quality(
             p.apply_method(method);
             p.substeps = substeps;
             p.max_iterations = iterations;
+            // The sweep is of the solver's budget: the contact stages take at least their own
+            // sub-steps and would fold `drape`'s budgets into one (the README's
+            // "Self-collision" measures them).
+            (p.self_collision, p.solid_pole) = (false, false);
             for scene in Scene::ALL {
                 let r = run_scene(&p, scene)?;
                 let row = QualityRow {

@@ -2,8 +2,7 @@
 //! windows or GPUs, so it can be tested, benchmarked and reused alone.
 //!
 //! One frame runs, per sub-step: forces → force distribution → Kang's implicit step →
-//! Provot's constraint pass → angle smoothing → contacts → velocities made consistent, with
-//! every position write truncated to contact's motion bounds when `contact` is on.
+//! Provot's constraint pass → angle smoothing → contacts → velocities made consistent.
 
 // Folders by phase, each private: `frame/` (the loop, the stage order, rollback),
 // `params/` (the table, presets, ranges), `mesh/` (the grid's topology), `kernels/` (point
@@ -19,6 +18,7 @@ mod mesh;
 pub mod params;
 pub mod reference;
 
+use collide::CollisionScratch;
 use dynamics::constraints::ConstraintScratch;
 use dynamics::distribute::DrivenForce;
 use dynamics::forces::ForceScratch;
@@ -39,8 +39,10 @@ pub use params::{Attachment, Integrator, Method, ParamError, Params};
 #[doc(hidden)]
 pub mod testing {
     pub use super::collide::{
-        repel_layers, repel_pole, resolve_contacts, resolve_contacts_gripping, resolve_ground,
-        PoleCapsule, Reach, Response, Window, BOUND_SHARE, POLE_BOUND_SHARE,
+        repel_layers, repel_pole, resolve_contacts, resolve_contacts_gripping,
+        resolve_self_collisions, resolve_solid_contacts, untangle, CollisionScratch, PoleCapsule,
+        Reach, Response, SelfContact, SolidContact, UntangleCounts, UntangleScratch, Window,
+        ZoneLimits, ZoneSprings, BOUND_SHARE, POLE_BOUND_SHARE,
     };
     pub use super::dynamics::constraints::{
         strain_limit, strain_limit_budget, strain_limit_ordered, tether, transpose_plane, Budget,
@@ -136,15 +138,12 @@ struct Workspace {
     driven: Vec<DrivenForce>,
     prescribed: Vec<Prescribed>,
     xpbd: dynamics::xpbd::XpbdScratch,
-    /// Contact's bounds and pairs: rebuilt when too many points were truncated, kept across
-    /// frames otherwise (any state the cloth ends a frame in crosses nothing).
-    window: collide::Window,
-    /// The positions a stage asked for, before truncation: what a rebuild truncates again.
-    wanted: Points,
-    /// Contact's rebuilds in this sub-step.
-    rebuilds: u32,
-    /// Weights a stage takes instead of the sub-step's: the pass's with contact (0 also
-    /// where contact truncated), and XPBD's under a pushed pole (1 on S).
+    collision: CollisionScratch,
+    /// The positions at the sub-step's start, untouched by the stages (with self-collision).
+    untangle_start: Points,
+    untangle: collide::UntangleScratch,
+    /// Weights a stage takes instead of the sub-step's: the settling passes' under a grab
+    /// (0 also where self-collision pushed), and XPBD's under a pushed pole (1 on S).
     stage_weights: Vec<f32>,
     /// The pole's offset at the sub-step's start.
     pole_start: Vec3,
@@ -208,7 +207,6 @@ impl Simulation {
 
     /// Put the cloth back in its starting pose at rest, with the pole at home.
     pub fn reset(&mut self) {
-        self.ws.window.invalidate();
         self.positions.clone_from(&self.grid.rest_positions);
         self.velocities.iter_mut().for_each(|v| *v = Vec3::ZERO);
         self.pole = Pole::default();
@@ -221,8 +219,6 @@ impl Simulation {
     /// Let go of the cloth: S leaves the pole and falls with the rest (until `reset`).
     pub fn release(&mut self) {
         self.released = true;
-        // The pole no longer carries S: the bounds must stop treating S as the pole's.
-        self.ws.window.invalidate();
     }
 
     /// Time each stage of every step ([`StepReport::times`]); off by default, as the clock
@@ -251,8 +247,6 @@ impl Simulation {
             self.exec = Exec::for_mesh(params.threads, self.grid.len());
         }
         self.params = params;
-        // The bounds were taken with the old pole radius and thickness.
-        self.ws.window.invalidate();
         if rebuild {
             let (pole, timing) = (self.pole.offset, self.stage_timing);
             *self = Simulation::new(self.params.clone())?;

@@ -510,7 +510,7 @@ fn stats(ui: &mut Ui, viewer: &Viewer) {
         }
     ));
     ui.label(format!(
-        "solver {:.2} ms: forces {:.2}, distribution {:.2}, integration {:.2}, constraints {:.2}, smoothing {:.2}, contacts {:.2}, bounds {:.2}",
+        "solver {:.2} ms: forces {:.2}, distribution {:.2}, integration {:.2}, constraints {:.2}, smoothing {:.2}, contacts {:.2}, self-collision {:.2}",
         t.total() * 1e3,
         t.forces * 1e3,
         t.distribution * 1e3,
@@ -518,7 +518,7 @@ fn stats(ui: &mut Ui, viewer: &Viewer) {
         t.constraints * 1e3,
         t.smoothing * 1e3,
         t.contacts * 1e3,
-        t.bounds * 1e3
+        t.self_collision * 1e3
     ));
     ui.label(format!(
         "self-intersections {}, pole crossings {}",

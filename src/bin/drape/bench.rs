@@ -67,7 +67,7 @@ pub(crate) struct BenchArgs {
     #[arg(long, default_value_t = 50, value_parser = clap::value_parser!(u32).range(4..=512))]
     mesh: u32,
     /// For `contact`: set a parameter on top of the defaults before each scene's own, e.g.
-    /// --set contact=false (repeatable).
+    /// --set self_collision=true (repeatable).
     #[arg(long = "set", value_name = "NAME=VALUE")]
     set: Vec<String>,
 }

@@ -72,4 +72,10 @@ pub(crate) struct Signals {
     pub start_shift: Points,
     /// Whether `start_shift` holds this sub-step's shift.
     pub start_shifted: bool,
+    /// The solid contacts to the settling passes: what the last call moved (points and
+    /// edges); the passes stop once it is nothing.
+    pub pole_moved: usize,
+    /// Self-collision to the settling passes under a grab: the positions before
+    /// self-collision, which tell the points it pushed.
+    pub before_collision: Points,
 }

@@ -20,10 +20,10 @@ pub struct StageTimes {
     pub constraints: f64,
     /// Angle smoothing (eq. 7).
     pub smoothing: f64,
-    /// Contacts (ground, pole, layers) and velocity update.
+    /// Contacts and velocity update.
     pub contacts: f64,
-    /// Contact's bounds: rebuilds and truncation.
-    pub bounds: f64,
+    /// Self-collision.
+    pub self_collision: f64,
 }
 
 impl StageTimes {
@@ -35,7 +35,7 @@ impl StageTimes {
         self.constraints += other.constraints;
         self.smoothing += other.smoothing;
         self.contacts += other.contacts;
-        self.bounds += other.bounds;
+        self.self_collision += other.self_collision;
     }
 
     /// Sum of all stages, s.
@@ -46,7 +46,7 @@ impl StageTimes {
             + self.constraints
             + self.smoothing
             + self.contacts
-            + self.bounds
+            + self.self_collision
     }
 
     pub(super) fn slot(&mut self, stage: Stage) -> &mut f64 {
@@ -56,7 +56,7 @@ impl StageTimes {
             Stage::Integrate => &mut self.integration,
             Stage::Constraints => &mut self.constraints,
             Stage::Smoothing => &mut self.smoothing,
-            Stage::Bound => &mut self.bounds,
+            Stage::SelfCollision | Stage::Untangle => &mut self.self_collision,
             Stage::Contacts | Stage::Velocities => &mut self.contacts,
         }
     }
@@ -78,13 +78,10 @@ pub struct StepReport {
     pub times: StageTimes,
     /// True when the frame went non-finite and the last good state was restored.
     pub recovered: bool,
-    /// Contact pairs (layers and pole) that pushed, summed over the sub-steps.
-    pub contact_pushes: u32,
-    /// Contact's rebuilds of its bounds in the frame.
-    pub rebuilds: u32,
-    /// Points whose motion contact truncated to their bound, summed over the frame's
-    /// truncations.
-    pub truncated: u32,
+    /// Self-contacts resolved, summed over the sub-steps.
+    pub self_contacts: u32,
+    /// Points untangling put in impact zones, summed over the sub-steps.
+    pub untangle_zoned: u32,
     /// Sub-steps the frame took to the end: fewer than it has when one blew the cloth up,
     /// since the frame stops there and is rolled back.
     pub substeps_completed: u32,

@@ -1,11 +1,12 @@
 //! The stages of a sub-step, each a method that reads the [`StepContext`] of its part of the
 //! workspace and writes its results back: forces, distribution, integration, the pass,
-//! smoothing, contacts, contact's bounds and velocities.
+//! smoothing, self-collision, untangling, contacts and velocities.
 
-use super::report::StepReport;
-use super::step::{SubstepInput, REBUILD_CAP, REBUILD_SHARE};
+use super::report::{StageTimes, StepReport};
+use super::step::{Stage::*, StageClock, SubstepInput};
 use crate::sim::collide::{
-    repel_layers, repel_pole, resolve_contacts_gripping, resolve_ground, Reach, Response,
+    resolve_contacts_gripping, resolve_self_collisions, resolve_solid_contacts, untangle,
+    PoleGuard, SelfContact, SolidContact, ZoneLimits, ZoneSprings,
 };
 use crate::sim::dynamics::constraints::{strain_limit_budget, tether, Budget, RowOrder};
 use crate::sim::dynamics::distribute::{distribute_force, DrivenForce};
@@ -16,7 +17,7 @@ use crate::sim::dynamics::integrate::{
 use crate::sim::dynamics::xpbd;
 use crate::sim::frame::context::StepContext;
 use crate::sim::kernels::lanes::banded_points;
-use crate::sim::params::{Integrator, POLE_OFFSET_SHARE};
+use crate::sim::params::Integrator;
 use crate::sim::{PoleDrive, Simulation};
 use glam::Vec3;
 
@@ -189,24 +190,60 @@ impl Simulation {
         if self.params.integrator == Integrator::Xpbd {
             self.stage_xpbd(h, drive);
         }
-        self.provot_pass(h, report);
+        self.provot_pass(h, false, report);
     }
 
-    /// Tethers and Provot's pass (with `constraints`), with the sub-step's held points and,
-    /// with `contact`, the points truncated in this window held too: the pass would pull
-    /// their lag through the cloth, and truncation would take it back.
-    pub(super) fn provot_pass(&mut self, h: f32, report: &mut StepReport) {
-        let ws = &mut self.ws;
-        let pinned = self.params.contact && ws.window.clipped.iter().any(|&c| c);
-        if pinned {
+    /// Whether the solid pole's contacts are followed by settling passes.
+    pub(super) fn settles_on_pole(&self) -> bool {
+        self.params.solid_pole && self.params.constraints && self.params.pole_passes > 0
+    }
+
+    /// With the solid pole, Provot's pass and the solid contacts again, `pole_passes`
+    /// times: the pole pushes the springs wrapped round it long, the pass takes them back
+    /// (pulling them into the pole), and the pole holds again, until the two agree.
+    ///
+    /// While a point is `grabbed`, the points self-collision pushed this sub-step stay
+    /// where it put them in these passes: the pass would drag the cloth round the grab back
+    /// through the layer it was just held off, and untangling's zones would grow over the
+    /// whole cloth and tear it.
+    pub(super) fn settle_on_pole(
+        &mut self,
+        sub: &SubstepInput,
+        report: &mut StepReport,
+        clock: &mut StageClock,
+        times: &mut StageTimes,
+    ) {
+        let (h, grabbed) = (sub.h, sub.grab.is_some());
+        if !self.settles_on_pole() {
+            return;
+        }
+        let hold_pressed = grabbed && self.params.self_collision;
+        if hold_pressed {
+            let ws = &mut self.ws;
             ws.stage_weights.clone_from(&ws.weights);
-            for (w, &c) in ws.stage_weights.iter_mut().zip(&ws.window.clipped) {
-                if c {
+            for (i, w) in ws.stage_weights.iter_mut().enumerate() {
+                if ws.x.get(i) != ws.signals.before_collision.get(i) {
                     *w = 0.0;
                 }
             }
         }
-        let weights = if pinned {
+        for _ in 0..self.params.pole_passes {
+            // Nothing pushed, nothing to settle.
+            if self.ws.signals.pole_moved == 0 {
+                break;
+            }
+            self.provot_pass(h, hold_pressed, report);
+            clock.lap(times.slot(Constraints));
+            self.stage_contacts(sub, report);
+            clock.lap(times.slot(Contacts));
+        }
+    }
+
+    /// Tethers and Provot's pass (with `constraints`), with the sub-step's held points, or
+    /// with the settling passes' (`pressed`: also the points self-collision pushed).
+    pub(super) fn provot_pass(&mut self, h: f32, pressed: bool, report: &mut StepReport) {
+        let ws = &mut self.ws;
+        let weights = if pressed {
             &ws.stage_weights
         } else {
             &ws.weights
@@ -324,72 +361,102 @@ impl Simulation {
         }
     }
 
-    /// The ground and the pole: the paper's point contact or, with `contact`, the ground
-    /// and the response of the pole and the layers on the window's pairs.
-    pub(super) fn stage_contacts(&mut self, _sub: &SubstepInput, report: &mut StepReport) {
+    /// Self-collision (with `self_collision`).
+    pub(super) fn stage_self_collision(&mut self, sub: &SubstepInput, report: &mut StepReport) {
+        let grab = sub.grab;
+        if !self.params.self_collision {
+            return;
+        }
+        let settles = self.settles_on_pole();
+        let ws = &mut self.ws;
+        if grab.is_some() && settles {
+            ws.signals.before_collision.copy_from(&ws.x);
+        }
+        let contact = SelfContact {
+            thickness: self.params.contact_thickness(),
+            friction: self.params.friction,
+            yielding: grab.map(|g| g.point),
+        };
+        let ctx = StepContext::new(&self.exec, &self.grid, &self.params, sub.h, &ws.weights);
+        let counts = resolve_self_collisions(
+            &ctx,
+            &mut ws.x,
+            &mut ws.substep_start,
+            contact,
+            &mut ws.collision,
+        );
+        report.self_contacts += counts.contacts;
+    }
+
+    /// Untangling (with `self_collision`): the points of each new crossing moved as one
+    /// impact zone, so the sub-step ends with no crossing its start did not have.
+    pub(super) fn stage_untangle(&mut self, sub: &SubstepInput, report: &mut StepReport) {
+        let grab = sub.grab;
+        self.ws.untangle.clear_zones();
+        if !self.params.self_collision {
+            return;
+        }
+        let limits = ZoneLimits {
+            ground: self.params.ground_height,
+            pole: self.params.solid_pole.then(|| PoleGuard {
+                capsule: self.pole_capsule(),
+                shift: self.pole.offset - self.ws.pole_start,
+            }),
+            // The limit is Provot's pass's: XPBD's springs have none.
+            springs: (self.params.constraints && self.params.integrator != Integrator::Xpbd)
+                .then_some(ZoneSprings {
+                    cell: self.grid.cell,
+                    stretch: 1.0 + self.params.tau_c,
+                }),
+            // A grab gives way to the cloth it would drag through itself.
+            yielding: grab.map(|g| g.point),
+        };
+        let ws = &mut self.ws;
+        let ctx = StepContext::new(&self.exec, &self.grid, &self.params, sub.h, &ws.weights);
+        let counts = untangle(
+            &ctx,
+            &mut ws.x,
+            &ws.untangle_start,
+            &limits,
+            &ws.collision,
+            &mut ws.untangle,
+        );
+        report.untangle_zoned += counts.zoned;
+    }
+
+    /// The ground and the pole: the paper's point contact, or the solid pole's (which
+    /// keeps what it moved for the settling passes).
+    pub(super) fn stage_contacts(&mut self, _sub: &SubstepInput, _report: &mut StepReport) {
         let capsule = self.pole_capsule();
         let (params, ws) = (&self.params, &mut self.ws);
-        let ground = params.ground_height;
-        let grip = if params.ground_friction {
-            params.friction
-        } else {
-            0.0
-        };
-        let (x, x0, w) = (&mut ws.x, &mut ws.substep_start, &ws.weights);
-        if !params.contact {
+        if !params.solid_pole {
+            let ground = params.ground_height;
+            let grip = if params.ground_friction {
+                params.friction
+            } else {
+                0.0
+            };
+            let (x, x0, w) = (&mut ws.x, &ws.substep_start, &ws.weights);
             resolve_contacts_gripping(x, x0, w, ground, grip, &capsule);
             return;
         }
-        resolve_ground(x, x0, w, ground, grip);
-        let response = Response {
-            offset: params.contact_thickness(),
-            friction: params.friction,
-            pole_offset: POLE_OFFSET_SHARE * params.pole_radius,
+        let solid = SolidContact {
+            ground_friction: params.friction,
             pole_friction: params.pole_friction,
             pole_shift: self.pole.offset - ws.pole_start,
+            // An edge longer than three cells (a diagonal at 112 % strain) is a blown-up
+            // cloth, which recovery catches.
+            edge_reach: params.pole_radius + 3.0 * self.grid.cell,
         };
-        let (grid, window) = (&self.grid, &ws.window);
-        report.contact_pushes += repel_pole(x, x0, w, grid, window, &capsule, response);
-        report.contact_pushes += repel_layers(x, x0, w, grid, window, response);
-    }
-
-    /// With `contact`: truncate what the stages before wrote to the bounds; while more than
-    /// [`REBUILD_SHARE`] of the points were truncated, rebuild at the truncated positions
-    /// (which cross nothing) and truncate the stages' positions again, at most
-    /// [`REBUILD_CAP`] times a sub-step.
-    pub(super) fn stage_bound(&mut self, _sub: &SubstepInput, report: &mut StepReport) {
-        if !self.params.contact {
-            return;
-        }
-        let foot = self.pole_capsule().foot;
-        let threshold = (self.grid.len() as f32 * REBUILD_SHARE).ceil() as usize;
-        let ws = &mut self.ws;
-        ws.wanted.copy_from(&ws.x);
-        let mut count = ws.window.truncate(&mut ws.x, foot);
-        while count > threshold && self.ws.rebuilds < REBUILD_CAP {
-            self.rebuild_bounds(report);
-            let ws = &mut self.ws;
-            ws.x.copy_from(&ws.wanted);
-            count = ws.window.truncate(&mut ws.x, foot);
-        }
-        report.truncated += count as u32;
-    }
-
-    /// Contact's bounds rebuilt at the current positions and pole.
-    pub(super) fn rebuild_bounds(&mut self, report: &mut StepReport) {
-        let capsule = self.pole_capsule();
-        let fixed: &[u32] = if self.released {
-            &[]
-        } else {
-            &self.grid.attached
-        };
-        let reach = Reach {
-            query: self.params.contact_query(),
-        };
-        let ws = &mut self.ws;
-        ws.window.rebuild(&self.grid, &ws.x, &capsule, fixed, reach);
-        ws.rebuilds += 1;
-        report.rebuilds += 1;
+        ws.signals.pole_moved = resolve_solid_contacts(
+            &mut ws.x,
+            &ws.substep_start,
+            &ws.weights,
+            &self.grid.edges,
+            params.ground_height,
+            &capsule,
+            solid,
+        );
     }
 
     /// Velocities consistent with the sub-step's corrected positions.
@@ -404,10 +471,14 @@ impl Simulation {
         banded_points(&self.exec, grid.nx, grid.ny, &mut ws.v, |part, r| {
             velocity_from_positions(part, x.slice(r.clone()), x0.slice(r.clone()), &w[r], inv_h)
         });
-        // The grabbed point moved to its target, or as far as contact's bound let it.
         if let Some(g) = grab {
             let i = g.point as usize;
-            ws.v.set(i, (ws.x.get(i) - ws.substep_start.get(i)) * inv_h);
+            ws.v.set(i, (g.target - ws.substep_start.get(i)) * inv_h);
+        }
+        // A point in an impact zone moves with its zone.
+        for &k in ws.untangle.zoned_points() {
+            let k = k as usize;
+            ws.v.set(k, (ws.x.get(k) - ws.untangle_start.get(k)) * inv_h);
         }
     }
 }

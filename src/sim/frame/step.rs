@@ -21,51 +21,57 @@ pub(super) enum Stage {
     Constraints,
     /// Angle smoothing.
     Smoothing,
-    /// Ground, pole and, with `contact`, the layers' response.
+    /// Cloth against cloth.
+    SelfCollision,
+    /// Self-collision's fail-safe: no new crossing of the cloth through itself.
+    Untangle,
+    /// Ground and pole.
     Contacts,
-    /// With `contact`: the positions the stages before it wrote truncated to the motion
-    /// bounds, rebuilt when too many points were truncated.
-    Bound,
     /// Velocities consistent with the corrected positions.
     Velocities,
 }
 
 use Stage::*;
 
-/// The paper's order: the pass, then smoothing, then contacts; each write truncated to the
-/// bounds (with `contact`).
-const PAPER_ORDER: &[Stage] = &[
+/// The paper's order: the pass, then smoothing, then contacts.
+const PAPER_ORDER: [Stage; 9] = [
     Forces,
     Driven,
     Integrate,
-    Bound,
     Constraints,
-    Bound,
     Smoothing,
+    SelfCollision,
     Contacts,
-    Bound,
+    Untangle,
     Velocities,
 ];
-/// `pass_last`: the pass has the last word on every spring (after smoothing and the
-/// contacts), within the bounds.
-const PASS_LAST_ORDER: &[Stage] = &[
+/// `pass_last`: the pass has the last word on every spring (after smoothing and the paper's
+/// point contacts), but for the layers, which must hold in every frame.
+const PASS_LAST_ORDER: [Stage; 9] = [
     Forces,
     Driven,
     Integrate,
-    Bound,
     Smoothing,
     Contacts,
-    Bound,
     Constraints,
-    Bound,
+    SelfCollision,
+    Untangle,
     Velocities,
 ];
-
-/// Share of the points that, truncated in one stage, makes contact rebuild its bounds.
-pub(super) const REBUILD_SHARE: f32 = 0.01;
-/// Most rebuilds of contact's bounds in one sub-step; past it, truncation goes on (safe: it
-/// only holds points back).
-pub(super) const REBUILD_CAP: u32 = 3;
+/// `pass_last` with `solid_pole`: the solid pole too must hold in every frame. In every
+/// order, with `solid_pole`, the contacts are followed by `pole_passes` rounds of the pass
+/// and the contacts, which settle the springs the pole pushed long.
+const PASS_LAST_SOLID_ORDER: [Stage; 9] = [
+    Forces,
+    Driven,
+    Integrate,
+    Smoothing,
+    Constraints,
+    SelfCollision,
+    Contacts,
+    Untangle,
+    Velocities,
+];
 
 /// Worst strain, in τc, past which the next frame takes a level more effort while more
 /// than [`EFFORT_SHARE`] of the springs are past τc; past [`EFFORT_SURGE`] it does so
@@ -133,9 +139,6 @@ impl Simulation {
                 && g.target.is_finite()
                 && !self.grid.attached.contains(&g.point)
         });
-        if !self.params.contact {
-            self.ws.window.invalidate();
-        }
         self.ws.x.load(&self.positions);
         self.ws.v.load(&self.velocities);
         let exec = self.exec.clone();
@@ -191,7 +194,6 @@ impl Simulation {
 
     /// Back to the frame's start, at rest.
     fn roll_back(&mut self) {
-        self.ws.window.invalidate();
         std::mem::swap(&mut self.positions, &mut self.last_good.positions);
         self.velocities.iter_mut().for_each(|v| *v = Vec3::ZERO);
         self.pole = Pole {
@@ -260,26 +262,28 @@ impl Simulation {
         }
     }
 
-    /// One sub-step: the stages in their order, each timed when asked. False when, with
-    /// contact on, the integrator blew the cloth up (non-finite, or a point past
-    /// [`BLOWUP_DISTANCE`]): the stages after it are skipped, since a rebuild on such a
-    /// cloth is wasted, and the frame is rolled back.
+    /// One sub-step: the stages in their order, each timed when asked. False when, with a
+    /// contact stage on, the integrator blew the cloth up (non-finite, or a point past
+    /// [`BLOWUP_DISTANCE`]): the stages after it are skipped, since contacts and untangling
+    /// on such a cloth cost minutes a frame at 512 x 512, and the frame is rolled back.
     fn substep(&mut self, sub: &SubstepInput, report: &mut StepReport) -> bool {
+        self.begin_substep(sub.grab);
+        let order = match (self.params.pass_last, self.params.solid_pole) {
+            (false, _) => &PAPER_ORDER,
+            (true, false) => &PASS_LAST_ORDER,
+            (true, true) => &PASS_LAST_SOLID_ORDER,
+        };
+        let contacts = self.params.self_collision || self.params.solid_pole;
         let mut clock = StageClock::start(self.stage_timing);
         let mut times = StageTimes::default();
-        self.begin_substep(sub.grab, report);
-        clock.lap(times.slot(Bound));
-        let order = if self.params.pass_last {
-            PASS_LAST_ORDER
-        } else {
-            PAPER_ORDER
-        };
-        let contact = self.params.contact;
         for &stage in order {
             self.run_stage(stage, sub, report);
             clock.lap(times.slot(stage));
-            if stage == Integrate && contact && !self.is_finite() {
+            if stage == Integrate && contacts && !self.is_finite() {
                 return false;
+            }
+            if stage == Contacts {
+                self.settle_on_pole(sub, report, &mut clock, &mut times);
             }
         }
         self.time += f64::from(sub.h);
@@ -296,23 +300,22 @@ impl Simulation {
             Integrate => Simulation::stage_integrate,
             Constraints => Simulation::stage_constraints,
             Smoothing => Simulation::stage_smoothing,
+            SelfCollision => Simulation::stage_self_collision,
+            Untangle => Simulation::stage_untangle,
             Contacts => Simulation::stage_contacts,
-            Bound => Simulation::stage_bound,
             Velocities => Simulation::stage_velocities,
         };
         run(self, sub, report);
     }
 
-    /// The sub-step's start: positions kept for the contacts and velocities, the held
-    /// points' weights (S unless released, and a grabbed point) set to 0, and contact's
-    /// bounds built if there are none (the start crosses nothing).
-    fn begin_substep(&mut self, grab: Option<Grab>, report: &mut StepReport) {
-        self.ws.rebuilds = 0;
-        if self.params.contact && !self.ws.window.is_valid() {
-            self.rebuild_bounds(report);
-        }
+    /// The sub-step's start: positions kept for the contacts and velocities, and the held
+    /// points' weights (S unless released, and a grabbed point) set to 0.
+    fn begin_substep(&mut self, grab: Option<Grab>) {
         let ws = &mut self.ws;
         ws.substep_start.copy_from(&ws.x);
+        if self.params.self_collision {
+            ws.untangle_start.copy_from(&ws.x);
+        }
         ws.weights.clear();
         ws.weights.resize(self.grid.len(), 1.0);
         if !self.released {

@@ -243,6 +243,17 @@ pub(crate) fn cell_triangles(nx: usize, q: usize) -> [[usize; 3]; 2] {
     [[q, q + nx, q + 1], [q + 1, q + nx, q + nx + 1]]
 }
 
+/// The edges of the cell with top-left point `q`: top, left, diagonal, right, bottom.
+pub(crate) fn cell_edges(nx: usize, q: usize) -> [[usize; 2]; 5] {
+    [
+        [q, q + 1],
+        [q, q + nx],
+        [q + 1, q + nx],
+        [q + 1, q + nx + 1],
+        [q + nx, q + nx + 1],
+    ]
+}
+
 /// Every edge of these triangles once, as point pairs with `a < b` (for the grid: the rows,
 /// the columns and each cell's diagonal).
 pub fn edges_of(triangles: &[[u32; 3]]) -> Vec<[u32; 2]> {

@@ -15,11 +15,16 @@ impl Params {
         self.tau_c * (1.0 - self.pass_margin)
     }
 
-    /// Sub-steps this frame really takes: `substeps` times the points across over 50 with
-    /// `mesh_scaling` (so each sub-step's stretch and Kang's damping stay the same as cells
-    /// shrink).
+    /// Sub-steps this frame really takes: `substeps` (at least `contact_substeps` with a
+    /// contact stage on), times the points across over 50 with `mesh_scaling` (so each
+    /// sub-step's stretch and Kang's damping stay the same as cells shrink).
     pub fn effective_substeps(&self) -> u32 {
-        self.scaled_substeps(self.substeps)
+        let substeps = if self.self_collision || self.solid_pole {
+            self.substeps.max(self.contact_substeps)
+        } else {
+            self.substeps
+        };
+        self.scaled_substeps(substeps)
     }
 
     /// `substeps` times the points across over 50 with `mesh_scaling`.
@@ -145,16 +150,11 @@ impl Params {
         self.width / (self.nx - 1) as f32
     }
 
-    /// The distance contact pushes layers apart to: `thickness`, but at most
-    /// [`THICKNESS_CELLS`] of a cell, so that a flat sheet lists no pairs (its nearest
-    /// primitive not its own is 0.71 of a cell away) and only real folds cost.
+    /// The least distance self-collision keeps between layers: `thickness`, but at most
+    /// half a cell. The contacts skip only a point's own ring of cells, so past two cells a
+    /// gently curving sheet touches itself, and the tests grow with the cells the thickness
+    /// spans (the default 1 cm is 2.5 cells at 256 x 256 and five at 512 x 512).
     pub fn contact_thickness(&self) -> f32 {
-        self.thickness.min(THICKNESS_CELLS * self.cell_size())
-    }
-
-    /// The query radius of contact's rebuilds, m: pairs closer than this bound the motion.
-    /// Just under the 0.71 of a cell at which a flat sheet's own diagonals would be listed.
-    pub fn contact_query(&self) -> f32 {
-        QUERY_CELLS * self.cell_size()
+        self.thickness.min(0.5 * self.cell_size())
     }
 }

@@ -27,11 +27,19 @@ fn with_xpbd(p: &Params) -> bool {
 }
 
 fn with_contact(p: &Params) -> bool {
-    p.contact
+    p.self_collision || p.solid_pole
+}
+
+fn with_self_collision(p: &Params) -> bool {
+    p.self_collision
 }
 
 fn with_friction(p: &Params) -> bool {
-    p.contact || p.ground_friction
+    p.self_collision || p.solid_pole || p.ground_friction
+}
+
+fn with_solid_pole(p: &Params) -> bool {
+    p.solid_pole
 }
 
 /// A parameter that was rejected: which one, the value given and the range it must lie in.
@@ -349,17 +357,20 @@ declare_params! {
         /// correction crosses the width in one sweep (instead of two colours).
         [Solver] outward: bool = false,
             widget Widget::new("outward", "The pass takes the springs along rows from the hoist out, so a correction crosses the width in one sweep").at(Place::Advanced);
-        /// Contact that cannot cross: every point's motion is bounded by its distance to
-        /// the nearest cloth it does not belong to and to the pole, so the cloth never passes
-        /// through itself or the pole; layers and the pole push it out to the thickness.
-        [Contact] contact: bool = false,
-            widget Widget::new("contact", "The cloth never passes through itself or the pole: each point moves only as far as keeps it clear, and layers keep the thickness apart").at(Place::Advanced);
-        /// The cloth's thickness, m, with `contact`: the distance layers are pushed apart to,
-        /// at most 0.3 of a cell (so a flat flag has no pairs to push).
+        /// Sub-steps a frame at least while self-collision or the solid pole is on (at 50
+        /// points across with mesh scaling; 0: no minimum): the contact stages hold layers
+        /// apart only while a sub-step moves a point less than about the thickness.
+        [Solver] contact_substeps: u32 = 0, range range::CONTACT_SUBSTEPS,
+            widget Widget::new("contact substeps", "Steps per frame at least while self-collision or the solid pole is on: contact holds layers apart only in small steps").span(0.0, 64.0).at(Place::Advanced).shown_if(with_contact);
+        /// Layers keep `thickness` apart, against the cloth passing through itself (an
+        /// addition; experimental, off in every preset: docs/how-it-works.md).
+        [Contact] self_collision: bool = false,
+            widget Widget::new("self-collision", "Layers keep the thickness apart, so the cloth does not pass through itself (an addition; off in every preset: it costs 4 to 45 ms a frame)").at(Place::Advanced);
+        /// The cloth's thickness, m (half a cell of the default flag): the least distance
+        /// between layers, at most half a cell of the mesh.
         [Contact] thickness: f32 = DEFAULT_THICKNESS, range range::THICKNESS,
-            widget Widget::new("thickness (m)", "The distance kept between two layers of cloth (at most 0.3 of a cell: finer meshes are thinner)").log().at(Place::Advanced).shown_if(with_contact);
-        /// Coulomb friction of the cloth on itself and, with `contact` or `ground_friction`,
-        /// on the ground.
+            widget Widget::new("thickness (m)", "The least distance kept between two layers of cloth (at most half a cell: finer meshes are thinner)").log().at(Place::Advanced).shown_if(with_self_collision);
+        /// Coulomb friction of the cloth on itself and, with `solid_pole`, on the ground.
         [Contact] friction: f32 = 0.3, range range::FRICTION,
             widget Widget::new("friction", "Coulomb friction of the cloth on itself and on the ground: higher makes layers stick").at(Place::Advanced).shown_if(with_friction);
         /// The paper's point contact takes `friction` on the ground too, so cloth lying on
@@ -367,9 +378,18 @@ declare_params! {
         /// dropped flag slides on it as on ice).
         [Contact] ground_friction: bool = false,
             widget Widget::new("ground friction", "Cloth on the ground grips it with the friction below, instead of sliding as on ice (an addition)").at(Place::Advanced);
-        /// Coulomb friction on the pole (with `contact`): low lets a wrapped flag unwind.
+        /// The cloth's edges are held out of the pole too, not only its points; pole and
+        /// ground get friction.
+        [Contact] solid_pole: bool = false,
+            widget Widget::new("solid pole", "The cloth's edges are held out of the pole too, not only its points; pole and ground get friction").at(Place::Advanced);
+        /// Times Provot's pass and the solid pole's contacts run again after the contacts
+        /// (with `solid_pole`): the pole's push stretches the springs wrapped round it, and
+        /// another pass, with the pole holding again after it, lets them settle within τc.
+        [Contact] pole_passes: u32 = 0, range range::POLE_PASSES,
+            widget Widget::new("pole passes", "Times the constraint pass and the solid pole run again after the contacts: springs wrapped round the pole settle within τc instead of staying stretched by its push").span(0.0, 4.0).at(Place::Advanced).shown_if(with_solid_pole);
+        /// Coulomb friction on the pole (with `solid_pole`): low lets a wrapped flag unwind.
         [Contact] pole_friction: f32 = 0.1, range range::FRICTION,
-            widget Widget::new("pole friction", "Coulomb friction on the pole: low lets a flag wrapped round the pole unwind in the wind").at(Place::Advanced).shown_if(with_contact);
+            widget Widget::new("pole friction", "Coulomb friction on the pole: low lets a flag wrapped round the pole unwind in the wind").at(Place::Advanced).shown_if(with_solid_pole);
         /// The fastest a grabbed point moves toward where it is pulled, m/s: a hand, not a
         /// jump. A corner dragged a metre in one frame (30 m/s) flings the cloth through
         /// itself faster than any contact can hold it.

@@ -7,18 +7,8 @@ use super::*;
 /// 4 times.
 pub const EFFORT_LEVELS: [u32; 5] = [2, 3, 4, 6, 8];
 
-/// Default cloth thickness, m: capped at [`THICKNESS_CELLS`] of a cell (6 mm on the default
-/// 50 x 50 flag, 1 m wide).
+/// Default cloth thickness, m: about half a cell of the default 50 x 50 flag, 1 m wide.
 pub const DEFAULT_THICKNESS: f32 = 0.01;
-/// Most thickness contact keeps, in cells: under the 0.71 of a cell between a flat sheet's
-/// points and its neighbours' diagonals, so a flat flag pushes nothing.
-pub const THICKNESS_CELLS: f32 = 0.3;
-/// Contact's query radius, in cells: just under the 0.71 at which a flat sheet would list
-/// its own diagonals, which would cost every rebuild and bound nothing more.
-pub const QUERY_CELLS: f32 = 0.7;
-/// The gap contact keeps the cloth from the pole's surface, as a share of its radius: under
-/// the half radius at which the hoist hangs, so the hanging flag is not pushed.
-pub const POLE_OFFSET_SHARE: f32 = 0.25;
 
 /// Sub-steps per frame of the `drape` preset at 50 points across (docs/how-it-works.md, "The drape preset").
 pub const DRAPE_SUBSTEPS: u32 = 12;
@@ -27,6 +17,11 @@ pub const DRAPE_SUBSTEPS: u32 = 12;
 pub const DRAPE_SUBSTEPS_MAX: u32 = 48;
 /// Constraint iterations per sub-step of the `drape` preset.
 pub const DRAPE_ITERATIONS: u32 = 2;
+/// Least sub-steps of the `drape` preset while the contact stages are on.
+pub const DRAPE_CONTACT_SUBSTEPS: u32 = 30;
+/// Times the `drape` preset's pass and the solid pole's contacts run again after the
+/// contacts.
+pub const DRAPE_POLE_PASSES: u32 = 3;
 /// Extra constraint passes of the `drape` preset, taken while a spring is past τc.
 pub const DRAPE_EXTRA_ITERATIONS: u32 = 1;
 /// Structural stiffness (stretch modulus) of the `drape` preset, N/m.
@@ -74,12 +69,15 @@ impl Params {
         self.pass_margin = 0.0;
         self.alpha = 0.9;
         self.mu = 20.0;
-        self.contact = false;
+        self.self_collision = false;
+        self.solid_pole = false;
         self.smoothing_keeps_momentum = false;
         self.smoothing_never_speeds = false;
         self.extra_iterations = 0;
         self.ground_friction = false;
         self.effort_follows_load = false;
+        self.contact_substeps = 0;
+        self.pole_passes = 0;
         match method {
             Method::Paper => {
                 self.integrator = Integrator::Kang;
@@ -119,9 +117,10 @@ impl Params {
                 self.extra_iterations = DRAPE_EXTRA_ITERATIONS;
                 self.alpha = DRAPE_ALPHA;
                 self.ground_friction = true;
-                self.contact = true;
+                self.contact_substeps = DRAPE_CONTACT_SUBSTEPS;
                 self.effort_follows_load = true;
                 self.substeps_max = DRAPE_SUBSTEPS_MAX;
+                self.pole_passes = DRAPE_POLE_PASSES;
             }
             Method::Xpbd => {
                 self.integrator = Integrator::Xpbd;
@@ -132,7 +131,6 @@ impl Params {
                 self.mesh_scaling = true;
                 self.substeps = XPBD_SUBSTEPS;
                 self.max_iterations = 1;
-                self.contact = true;
             }
         }
     }

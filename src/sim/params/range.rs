@@ -44,6 +44,10 @@ pub const TAU_C: RangeInclusive<f32> = 0.001..=1.0;
 pub const PASS_MARGIN: RangeInclusive<f32> = 0.0..=0.9;
 /// Constraint iteration cap.
 pub const MAX_ITERATIONS: RangeInclusive<u32> = 1..=1000;
+/// Least sub-steps per frame with the contact stages (0: no minimum).
+pub const CONTACT_SUBSTEPS: RangeInclusive<u32> = 0..=64;
+/// Passes of the constraint pass and the solid pole after the contacts.
+pub const POLE_PASSES: RangeInclusive<u32> = 0..=8;
 /// Extra constraint passes per sub-step.
 pub const EXTRA_ITERATIONS: RangeInclusive<u32> = 0..=100;
 /// Smoothing weight α.

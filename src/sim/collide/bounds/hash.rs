@@ -8,12 +8,11 @@ const MAX_CELLS: i32 = 64;
 /// Most cells one query may visit; a bigger query (a blown-up cloth) takes every box.
 const MAX_QUERY_CELLS: i32 = 1024;
 
-/// Boxes binned by the grid cells they overlap. Cells hash into buckets, so a bucket may
+/// Boxes binned by the grid cells they overlap. Cells wrap into buckets, so a bucket may
 /// hold boxes of other cells: queries test each box they get.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct BoxHash {
     cell: f32,
-    mask: u32,
     /// Bucket `k` holds `items[starts[k] .. starts[k + 1]]`.
     starts: Vec<u32>,
     items: Vec<u32>,
@@ -45,18 +44,18 @@ const WRAP_BITS: [u32; 3] = [6, 6, 5];
 /// Buckets in the wrapped grid.
 const BUCKETS: usize = 1 << (WRAP_BITS[0] + WRAP_BITS[1] + WRAP_BITS[2]);
 
-fn bucket(c: IVec3, _mask: u32) -> u32 {
+fn bucket(c: IVec3) -> u32 {
     let [bx, by, bz] = WRAP_BITS;
     let (x, y, z) = (c.x as u32, c.y as u32, c.z as u32);
     (x & ((1 << bx) - 1)) | ((y & ((1 << by) - 1)) << bx) | ((z & ((1 << bz) - 1)) << (bx + by))
 }
 
 /// Call `f` with the bucket of every cell from `a` to `b`.
-fn for_cells(a: IVec3, b: IVec3, mask: u32, mut f: impl FnMut(u32)) {
+fn for_cells(a: IVec3, b: IVec3, mut f: impl FnMut(u32)) {
     for z in a.z..=b.z {
         for y in a.y..=b.y {
             for x in a.x..=b.x {
-                f(bucket(IVec3::new(x, y, z), mask));
+                f(bucket(IVec3::new(x, y, z)));
             }
         }
     }
@@ -78,18 +77,16 @@ impl BoxHash {
         self.len = boxes.len() as u32;
         let inv = 1.0 / cell;
         let buckets = BUCKETS;
-        self.mask = buckets as u32 - 1;
         self.starts.clear();
         self.starts.resize(buckets + 1, 0);
         self.big.clear();
-        let mask = self.mask;
         for (k, &(lo, hi)) in boxes.iter().enumerate() {
             let (a, b) = (cell_of(lo, inv), cell_of(hi, inv));
             if too_big(a, b) {
                 self.big.push(k as u32);
                 continue;
             }
-            for_cells(a, b, mask, |h| self.starts[h as usize + 1] += 1);
+            for_cells(a, b, |h| self.starts[h as usize + 1] += 1);
         }
         for k in 0..buckets {
             self.starts[k + 1] += self.starts[k];
@@ -105,7 +102,7 @@ impl BoxHash {
             if too_big(a, b) {
                 continue;
             }
-            for_cells(a, b, mask, |h| {
+            for_cells(a, b, |h| {
                 let at = &mut fill[h as usize];
                 self.items[*at as usize] = k as u32;
                 self.item_boxes[*at as usize] = (lo, hi);
@@ -127,7 +124,7 @@ impl BoxHash {
     /// the boxes themselves.
     #[inline(always)]
     pub(crate) fn in_cell(&self, c: IVec3) -> (&[u32], &[(Vec3, Vec3)]) {
-        let h = bucket(c, self.mask) as usize;
+        let h = bucket(c) as usize;
         let r = self.starts[h] as usize..self.starts[h + 1] as usize;
         (&self.items[r.clone()], &self.item_boxes[r])
     }

@@ -490,3 +490,91 @@ fn without_a_display_the_viewer_says_so() {
     assert!(!err.contains(".rs"), "no source paths: {err}");
     let _ = std::fs::remove_dir_all(&home);
 }
+
+/// The frames of a GIF file: (count, width, height, each frame's delay in 1/100 s).
+fn gif_frames(path: &std::path::Path) -> (usize, u16, u16, Vec<u16>) {
+    let mut options = gif::DecodeOptions::new();
+    options.set_color_output(gif::ColorOutput::RGBA);
+    let mut decoder = options
+        .read_info(std::fs::File::open(path).unwrap())
+        .unwrap();
+    let (w, h) = (decoder.width(), decoder.height());
+    let mut delays = Vec::new();
+    while let Some(frame) = decoder.read_next_frame().unwrap() {
+        assert_eq!((frame.width, frame.height), (w, h), "a whole frame");
+        delays.push(frame.delay);
+    }
+    (delays.len(), w, h, delays)
+}
+
+#[test]
+fn render_writes_a_gif_clip_and_refuses_bad_ones() {
+    let dir = temp("gif");
+    let clip = dir.join("wave.gif");
+    let small = ("64", "48");
+    let args = |path: &str, frames: &str, fps: &str, size: (&str, &str)| {
+        drape(&[
+            "render",
+            "--scenario",
+            "assets/scenarios/wave.ron",
+            "--frames",
+            frames,
+            "--width",
+            size.0,
+            "--height",
+            size.1,
+            "--gif",
+            path,
+            "--gif-fps",
+            fps,
+        ])
+    };
+    let o = args(clip.to_str().unwrap(), "12", "15", small);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // 12 frames of a 30 Hz run at 15 frames a second: every other one, 7/100 s each.
+    let (count, w, h, delays) = gif_frames(&clip);
+    assert_eq!((count, w, h), (6, 64, 48));
+    assert!(delays.iter().all(|&d| d == 7), "{delays:?}");
+    // The same run gives the same bytes.
+    let again = dir.join("again.gif");
+    let o = args(again.to_str().unwrap(), "12", "15", small);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::read(&clip).unwrap(),
+        std::fs::read(&again).unwrap()
+    );
+    // At 30 frames a second every frame goes in.
+    let o = args(again.to_str().unwrap(), "5", "30", small);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(gif_frames(&again).0, 5);
+
+    // Too many pixels a frame, or no frame at all: one line, exit 2, nothing written.
+    let refused = dir.join("refused.gif");
+    for (frames, fps, size, says) in [
+        ("4", "15", ("2000", "1000"), "allowed 1 ..= 1000000 pixels"),
+        ("1", "15", small, "allowed 1 ..= 1800"),
+    ] {
+        let o = args(refused.to_str().unwrap(), frames, fps, size);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert_eq!(stderr(&o).lines().count(), 1, "{}", stderr(&o));
+        assert!(stderr(&o).contains(says), "{}", stderr(&o));
+    }
+    // A frame rate past the range is the parser's usage error.
+    let o = args(refused.to_str().unwrap(), "4", "31", small);
+    assert_eq!(o.status.code(), Some(2));
+    // A folder that does not exist: exit 1 before the run.
+    let o = args("/nonexistent-dir/x.gif", "4", "15", small);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("/nonexistent-dir/x.gif"),
+        "{}",
+        stderr(&o)
+    );
+    let left: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .filter(|n| n.starts_with("refused"))
+        .collect();
+    assert!(left.is_empty(), "left behind: {left:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

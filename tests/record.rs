@@ -4,7 +4,7 @@
 mod common;
 use common::press;
 
-use drape::app::files::{replay_take, save_recording};
+use drape::app::files::{export_recording_gif, replay_take, save_recording};
 use drape::model::scenario::{Action, Player, Scenario};
 use drape::model::viewer::{Button, Command, DragMode, InputEvent, Key, Viewer};
 use drape::sim::{Params, Simulation};
@@ -177,6 +177,28 @@ fn a_recorded_session_replays_bit_for_bit_from_its_file() {
     // Exporting the recording replays it: the same positions.
     let take = replay_take(&read).unwrap();
     assert_eq!(take.positions(live.len() - 1), &live[live.len() - 1][..]);
+    // Saved as a GIF it replays too: a frame every other recorded frame, at 15 a second.
+    let message = export_recording_gif(
+        &dir,
+        Some(&path),
+        &read,
+        &drape::render::headless::default_flag(),
+    );
+    let gif_path = path.with_extension("gif");
+    assert!(
+        message.contains(&gif_path.display().to_string()),
+        "{message}"
+    );
+    let decoder = gif::DecodeOptions::new()
+        .read_info(std::fs::File::open(&gif_path).unwrap())
+        .unwrap();
+    assert_eq!((decoder.width(), decoder.height()), (640, 360));
+    let mut decoder = decoder;
+    let mut frames = 0;
+    while decoder.read_next_frame().unwrap().is_some() {
+        frames += 1;
+    }
+    assert_eq!(frames, live.len() / 2, "{message}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

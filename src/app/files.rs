@@ -1,8 +1,10 @@
 //! What the viewer writes beside its screenshots: screenshots, recordings and exports,
 //! numbered so that none overwrites another.
 
-use crate::export::{write_glb, Take};
+use crate::export::{write_glb, ClipRate, GifClip, Take};
 use crate::model::scenario::{Player, Scenario};
+use crate::model::{FrameOptions, SceneView};
+use crate::render::headless::Headless;
 use crate::sim::{Params, Simulation};
 use std::path::{Path, PathBuf};
 
@@ -87,4 +89,63 @@ pub fn export_recording(
         Ok(()) => format!("recording exported to {}", path.display()),
         Err(e) => format!("cannot export the recording: {e}"),
     }
+}
+
+/// The size of a recording's GIF, pixels: small enough to share, big enough to see the folds.
+pub const RECORDING_GIF_SIZE: (u32, u32) = (640, 360);
+/// A recording's GIF's frames a second.
+pub const RECORDING_GIF_FPS: u32 = 15;
+
+/// Replay `scenario` from rest and write it as a looping GIF, `stem.gif` beside where the
+/// recording was saved (or `recording_0001.gif`, ...), drawn shaded with `flag` from the
+/// recording's camera; the panel's message.
+pub fn export_recording_gif(
+    dir: &Path,
+    saved_as: Option<&Path>,
+    scenario: &Scenario,
+    flag: &image::RgbaImage,
+) -> String {
+    let path = saved_as.map_or_else(
+        || next_free(dir, "recording", "gif"),
+        |p| p.with_extension("gif"),
+    );
+    match write_recording_gif(&path, scenario, flag) {
+        Ok(frames) => format!(
+            "recording saved as a {frames}-frame GIF to {}",
+            path.display()
+        ),
+        Err(e) => format!("cannot save the recording as a GIF: {e}"),
+    }
+}
+
+fn write_recording_gif(
+    path: &Path,
+    scenario: &Scenario,
+    flag: &image::RgbaImage,
+) -> Result<u32, String> {
+    let mut params = Params::default();
+    scenario
+        .apply_initial(&mut params)
+        .map_err(|e| e.to_string())?;
+    let rate = ClipRate::new(RECORDING_GIF_FPS, params.time_step);
+    let (w, h) = RECORDING_GIF_SIZE;
+    let mut clip = GifClip::create(path, (w, h), rate.frames_of(scenario.frames), rate)
+        .map_err(|e| e.to_string())?;
+    let mut renderer = Headless::new(w, h, flag).map_err(|e| e.to_string())?;
+    let options = FrameOptions {
+        camera: scenario.camera.unwrap_or_default(),
+        ..FrameOptions::default()
+    };
+    let mut sim = Simulation::new(params).map_err(|e| e.to_string())?;
+    let mut player = Player::new(scenario.clone());
+    for frame in 1..=scenario.frames {
+        player.step(&mut sim).map_err(|e| e.to_string())?;
+        if rate.takes(frame) {
+            let image = renderer
+                .render(&SceneView::of(&sim), &options)
+                .map_err(|e| e.to_string())?;
+            clip.push(&image).map_err(|e| e.to_string())?;
+        }
+    }
+    clip.finish().map_err(|e| e.to_string())
 }

@@ -230,6 +230,21 @@ impl App {
         if std::mem::take(&mut self.panel.export_recording_requested) {
             self.export_recording();
         }
+        if std::mem::take(&mut self.panel.export_gif_requested) {
+            self.export_gif();
+        }
+    }
+
+    fn export_gif(&mut self) {
+        let Some(scenario) = &self.viewer.last_recording else {
+            return;
+        };
+        self.viewer.message = Some(files::export_recording_gif(
+            &files::output_dir(),
+            self.recording_path.as_deref(),
+            scenario,
+            &self.flag,
+        ));
     }
 
     fn export_frame(&mut self) {

@@ -1,10 +1,13 @@
 //! The cloth for other tools: a run captured frame by frame ([`Take`]) and written as a glTF
 //! 2.0 binary (the run as one animation) or as an OBJ sequence (one file a frame), each
-//! with the flag's texture and the pole, for Blender, Houdini and the like.
+//! with the flag's texture and the pole, for Blender, Houdini and the like; and a run's
+//! rendered frames as an animated GIF to share ([`GifClip`]).
 
+mod gif;
 mod glb;
 mod obj;
 
+pub use self::gif::{ClipRate, GifClip, GIF_FPS, MAX_GIF_FRAMES, MAX_GIF_PIXELS};
 pub use glb::write_glb;
 pub use obj::write_obj_sequence;
 
@@ -44,6 +47,9 @@ pub enum ExportError {
     /// Nothing was captured.
     #[error("nothing to export: the run has no frames")]
     Empty,
+    /// A clip past its limits: what and the allowed range.
+    #[error("{0}")]
+    TooBig(String),
     /// Too many frames for one glTF file.
     #[error("a glTF export holds at most {max} frames (1 ..= {max}); this run has {frames}: export fewer frames, or use --export-dir for an OBJ sequence")]
     TooManyFrames {

@@ -22,6 +22,8 @@ pub struct PanelState {
     pub export_frame_requested: bool,
     /// Set when Export recording was pressed; the window writes the last recording.
     pub export_recording_requested: bool,
+    /// Set when GIF was pressed; the window writes the last recording as an animated GIF.
+    pub export_gif_requested: bool,
     /// The panel is shown.
     pub open: bool,
     /// The right flag's settings for Compare, as typed.
@@ -38,6 +40,7 @@ impl Default for PanelState {
             record_requested: false,
             export_frame_requested: false,
             export_recording_requested: false,
+            export_gif_requested: false,
             compare_text: crate::model::compare::DEFAULT_SETTINGS.to_string(),
             open: true,
             pending_mesh: None,
@@ -226,6 +229,14 @@ fn buttons(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) {
                 .clicked()
         {
             state.export_recording_requested = true;
+        }
+        if viewer.last_recording.is_some()
+            && ui
+                .button("GIF")
+                .on_hover_text("Save the last recording as a looping animated GIF, to share")
+                .clicked()
+        {
+            state.export_gif_requested = true;
         }
     });
     compare_row(ui, viewer, state);

@@ -7,6 +7,7 @@ use crate::frames::{
 use crate::UsageError;
 use anyhow::{Context, Result};
 use clap::ValueEnum;
+use drape::export::{ClipRate, ExportError, GifClip};
 use drape::model::compare::{status_text, Side};
 use drape::model::scenario::{Player, Scenario};
 use drape::model::{FrameOptions, SceneView, ViewMode};
@@ -52,6 +53,14 @@ pub(crate) struct RenderArgs {
     /// Also write every frame as DIR/frame_0001.png, ... (for a video).
     #[arg(long, value_name = "DIR")]
     frames_dir: Option<PathBuf>,
+    /// Also write the run as a looping animated GIF, --width x --height (at most 1,000,000
+    /// pixels, 1,800 frames), to share.
+    #[arg(long, value_name = "FILE.gif")]
+    gif: Option<PathBuf>,
+    /// The GIF's frames a second, 1..=30: every n-th simulated frame goes in (15: every
+    /// other frame of a 30 Hz run).
+    #[arg(long, default_value_t = 15, value_parser = clap::value_parser!(u32).range(1..=30))]
+    gif_fps: u32,
     /// Use this PNG or JPEG as the flag's texture.
     #[arg(long, value_name = "PATH")]
     texture: Option<PathBuf>,
@@ -71,10 +80,11 @@ pub(crate) struct RenderArgs {
 }
 
 pub(crate) fn run_render(args: &RenderArgs) -> Result<()> {
-    if args.out.is_none() && args.frames_dir.is_none() {
-        return Err(
-            UsageError("drape render needs --out FILE.png or --frames-dir DIR".into()).into(),
-        );
+    if args.out.is_none() && args.frames_dir.is_none() && args.gif.is_none() {
+        return Err(UsageError(
+            "drape render needs --out FILE.png, --frames-dir DIR or --gif FILE.gif".into(),
+        )
+        .into());
     }
     let (scenario, params, frames) = prepare_run(
         args.scenario.as_deref(),
@@ -91,6 +101,7 @@ pub(crate) fn run_render(args: &RenderArgs) -> Result<()> {
         std::fs::create_dir_all(dir)
             .with_context(|| format!("cannot create --frames-dir {}", dir.display()))?;
     }
+    let mut clip = start_clip(args, params.time_step, frames)?;
     let options = render_options(args, &scenario);
     let mut sim = Simulation::new(params).map_err(|e| UsageError(e.to_string()))?;
     let mut player = Player::new(scenario);
@@ -104,9 +115,15 @@ pub(crate) fn run_render(args: &RenderArgs) -> Result<()> {
         if let Some(sink) = &mut sink {
             sink.rows(&sim, &last, ms, side.as_ref().map(|s| (s, side_ms)))?;
         }
-        if let Some(dir) = &args.frames_dir {
+        let in_clip = clip.as_ref().is_some_and(|(_, rate)| rate.takes(f));
+        if args.frames_dir.is_some() || in_clip {
             let image = pictures.picture(&sim, side.as_mut(), &options)?;
-            save_png(&image, &dir.join(format!("frame_{f:04}.png")))?;
+            if let Some(dir) = &args.frames_dir {
+                save_png(&image, &dir.join(format!("frame_{f:04}.png")))?;
+            }
+            if let (Some((clip, _)), true) = (&mut clip, in_clip) {
+                clip.push(&image)?;
+            }
         }
         if let Some(bar) = &bar {
             bar.inc(1);
@@ -118,6 +135,9 @@ pub(crate) fn run_render(args: &RenderArgs) -> Result<()> {
     if let Some(sink) = &mut sink {
         sink.out.flush()?;
     }
+    if let Some((clip, _)) = clip {
+        clip.finish()?;
+    }
     if let Some(out) = &args.out {
         let image = if args.ui {
             pictures.with_panel(&sim, side.as_ref(), last, &options)?
@@ -128,6 +148,26 @@ pub(crate) fn run_render(args: &RenderArgs) -> Result<()> {
     }
     warn_recoveries(&sim);
     Ok(())
+}
+
+/// The GIF `--gif` asks for, begun before the run: a clip past its limits is a usage error
+/// (exit 2), a path that cannot be written an error (exit 1), and either leaves nothing.
+fn start_clip(
+    args: &RenderArgs,
+    frame_time: f32,
+    frames: u32,
+) -> Result<Option<(GifClip, ClipRate)>> {
+    let Some(path) = &args.gif else {
+        return Ok(None);
+    };
+    check_writable_dir(path, "the GIF")?;
+    let rate = ClipRate::new(args.gif_fps, frame_time);
+    let size = (args.width, args.height);
+    match GifClip::create(path, size, rate.frames_of(frames), rate) {
+        Ok(clip) => Ok(Some((clip, rate))),
+        Err(ExportError::TooBig(message)) => Err(UsageError(message).into()),
+        Err(e) => Err(e.into()),
+    }
 }
 
 /// The camera, view and overlays `--view` and the scenario ask for.

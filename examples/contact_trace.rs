@@ -2,7 +2,7 @@
 //! points in impact zones, strain, the exact crossing counts and kinetic energy. `cargo run --release --example contact_trace -- SCENE [FROM-TO] [name=value ...]`,
 //! SCENE one of `drape bench contact`'s (hang, wave, yank, fold, wrap, drop, still).
 
-use drape::contact_bench::contact_scene;
+use drape::bench::contact::contact_scene;
 use drape::model::scenario::Player;
 use drape::sim::{Params, Simulation};
 use std::time::Instant;

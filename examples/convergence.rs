@@ -189,7 +189,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     std::fs::create_dir_all("docs")?;
     std::fs::write("docs/convergence.csv", csv)?;
 
-    drape::plot::register_bundled_font()?;
+    drape::bench::plot::register_bundled_font()?;
     let root = BitMapBackend::new("docs/convergence.png", (1200, 960)).into_drawing_area();
     root.fill(&WHITE)?;
     let rows = root.split_evenly((2, 2));

@@ -2,7 +2,7 @@
 //!
 //! `cargo run --release --example tune -- method=paper substeps=20 k=5`
 
-use drape::quality::{run_scene, Scene};
+use drape::bench::quality::{run_scene, Scene};
 use drape::sim::Params;
 
 fn main() {

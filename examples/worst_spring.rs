@@ -2,8 +2,8 @@
 //! benchmark's wave scene or a scenario file (a tuning aid):
 //! `cargo run --release --example worst_spring -- [SCENARIO.ron] [name=value ...]`.
 
+use drape::bench::quality::Scene;
 use drape::model::scenario::{Player, Scenario};
-use drape::quality::Scene;
 use drape::sim::{Params, Simulation};
 
 fn main() {

@@ -5,17 +5,13 @@
 //!
 //! Layers, each importing only those below it: `app` (winit) → `ui` (egui) and `render`
 //! (wgpu), side by side → `model` (the viewer's state, GPU-free) → `sim` (the solver).
-//! `bench`, `quality` and `plot` measure and draw on top of `model`, `render` and `sim`;
-//! `export` writes runs for other tools beside them.
+//! `bench` (every benchmark, its report and its plot) measures and draws on top of `model`,
+//! `render` and `sim`; `export` writes runs for other tools beside it.
 
 pub mod app;
 pub mod bench;
-pub mod contact_bench;
 pub mod export;
 pub mod model;
-pub mod plot;
-pub mod quality;
 pub mod render;
 pub mod sim;
 pub mod ui;
-pub mod weather;

@@ -119,17 +119,13 @@ fn only_the_mesh_group_rebuilds() {
 }
 
 /// The layers, bottom up: a module may name only modules of a lower rank (or itself).
-const LAYERS: [(&str, u32); 11] = [
+const LAYERS: [(&str, u32); 7] = [
     ("sim", 0),
     ("model", 1),
     ("render", 2),
     ("ui", 2),
-    ("quality", 3),
     ("bench", 3),
-    ("contact_bench", 3),
-    ("weather", 3),
     ("export", 3),
-    ("plot", 4),
     ("app", 5),
 ];
 

@@ -772,7 +772,7 @@ fn drape_settles_within_tau_c_in_still_air() {
 
 #[test]
 fn drape_falls_like_cloth_where_the_paper_falls_in_slow_motion() {
-    use drape::quality::{run_scene, Scene};
+    use drape::bench::quality::{run_scene, Scene};
     let drape = run_scene(&Params::default(), Scene::Fall).unwrap();
     let paper = run_scene(&Params::preset(Method::Paper), Scene::Fall).unwrap();
     assert!(
@@ -804,8 +804,9 @@ fn drape_and_xpbd_are_deterministic_on_any_thread_count() {
             p.ny = 70;
             p.threads = threads;
             let mut sim = Simulation::new(p).unwrap();
-            let mut player =
-                Player::new(Scenario::parse(drape::quality::WAVE_SCENARIO, "wave.ron").unwrap());
+            let mut player = Player::new(
+                Scenario::parse(drape::bench::quality::WAVE_SCENARIO, "wave.ron").unwrap(),
+            );
             for _ in 0..12 {
                 player.step(&mut sim).unwrap();
             }

@@ -434,8 +434,11 @@ fn the_display_interpolates_between_solver_states_at_any_rate() {
         assert_ne!(w[0], w[1], "every displayed frame moves");
     }
     // The pole is drawn interpolated too: while the wave swings it, between two steps.
-    v.play(drape::model::scenario::Scenario::parse(drape::quality::WAVE_SCENARIO, "wave").unwrap())
-        .unwrap();
+    v.play(
+        drape::model::scenario::Scenario::parse(drape::bench::quality::WAVE_SCENARIO, "wave")
+            .unwrap(),
+    )
+    .unwrap();
     v.advance(h + 1e-9);
     let before = v.sim.pole_capsule().foot;
     v.advance(h + 1e-9);

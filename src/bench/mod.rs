@@ -1,5 +1,7 @@
-//! The paper's Figure 4 as benchmark scenarios: frames per second and quality of each method
-//! as the force on the pole grows (4a) and as the mesh grows (4b).
+//! Every measurement in one home: the paper's Figure 4 as benchmark scenarios (frames per
+//! second and quality of each method as the force on the pole grows, 4a, and as the mesh
+//! grows, 4b), here; the mesh scale and the renderer's time, re-exported; `quality`,
+//! `weather` and `contact`, each with its report; and `plot`, which draws them.
 
 use crate::model::{FrameOptions, SceneView};
 use crate::render::headless::{default_flag, Headless};
@@ -9,8 +11,12 @@ use glam::Vec3;
 use serde::Serialize;
 use std::time::Instant;
 
+pub mod contact;
+pub mod plot;
+pub mod quality;
 mod render;
 mod scale;
+pub mod weather;
 pub use render::*;
 pub use scale::*;
 

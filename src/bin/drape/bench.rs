@@ -121,7 +121,7 @@ pub(crate) fn run_bench(args: &BenchArgs) -> Result<()> {
     }
     if let Some(path) = &args.plot {
         write_plot(path, args.json, "writing the benchmark plot", |p| {
-            drape::plot::plot(&report, p)
+            drape::bench::plot::plot(&report, p)
         })?;
     }
     Ok(())
@@ -169,7 +169,7 @@ pub(crate) fn run_scale_bench(args: &BenchArgs) -> Result<()> {
     }
     if let Some(path) = &args.plot {
         write_plot(path, args.json, "writing the scale plot", |p| {
-            drape::plot::scale_plot(&reports, p)
+            drape::bench::plot::scale_plot(&reports, p)
         })?;
     }
     Ok(())
@@ -200,7 +200,7 @@ pub(crate) fn run_quality_bench(args: &BenchArgs) -> Result<()> {
         "--tethers goes with fig4a or fig4b; each quality method sets its own",
     )?;
     let base = mesh_params(args, one_thread_unless_told(args));
-    let report = drape::quality::run_quality(&base, |row| {
+    let report = drape::bench::quality::run_quality(&base, |row| {
         if !args.json {
             eprint!(
                 "\r{} {}x{} {} done     ",
@@ -220,12 +220,12 @@ pub(crate) fn run_quality_bench(args: &BenchArgs) -> Result<()> {
              frames); {0}x{0} cloth, {1} thread(s); ms/frame is the median frame\n\n{2}",
             report.n,
             report.threads,
-            drape::quality::quality_table(&report)
+            drape::bench::quality::quality_table(&report)
         )
     })?;
     if let Some(path) = &args.plot {
         write_plot(path, args.json, "writing the quality plot", |p| {
-            drape::plot::quality_plot(&report, p)
+            drape::bench::plot::quality_plot(&report, p)
         })?;
     }
     Ok(())
@@ -241,7 +241,7 @@ pub(crate) fn run_contact_bench(args: &BenchArgs) -> Result<()> {
     }
     let mut base = mesh_params(args, args.threads);
     apply_sets(&mut base, &args.set)?;
-    let report = drape::contact_bench::run_contact(&base, |row| {
+    let report = drape::bench::contact::run_contact(&base, |row| {
         if !args.json {
             eprint!("\r{} done     ", row.scene);
             let _ = std::io::stderr().flush();
@@ -259,7 +259,7 @@ pub(crate) fn run_contact_bench(args: &BenchArgs) -> Result<()> {
              frame\n\n{2}",
             report.n,
             report.threads,
-            drape::contact_bench::contact_table(&report)
+            drape::bench::contact::contact_table(&report)
         )
     })
 }
@@ -270,7 +270,7 @@ pub(crate) fn run_weather_bench(args: &BenchArgs) -> Result<()> {
         "--tethers goes with fig4a or fig4b; each method sets its own",
     )?;
     let base = mesh_params(args, one_thread_unless_told(args));
-    let report = drape::weather::run_weather(&base, |row| {
+    let report = drape::bench::weather::run_weather(&base, |row| {
         if !args.json {
             eprint!("\r{} {} {} m/s done     ", row.method, row.scene, row.wind);
             let _ = std::io::stderr().flush();
@@ -283,12 +283,12 @@ pub(crate) fn run_weather_bench(args: &BenchArgs) -> Result<()> {
              120 frames; {0}x{0} cloth, {1} thread(s)\n\n{2}",
             report.n,
             report.threads,
-            drape::weather::weather_table(&report)
+            drape::bench::weather::weather_table(&report)
         )
     })?;
     if let Some(path) = &args.plot {
         write_plot(path, args.json, "writing the weather plot", |p| {
-            drape::plot::weather_plot(&report, p)
+            drape::bench::plot::weather_plot(&report, p)
         })?;
     }
     Ok(())
@@ -358,7 +358,7 @@ pub(crate) fn write_plot(
     path: &Path,
     json: bool,
     what: &str,
-    draw: impl FnOnce(&Path) -> Result<(), drape::plot::PlotError>,
+    draw: impl FnOnce(&Path) -> Result<(), drape::bench::plot::PlotError>,
 ) -> Result<()> {
     draw(path).with_context(|| what.to_string())?;
     if !json {

@@ -75,11 +75,11 @@ impl MetricsSink {
         };
         let mut sink = MetricsSink { out, sides };
         let side = if sides { "side," } else { "" };
-        writeln!(sink.out, "{side}{}", drape::quality::CSV_HEADER)?;
+        writeln!(sink.out, "{side}{}", drape::bench::quality::CSV_HEADER)?;
         Ok(sink)
     }
 
-    fn row(&mut self, side: &str, row: &drape::quality::FrameRow) -> Result<()> {
+    fn row(&mut self, side: &str, row: &drape::bench::quality::FrameRow) -> Result<()> {
         if self.sides {
             write!(self.out, "{side},")?;
         }
@@ -97,10 +97,10 @@ impl MetricsSink {
     ) -> Result<()> {
         self.row(
             "left",
-            &drape::quality::FrameRow::after_step(sim, report, ms),
+            &drape::bench::quality::FrameRow::after_step(sim, report, ms),
         )?;
         if let Some((side, ms)) = side {
-            let row = drape::quality::FrameRow::after_step(&side.sim, &side.report, ms);
+            let row = drape::bench::quality::FrameRow::after_step(&side.sim, &side.report, ms);
             self.row("right", &row)?;
         }
         Ok(())

@@ -16,12 +16,12 @@ const STILL_AIR: &str = r#"Scenario(frames: 240, set: [("wind_speed", "0")])"#;
 /// The scene `name` of [`CONTACT_SCENES`] as a scenario.
 pub fn contact_scene(name: &str) -> Option<Scenario> {
     let text = match name {
-        "hang" => include_str!("../assets/scenarios/hang.ron"),
-        "wave" => include_str!("../assets/scenarios/wave.ron"),
-        "yank" => include_str!("../assets/scenarios/yank.ron"),
-        "fold" => include_str!("../assets/scenarios/fold.ron"),
-        "wrap" => include_str!("../assets/scenarios/wrap.ron"),
-        "drop" => include_str!("../assets/scenarios/drop.ron"),
+        "hang" => include_str!("../../assets/scenarios/hang.ron"),
+        "wave" => include_str!("../../assets/scenarios/wave.ron"),
+        "yank" => include_str!("../../assets/scenarios/yank.ron"),
+        "fold" => include_str!("../../assets/scenarios/fold.ron"),
+        "wrap" => include_str!("../../assets/scenarios/wrap.ron"),
+        "drop" => include_str!("../../assets/scenarios/drop.ron"),
         "still" => STILL_AIR,
         _ => return None,
     };

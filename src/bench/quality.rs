@@ -8,7 +8,7 @@ use serde::Serialize;
 use std::time::Instant;
 
 /// The `wave` scenario's text: the pole swung sideways, the paper's use case.
-pub const WAVE_SCENARIO: &str = include_str!("../assets/scenarios/wave.ron");
+pub const WAVE_SCENARIO: &str = include_str!("../../assets/scenarios/wave.ron");
 
 /// One scene of the quality benchmark.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]

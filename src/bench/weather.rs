@@ -202,7 +202,7 @@ pub fn run_weather(
             progress(&row);
             rows.push(row);
         }
-        let wave = Scenario::parse(include_str!("../assets/scenarios/wave.ron"), "wave.ron")
+        let wave = Scenario::parse(include_str!("../../assets/scenarios/wave.ron"), "wave.ron")
             .expect("the bundled wave parses");
         let row = run_row(base, method, "wave", wave, 1)?;
         progress(&row);

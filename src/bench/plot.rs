@@ -170,8 +170,11 @@ pub fn scale_plot(reports: &[crate::bench::ScaleReport], path: &Path) -> Result<
 
 /// Write `drape bench quality` as super-elastic fraction against solver ms per frame, one
 /// line per method, for the hang and wave scenes side by side (log–log): the Pareto fronts.
-pub fn quality_plot(report: &crate::quality::QualityReport, path: &Path) -> Result<(), PlotError> {
-    use crate::quality::Scene;
+pub fn quality_plot(
+    report: &crate::bench::quality::QualityReport,
+    path: &Path,
+) -> Result<(), PlotError> {
+    use crate::bench::quality::Scene;
     let err = |e: &dyn std::fmt::Display| PlotError::Draw {
         path: path.display().to_string(),
         message: e.to_string(),
@@ -239,7 +242,10 @@ pub fn quality_plot(report: &crate::quality::QualityReport, path: &Path) -> Resu
 
 /// `drape bench weather`'s plot: for the hanging rows, the largest strain and the solver
 /// time against the wind, one line per method.
-pub fn weather_plot(report: &crate::weather::WeatherReport, path: &Path) -> Result<(), PlotError> {
+pub fn weather_plot(
+    report: &crate::bench::weather::WeatherReport,
+    path: &Path,
+) -> Result<(), PlotError> {
     let err = |e: &dyn std::fmt::Display| PlotError::Draw {
         path: path.display().to_string(),
         message: e.to_string(),
@@ -256,7 +262,7 @@ pub fn weather_plot(report: &crate::weather::WeatherReport, path: &Path) -> Resu
         }
     }
     let wind_max = hang.iter().fold(1.0f64, |m, r| m.max(f64::from(r.wind)));
-    type Measure = fn(&crate::weather::WeatherRow) -> f64;
+    type Measure = fn(&crate::bench::weather::WeatherRow) -> f64;
     let measures: [(&str, Measure); 2] = [
         ("max strain (log)", |r| f64::from(r.max_strain)),
         ("solver ms per frame (log)", |r| r.ms_mean),

@@ -238,3 +238,43 @@ fn a_bad_path_in_a_scenario_is_refused_with_its_line() {
     let e = s.check_grid((50, 50)).unwrap_err().to_string();
     assert!(e.contains("(60, 0)") && e.contains("0 ..= 49"), "{e}");
 }
+
+#[test]
+fn an_export_runs_beside_the_window_counts_its_frames_and_cancels_to_nothing() {
+    use drape::app::export_job::{ExportInput, ExportJob, ExportKind, Progress};
+    use std::sync::Arc;
+    let dir = std::env::temp_dir().join(format!("drape-export-job-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let scenario = Scenario {
+        frames: 20,
+        ..Scenario::default()
+    };
+    let input = |name: &str| ExportInput {
+        dir: dir.clone(),
+        saved_as: Some(dir.join(name)),
+        scenario: scenario.clone(),
+        texture_png: drape::render::headless::FLAG_PNG.to_vec(),
+        flag: drape::render::headless::default_flag(),
+    };
+    for (kind, ext) in [(ExportKind::Gltf, "glb"), (ExportKind::Gif, "gif")] {
+        // Run to the end: every frame counted, the file written under the recording's name.
+        let progress = Arc::new(Progress::default());
+        let job = ExportJob::start(kind, input("whole.ron"), Arc::clone(&progress));
+        let message = job.wait();
+        assert!(dir.join(format!("whole.{ext}")).exists(), "{message}");
+        assert_eq!(progress.frames(), (20, 20), "{message}");
+        // Cancelled before its first frame: it says so and writes nothing.
+        let progress = Arc::new(Progress::default());
+        progress.cancel();
+        let job = ExportJob::start(kind, input("cut.ron"), Arc::clone(&progress));
+        let message = job.wait();
+        assert!(message.contains("cancelled"), "{message}");
+        let left: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().into_string().unwrap())
+            .filter(|n| n.starts_with("cut"))
+            .collect();
+        assert!(left.is_empty(), "{kind:?} left {left:?}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -1,6 +1,7 @@
 //! What the viewer writes beside its screenshots: screenshots, recordings and exports,
 //! numbered so that none overwrites another.
 
+use super::export_job::Progress;
 use crate::export::{write_glb, ClipRate, GifClip, Take};
 use crate::model::scenario::{Player, Scenario};
 use crate::model::{FrameOptions, SceneView};
@@ -57,6 +58,12 @@ pub fn export_frame(dir: &Path, sim: &Simulation, texture_png: &[u8]) -> String 
 
 /// Replay `scenario` from rest, capturing every frame: what a recording exports.
 pub fn replay_take(scenario: &Scenario) -> Result<Take, String> {
+    replay_take_with(scenario, &Progress::default())
+}
+
+/// [`replay_take`], counting its frames in `progress` and stopping (with an error) when
+/// it is cancelled.
+fn replay_take_with(scenario: &Scenario, progress: &Progress) -> Result<Take, String> {
     let mut params = Params::default();
     scenario
         .apply_initial(&mut params)
@@ -64,12 +71,20 @@ pub fn replay_take(scenario: &Scenario) -> Result<Take, String> {
     let mut sim = Simulation::new(params).map_err(|e| e.to_string())?;
     let mut take = Take::new(&sim);
     let mut player = Player::new(scenario.clone());
+    progress.start(scenario.frames);
     for _ in 0..scenario.frames {
+        if progress.cancelled() {
+            return Err(CANCELLED.into());
+        }
         player.step(&mut sim).map_err(|e| e.to_string())?;
         take.capture(&sim).map_err(|e| e.to_string())?;
+        progress.tick();
     }
     Ok(take)
 }
+
+/// What a cancelled export says.
+const CANCELLED: &str = "cancelled; nothing was written";
 
 /// Export a recording, replayed, as `stem.glb` (the recording's own name when it was
 /// saved); the panel's message.
@@ -79,14 +94,27 @@ pub fn export_recording(
     scenario: &Scenario,
     texture_png: &[u8],
 ) -> String {
+    export_recording_with(dir, saved_as, scenario, texture_png, &Progress::default())
+}
+
+/// [`export_recording`], counting its frames in `progress` and writing nothing when it is
+/// cancelled.
+pub fn export_recording_with(
+    dir: &Path,
+    saved_as: Option<&Path>,
+    scenario: &Scenario,
+    texture_png: &[u8],
+    progress: &Progress,
+) -> String {
     let path = saved_as.map_or_else(
         || next_free(dir, "recording", "glb"),
         |p| p.with_extension("glb"),
     );
-    match replay_take(scenario)
+    match replay_take_with(scenario, progress)
         .and_then(|take| write_glb(&take, texture_png, &path).map_err(|e| e.to_string()))
     {
         Ok(()) => format!("recording exported to {}", path.display()),
+        Err(e) if e == CANCELLED => format!("export {e}"),
         Err(e) => format!("cannot export the recording: {e}"),
     }
 }
@@ -105,15 +133,28 @@ pub fn export_recording_gif(
     scenario: &Scenario,
     flag: &image::RgbaImage,
 ) -> String {
+    export_recording_gif_with(dir, saved_as, scenario, flag, &Progress::default())
+}
+
+/// [`export_recording_gif`], counting its frames in `progress` and writing nothing when it
+/// is cancelled.
+pub fn export_recording_gif_with(
+    dir: &Path,
+    saved_as: Option<&Path>,
+    scenario: &Scenario,
+    flag: &image::RgbaImage,
+    progress: &Progress,
+) -> String {
     let path = saved_as.map_or_else(
         || next_free(dir, "recording", "gif"),
         |p| p.with_extension("gif"),
     );
-    match write_recording_gif(&path, scenario, flag) {
+    match write_recording_gif(&path, scenario, flag, progress) {
         Ok(frames) => format!(
             "recording saved as a {frames}-frame GIF to {}",
             path.display()
         ),
+        Err(e) if e == CANCELLED => format!("GIF {e}"),
         Err(e) => format!("cannot save the recording as a GIF: {e}"),
     }
 }
@@ -122,6 +163,7 @@ fn write_recording_gif(
     path: &Path,
     scenario: &Scenario,
     flag: &image::RgbaImage,
+    progress: &Progress,
 ) -> Result<u32, String> {
     let mut params = Params::default();
     scenario
@@ -138,8 +180,14 @@ fn write_recording_gif(
     };
     let mut sim = Simulation::new(params).map_err(|e| e.to_string())?;
     let mut player = Player::new(scenario.clone());
+    progress.start(scenario.frames);
     for frame in 1..=scenario.frames {
+        // Dropped unfinished, the clip removes its file.
+        if progress.cancelled() {
+            return Err(CANCELLED.into());
+        }
         player.step(&mut sim).map_err(|e| e.to_string())?;
+        progress.tick();
         if rate.takes(frame) {
             let image = renderer
                 .render(&SceneView::of(&sim), &options)

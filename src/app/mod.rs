@@ -2,6 +2,7 @@
 //! drawn offscreen for the screenshot tests (`offscreen`). The state it drives lives in
 //! [`crate::model`], the panel in [`crate::ui`].
 
+pub mod export_job;
 pub mod files;
 mod gfx;
 pub mod offscreen;

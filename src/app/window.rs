@@ -1,11 +1,13 @@
 //! The window: winit's event loop, the wgpu surface, egui, and the translation of winit's
 //! events into the viewer's input events.
 
+use super::export_job::{ExportInput, ExportJob, ExportKind};
 use super::files;
 use super::gfx::{prepare_scene, surface_config, target_views, ui_pass, Gfx};
 use crate::model::scenario::Scenario;
 use crate::model::settings::{self, Settings};
 use crate::model::viewer::{Button, Command, InputEvent, Key, Viewer};
+use crate::model::ExportStatus;
 use crate::render::headless::{default_flag, load_texture};
 use crate::render::{Gpu, RenderError, Renderer};
 use crate::ui::PanelState;
@@ -62,6 +64,8 @@ struct App {
     flag: image::RgbaImage,
     /// Where the last recording was saved, for its export.
     recording_path: Option<PathBuf>,
+    /// A recording's export running beside the window.
+    export_job: Option<ExportJob>,
 }
 
 impl App {
@@ -228,23 +232,56 @@ impl App {
             self.export_frame();
         }
         if std::mem::take(&mut self.panel.export_recording_requested) {
-            self.export_recording();
+            self.start_export(ExportKind::Gltf);
         }
         if std::mem::take(&mut self.panel.export_gif_requested) {
-            self.export_gif();
+            self.start_export(ExportKind::Gif);
         }
+        if std::mem::take(&mut self.panel.export_cancel_requested) {
+            if let Some(job) = &self.export_job {
+                job.cancel();
+            }
+        }
+        self.poll_export();
     }
 
-    fn export_gif(&mut self) {
+    /// Start exporting the last recording as `kind` beside the window (one at a time).
+    fn start_export(&mut self, kind: ExportKind) {
         let Some(scenario) = &self.viewer.last_recording else {
             return;
         };
-        self.viewer.message = Some(files::export_recording_gif(
-            &files::output_dir(),
-            self.recording_path.as_deref(),
-            scenario,
-            &self.flag,
-        ));
+        if self.export_job.is_some() {
+            return;
+        }
+        let input = ExportInput {
+            dir: files::output_dir(),
+            saved_as: self.recording_path.clone(),
+            scenario: scenario.clone(),
+            texture_png: self.texture_png.clone(),
+            flag: self.flag.clone(),
+        };
+        self.export_job = Some(ExportJob::start(kind, input, Default::default()));
+        self.poll_export();
+    }
+
+    /// The running export's progress into the panel, and its message once it ends.
+    fn poll_export(&mut self) {
+        let Some(job) = &mut self.export_job else {
+            self.viewer.export = None;
+            return;
+        };
+        if let Some(message) = job.finished() {
+            self.viewer.message = Some(message);
+            self.viewer.export = None;
+            self.export_job = None;
+            return;
+        }
+        let (done, total) = job.frames();
+        let what = match job.kind() {
+            ExportKind::Gltf => "glTF",
+            ExportKind::Gif => "GIF",
+        };
+        self.viewer.export = Some(ExportStatus { what, done, total });
     }
 
     fn export_frame(&mut self) {
@@ -255,19 +292,12 @@ impl App {
         ));
     }
 
-    fn export_recording(&mut self) {
-        let Some(scenario) = &self.viewer.last_recording else {
-            return;
-        };
-        self.viewer.message = Some(files::export_recording(
-            &files::output_dir(),
-            self.recording_path.as_deref(),
-            scenario,
-            &self.texture_png,
-        ));
-    }
-
     fn quit(&mut self, event_loop: &ActiveEventLoop) {
+        // An export cut off by the exit would leave its half-written file.
+        if let Some(job) = self.export_job.take() {
+            job.cancel();
+            job.wait();
+        }
         self.save_settings();
         event_loop.exit();
     }
@@ -521,6 +551,7 @@ pub fn run(options: ViewerOptions) -> Result<(), AppError> {
         texture_png: crate::render::headless::FLAG_PNG.to_vec(),
         flag: default_flag(),
         recording_path: None,
+        export_job: None,
     };
     event_loop
         .run_app(&mut app)

@@ -12,4 +12,4 @@ pub mod viewer;
 
 pub use camera::OrbitCamera;
 pub use view::{FrameOptions, LegendLayout, SceneView, ViewMode};
-pub use viewer::Viewer;
+pub use viewer::{ExportStatus, Viewer};

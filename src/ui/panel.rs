@@ -24,6 +24,8 @@ pub struct PanelState {
     pub export_recording_requested: bool,
     /// Set when GIF was pressed; the window writes the last recording as an animated GIF.
     pub export_gif_requested: bool,
+    /// Set when the running export's Cancel was pressed.
+    pub export_cancel_requested: bool,
     /// The panel is shown.
     pub open: bool,
     /// The right flag's settings for Compare, as typed.
@@ -41,6 +43,7 @@ impl Default for PanelState {
             export_frame_requested: false,
             export_recording_requested: false,
             export_gif_requested: false,
+            export_cancel_requested: false,
             compare_text: crate::model::compare::DEFAULT_SETTINGS.to_string(),
             open: true,
             pending_mesh: None,
@@ -223,6 +226,7 @@ fn buttons(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) {
             state.export_frame_requested = true;
         }
         if viewer.last_recording.is_some()
+            && viewer.export.is_none()
             && ui
                 .button("Export recording")
                 .on_hover_text("Write the last recording as an animated glTF")
@@ -231,6 +235,7 @@ fn buttons(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) {
             state.export_recording_requested = true;
         }
         if viewer.last_recording.is_some()
+            && viewer.export.is_none()
             && ui
                 .button("GIF")
                 .on_hover_text("Save the last recording as a looping animated GIF, to share")
@@ -239,6 +244,26 @@ fn buttons(ui: &mut Ui, viewer: &mut Viewer, state: &mut PanelState) {
             state.export_gif_requested = true;
         }
     });
+    if let Some(export) = viewer.export {
+        ui.horizontal(|ui| {
+            let share = export.done as f32 / export.total.max(1) as f32;
+            ui.add(
+                egui::ProgressBar::new(share)
+                    .desired_width(180.0)
+                    .text(format!(
+                        "{} {} / {} frames",
+                        export.what, export.done, export.total
+                    )),
+            );
+            if ui
+                .button("Cancel")
+                .on_hover_text("Stop the export; nothing is written")
+                .clicked()
+            {
+                state.export_cancel_requested = true;
+            }
+        });
+    }
     compare_row(ui, viewer, state);
     if let Some(m) = &viewer.message {
         ui.colored_label(egui::Color32::from_rgb(230, 180, 60), m);

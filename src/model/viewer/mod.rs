@@ -94,6 +94,8 @@ pub struct Viewer {
     recorder: Option<Recorder>,
     /// The last recording made, for export.
     pub last_recording: Option<Scenario>,
+    /// An export running beside the window, for the panel's progress bar.
+    pub export: Option<ExportStatus>,
     /// The right flag while Compare is on: other settings, the same input.
     pub compare: Option<Side>,
     /// The current drag began on the right half (Compare).
@@ -113,6 +115,17 @@ pub struct Viewer {
     display: Vec<Vec3>,
 }
 
+/// How far an export running beside the window is: what it writes, frames done of all.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ExportStatus {
+    /// What is being written ("glTF", "GIF").
+    pub what: &'static str,
+    /// Frames replayed.
+    pub done: u32,
+    /// Frames in all.
+    pub total: u32,
+}
+
 impl Viewer {
     /// A viewer of a new simulation with `params`.
     pub fn new(params: Params) -> Result<Viewer, ParamError> {
@@ -130,6 +143,7 @@ impl Viewer {
             show_help: false,
             viewport: Vec2::new(1280.0, 720.0),
             message: None,
+            export: None,
             slow_motion: false,
             counts_due: 0,
             stats: Stats::default(),

@@ -578,3 +578,38 @@ fn render_writes_a_gif_clip_and_refuses_bad_ones() {
     assert!(left.is_empty(), "left behind: {left:?}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn long_commands_take_quiet_and_print_nothing_but_their_output_off_a_terminal() {
+    // Off a terminal there is no progress bar, with or without --quiet: standard error
+    // stays empty and --json stays one object.
+    for quiet in [false, true] {
+        let mut args = vec!["bench", "contact", "--mesh", "8", "--json"];
+        if quiet {
+            args.push("--quiet");
+        }
+        let o = drape(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert_eq!(stderr(&o), "", "quiet {quiet}");
+        let text = String::from_utf8(o.stdout).unwrap();
+        let value: serde_json::Value = serde_json::from_str(text.trim()).unwrap();
+        assert_eq!(value["rows"].as_array().unwrap().len(), 7);
+    }
+    let dir = temp("quiet");
+    let csv = dir.join("m.csv");
+    let o = drape(&[
+        "run",
+        "--frames",
+        "40",
+        "--set",
+        "nx=8",
+        "--set",
+        "ny=8",
+        "--metrics",
+        csv.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(stderr(&o), "");
+    let _ = std::fs::remove_dir_all(&dir);
+}

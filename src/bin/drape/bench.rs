@@ -6,7 +6,6 @@ use anyhow::{Context, Result};
 use clap::ValueEnum;
 use drape::bench::{self, Figure};
 use drape::sim::Params;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 #[derive(ValueEnum, Clone, Copy, Debug, PartialEq)]
@@ -70,6 +69,24 @@ pub(crate) struct BenchArgs {
     /// --set self_collision=true (repeatable).
     #[arg(long = "set", value_name = "NAME=VALUE")]
     set: Vec<String>,
+    /// No progress bar on standard error (it shows only on a terminal anyway).
+    #[arg(long)]
+    quiet: bool,
+}
+
+/// A progress bar of `total` rows on standard error (count, total, time left, the last row
+/// done), or a count alone when the total is not known in advance; none with `--json` or
+/// `--quiet`, or when standard error is not a terminal.
+fn rows_bar(args: &BenchArgs, total: Option<usize>) -> Option<indicatif::ProgressBar> {
+    crate::render::progress_bar_for(args.quiet || args.json, total.map(|t| t as u64), "rows")
+}
+
+/// Count one row `done` on `bar`.
+fn row_done(bar: &Option<indicatif::ProgressBar>, done: String) {
+    if let Some(bar) = bar {
+        bar.set_message(done);
+        bar.inc(1);
+    }
 }
 
 pub(crate) fn run_bench(args: &BenchArgs) -> Result<()> {
@@ -104,19 +121,18 @@ pub(crate) fn run_bench(args: &BenchArgs) -> Result<()> {
             if scene == bench::BenchScene::Settled { bench::SETTLED_WARMUP_FRAMES } else { s.warmup_frames }, s.frames, s.force
         );
     }
+    let bar = rows_bar(args, None);
     let report = bench::run(figure, scene, frames, args.tethers, args.threads, |row| {
-        if !args.json {
-            eprint!(
-                "\r{} force {} mesh {}x{} done   ",
-                row.method, row.force, row.nx, row.ny
-            );
-            let _ = std::io::stderr().flush();
-        }
+        let text = format!(
+            "{} force {} mesh {}x{}",
+            row.method, row.force, row.nx, row.ny
+        );
+        row_done(&bar, text);
     });
+    finish_bar(bar);
     if args.json {
         println!("{}", serde_json::to_string(&report)?);
     } else {
-        eprintln!();
         print!("{}", bench::table(&report));
     }
     if let Some(path) = &args.plot {
@@ -139,24 +155,20 @@ pub(crate) fn run_scale_bench(args: &BenchArgs) -> Result<()> {
         counts = vec![1, cores.max(2)];
     }
     let mut reports = Vec::new();
+    let bar = rows_bar(args, Some(counts.len() * bench::SCALE_SIZES.len()));
     for threads in counts {
         let report = bench::run_scale(threads, args.frames as usize, |row| {
-            if !args.json {
-                eprint!(
-                    "\rmesh {}x{}, {} threads done   ",
-                    row.nx, row.ny, row.threads
-                );
-                let _ = std::io::stderr().flush();
-            }
+            let text = format!("mesh {}x{}, {} threads", row.nx, row.ny, row.threads);
+            row_done(&bar, text);
         });
         reports.push(report);
     }
+    finish_bar(bar);
     if args.json {
         let rows: Vec<_> = reports.iter().flat_map(|r| r.rows.clone()).collect();
         let out = serde_json::json!({ "scenario": reports[0].scenario, "rows": rows });
         println!("{out}");
     } else {
-        eprintln!();
         println!(
             "scenario: Figure 4's at force 20, paper method, tethers off; {} frames per row \
              (a quarter at 256^2 and up), median of {} runs\n",
@@ -200,19 +212,21 @@ pub(crate) fn run_quality_bench(args: &BenchArgs) -> Result<()> {
         "--tethers goes with fig4a or fig4b; each quality method sets its own",
     )?;
     let base = mesh_params(args, one_thread_unless_told(args));
+    use drape::bench::quality::{budgets, Scene, QUALITY_METHODS};
+    let rows: usize = QUALITY_METHODS.iter().map(|&m| budgets(m).len()).sum();
+    let bar = rows_bar(args, Some(rows * Scene::ALL.len()));
     let report = drape::bench::quality::run_quality(&base, |row| {
-        if !args.json {
-            eprint!(
-                "\r{} {}x{} {} done     ",
-                row.method,
-                row.substeps,
-                row.iterations,
-                row.scene.name()
-            );
-            let _ = std::io::stderr().flush();
-        }
+        let text = format!(
+            "{} {}x{} {}",
+            row.method,
+            row.substeps,
+            row.iterations,
+            row.scene.name()
+        );
+        row_done(&bar, text);
     })
     .map_err(|e| UsageError(e.to_string()))?;
+    finish_bar(bar);
     print_report(args, &report, || {
         format!(
             "scenes: hang (wind 6 m/s, gusts 0.3, frames 90-150 measured), wave (the wave \
@@ -241,13 +255,12 @@ pub(crate) fn run_contact_bench(args: &BenchArgs) -> Result<()> {
     }
     let mut base = mesh_params(args, args.threads);
     apply_sets(&mut base, &args.set)?;
+    let bar = rows_bar(args, Some(drape::bench::contact::CONTACT_SCENES.len()));
     let report = drape::bench::contact::run_contact(&base, |row| {
-        if !args.json {
-            eprint!("\r{} done     ", row.scene);
-            let _ = std::io::stderr().flush();
-        }
+        row_done(&bar, row.scene.clone());
     })
     .map_err(|e| UsageError(e.to_string()))?;
+    finish_bar(bar);
     print_report(args, &report, || {
         let with = if args.set.is_empty() {
             String::new()
@@ -270,13 +283,17 @@ pub(crate) fn run_weather_bench(args: &BenchArgs) -> Result<()> {
         "--tethers goes with fig4a or fig4b; each method sets its own",
     )?;
     let base = mesh_params(args, one_thread_unless_told(args));
+    use drape::bench::weather::{WEATHER_METHODS, WINDS};
+    // Each wind, then the wave, for each method.
+    let bar = rows_bar(args, Some(WEATHER_METHODS.len() * (WINDS.len() + 1)));
     let report = drape::bench::weather::run_weather(&base, |row| {
-        if !args.json {
-            eprint!("\r{} {} {} m/s done     ", row.method, row.scene, row.wind);
-            let _ = std::io::stderr().flush();
-        }
+        row_done(
+            &bar,
+            format!("{} {} {} m/s", row.method, row.scene, row.wind),
+        );
     })
     .map_err(|e| UsageError(e.to_string()))?;
+    finish_bar(bar);
     print_report(args, &report, || {
         format!(
             "hang: gusts 0.3, heading -20°, frames 90-150 measured; wave: the wave scenario, \
@@ -338,8 +355,8 @@ pub(crate) fn refuse_tethers(args: &BenchArgs, why: &str) -> Result<()> {
 }
 
 /// Draw a benchmark's plot into `path` and say where (unless the output is JSON).
-/// A benchmark's report: one JSON object with `--json`, else the progress line ended and
-/// the `text` (a heading and the table).
+/// A benchmark's report: one JSON object with `--json`, else the `text` (a heading and the
+/// table).
 pub(crate) fn print_report<R: serde::Serialize>(
     args: &BenchArgs,
     report: &R,
@@ -348,10 +365,16 @@ pub(crate) fn print_report<R: serde::Serialize>(
     if args.json {
         println!("{}", serde_json::to_string(report)?);
     } else {
-        eprintln!();
         print!("{}", text());
     }
     Ok(())
+}
+
+/// Take a finished benchmark's bar off the terminal.
+fn finish_bar(bar: Option<indicatif::ProgressBar>) {
+    if let Some(bar) = bar {
+        bar.finish_and_clear();
+    }
 }
 
 pub(crate) fn write_plot(

@@ -77,6 +77,9 @@ pub(crate) struct RenderArgs {
     /// e.g. "method=paper,alpha=1" (the viewer's Compare).
     #[arg(long, value_name = "NAME=VALUE,...")]
     compare: Option<String>,
+    /// No progress bar on standard error (it shows only on a terminal anyway).
+    #[arg(long)]
+    quiet: bool,
 }
 
 pub(crate) fn run_render(args: &RenderArgs) -> Result<()> {
@@ -106,7 +109,7 @@ pub(crate) fn run_render(args: &RenderArgs) -> Result<()> {
     let mut sim = Simulation::new(params).map_err(|e| UsageError(e.to_string()))?;
     let mut player = Player::new(scenario);
     let mut pictures = Pictures::new(args, side.is_some())?;
-    let bar = progress_bar(frames);
+    let bar = progress_bar(frames, args.quiet);
     let mut last = drape::sim::StepReport::default();
     for f in 1..=frames {
         let (report, ms, side_ms) = step_frame(&mut player, &mut sim, side.as_mut())?;
@@ -184,16 +187,38 @@ pub(crate) fn render_options(args: &RenderArgs, scenario: &Scenario) -> FrameOpt
     }
 }
 
-/// A progress bar on a terminal, for runs long enough to wait for.
-pub(crate) fn progress_bar(frames: u32) -> Option<indicatif::ProgressBar> {
-    (std::io::stderr().is_terminal() && frames >= 30).then(|| {
-        let bar = indicatif::ProgressBar::new(u64::from(frames));
-        bar.set_style(
-            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} frames ({eta})")
-                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-        );
-        bar
-    })
+/// A progress bar of `frames` frames on a terminal, for runs long enough to wait for (none
+/// when `quiet`).
+pub(crate) fn progress_bar(frames: u32, quiet: bool) -> Option<indicatif::ProgressBar> {
+    progress_bar_for(quiet || frames < 30, Some(u64::from(frames)), "frames")
+}
+
+/// A progress bar of `total` `things` on standard error (count, total, time left and the
+/// last thing done), or a running count when the total is not known; none when `hidden`
+/// or when standard error is not a terminal, so that piped output stays clean.
+pub(crate) fn progress_bar_for(
+    hidden: bool,
+    total: Option<u64>,
+    things: &str,
+) -> Option<indicatif::ProgressBar> {
+    if hidden || !std::io::stderr().is_terminal() {
+        return None;
+    }
+    let (bar, template) = match total {
+        Some(total) => (
+            indicatif::ProgressBar::new(total),
+            format!("{{bar:40}} {{pos}}/{{len}} {things} ({{eta}} left) {{msg}}"),
+        ),
+        None => (
+            indicatif::ProgressBar::no_length(),
+            format!("{{pos}} {things} done ({{elapsed}}) {{msg}}"),
+        ),
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(&template)
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    Some(bar)
 }
 
 /// What `drape render` draws with: one flag, or two side by side with `--compare`.

@@ -42,6 +42,9 @@ pub(crate) struct RunArgs {
     /// e.g. "method=paper,alpha=1"; --metrics then writes both, with a `side` column.
     #[arg(long, value_name = "NAME=VALUE,...")]
     compare: Option<String>,
+    /// No progress bar on standard error (it shows only on a terminal anyway).
+    #[arg(long)]
+    quiet: bool,
 }
 
 pub(crate) fn run_headless(args: &RunArgs) -> Result<()> {
@@ -83,6 +86,7 @@ pub(crate) fn run_headless(args: &RunArgs) -> Result<()> {
     let mut player = Player::new(scenario);
     let exporting = args.export.is_some() || args.export_dir.is_some();
     let mut take = drape::export::Take::new(&sim);
+    let bar = crate::render::progress_bar(frames, args.quiet);
     for _ in 0..frames {
         let (report, ms, side_ms) = step_frame(&mut player, &mut sim, side.as_mut())?;
         if let Some(sink) = &mut sink {
@@ -91,6 +95,12 @@ pub(crate) fn run_headless(args: &RunArgs) -> Result<()> {
         if exporting {
             take.capture(&sim).map_err(|e| UsageError(e.to_string()))?;
         }
+        if let Some(bar) = &bar {
+            bar.inc(1);
+        }
+    }
+    if let Some(bar) = bar {
+        bar.finish_and_clear();
     }
     if let Some(sink) = &mut sink {
         sink.out.flush()?;

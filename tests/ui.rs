@@ -216,3 +216,25 @@ fn the_status_line_stays_in_view_at_a_760_pixel_window() {
         assert!(r.top() < 80.0, "{text} sits at the top: {r:?}");
     }
 }
+
+#[test]
+fn the_counts_taken_name_only_what_raised_them() {
+    // A 100 x 100 flag under mesh scaling takes more sub-steps; contact is off, so only
+    // mesh scaling is named.
+    let mut params = Params::default();
+    params.set("nx", "100").unwrap();
+    params.set("ny", "100").unwrap();
+    let viewer = Viewer::new(params).unwrap();
+    let mut h = Harness::builder()
+        .with_size(egui::vec2(360.0, 1500.0))
+        .build_ui_state(
+            |ui, state: &mut State| panel_contents(ui, &mut state.0, &mut state.1),
+            (viewer, PanelState::default()),
+        );
+    drape::ui::install_fonts(&h.ctx);
+    h.run();
+    assert!(h
+        .query_by_label_contains("taken (mesh scaling): 25 sub-steps")
+        .is_some());
+    assert!(h.query_by_label_contains("contact)").is_none());
+}

@@ -340,8 +340,15 @@ fn solver_section(ui: &mut Ui, p: &mut Params) -> bool {
         || p.effective_iterations() != p.max_iterations
         || p.effective_extra_iterations() != p.extra_iterations
     {
+        // Say which of the two raised the counts.
+        let contact = (p.self_collision || p.solid_pole) && p.contact_substeps > p.substeps;
+        let why: Vec<&str> = [(p.mesh_scaling, "mesh scaling"), (contact, "contact")]
+            .into_iter()
+            .filter_map(|(on, name)| on.then_some(name))
+            .collect();
         ui.label(format!(
-            "taken (mesh scaling, contact): {} sub-steps of {} iteration(s), {} more while past τc",
+            "taken ({}): {} sub-steps of {} iteration(s), {} more while past τc",
+            why.join(", "),
             p.effective_substeps(),
             p.effective_iterations(),
             p.effective_extra_iterations()

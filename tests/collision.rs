@@ -1125,3 +1125,51 @@ fn the_response_pushes_a_layer_to_the_offset_and_adds_no_speed_it_had_not() {
     assert!(moved.0.abs() < 1e-5 && moved.1.abs() < 1e-5, "{moved:?}");
     assert_eq!(self_intersections(&g, &x.to_vec3()), 0);
 }
+
+#[test]
+fn the_pole_pushes_an_edge_near_it_out_to_its_offset_and_no_further() {
+    use drape::sim::testing::repel_pole;
+    // A 3 x 3 sheet standing in the x-y plane, its middle column 1 mm off the pole's
+    // surface (9 mm from the axis); the pole's offset is 2 mm.
+    let g = grid(3, 3, 0.04);
+    let pole = PoleCapsule {
+        foot: Vec3::ZERO,
+        length: 2.6,
+        radius: 0.008,
+    };
+    let start: Vec<Vec3> = (0..g.len())
+        .map(|p| {
+            let (i, j) = ((p % g.nx) as f32, (p / g.nx) as f32);
+            Vec3::new(-0.02 + 0.02 * i, 1.2 + 0.02 * j, 0.009)
+        })
+        .collect();
+    let (mut x, mut x0) = (Points::default(), Points::default());
+    x.load(&start);
+    x0.load(&start);
+    let mut window = Window::default();
+    let reach = Reach {
+        query: 0.7 * g.cell,
+    };
+    window.rebuild(&g, &x, &pole, &[], reach);
+    let response = Response {
+        offset: 0.006,
+        friction: 0.3,
+        pole_offset: 0.002,
+        pole_friction: 0.1,
+        pole_shift: Vec3::ZERO,
+    };
+    let weights = vec![1.0; g.len()];
+    for _ in 0..20 {
+        repel_pole(&mut x, &mut x0, &weights, &g, &window, &pole, response);
+    }
+    let gap = |p: Vec3| glam::Vec2::new(p.x, p.z).length() - pole.radius;
+    let nearest = (0..g.len()).map(|i| gap(x.get(i))).fold(f32::MAX, f32::min);
+    // Out to the offset (the middle column's points sat right in front of the axis)...
+    assert!(nearest > 0.0019, "nearest point {nearest} m off the pole");
+    // ...and no further: the pushed points did not fly off.
+    let middle = gap(x.get(g.index(1, 1)));
+    assert!(middle < 0.0025, "the middle point went {middle} m out");
+    // The sub-step began 1 mm in: that part of the push moved its start too (no speed).
+    let moved = x.get(g.index(1, 1)).z - x0.get(g.index(1, 1)).z;
+    assert!(moved.abs() < 1e-5, "{moved}");
+}

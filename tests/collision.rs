@@ -1087,6 +1087,34 @@ fn a_pole_swept_through_a_sheet_carries_it_instead_of_crossing() {
     assert!(carried > 0.1, "the pole carried the cloth only {carried} m");
 }
 
+/// The response the tests push with: layers to 6 mm, the pole's surface to 2 mm.
+const RESPONSE: Response = Response {
+    offset: 0.006,
+    friction: 0.3,
+    pole_offset: 0.002,
+    pole_friction: 0.1,
+    pole_shift: Vec3::ZERO,
+};
+
+/// A sub-step from `start` to `end` with the bounds taken at `end`: the positions, the
+/// sub-step's start and the window.
+fn responding(
+    g: &ClothGrid,
+    start: &[Vec3],
+    end: &[Vec3],
+    pole: &PoleCapsule,
+) -> (Points, Points, Window) {
+    let (mut x, mut x0) = (Points::default(), Points::default());
+    x.load(end);
+    x0.load(start);
+    let mut window = Window::default();
+    let reach = Reach {
+        query: 0.7 * g.cell,
+    };
+    window.rebuild(g, &x, pole, &[], reach);
+    (x, x0, window)
+}
+
 #[test]
 fn the_response_pushes_a_layer_to_the_offset_and_adds_no_speed_it_had_not() {
     // Two layers 2 mm apart at the sub-step's start, pressed to 1 mm by its end: the push
@@ -1095,24 +1123,10 @@ fn the_response_pushes_a_layer_to_the_offset_and_adds_no_speed_it_had_not() {
     let g = grid(12, 12, 0.24);
     let start = folded_flat(&g, 0.002);
     let end = folded_flat(&g, 0.001);
-    let (mut x, mut x0) = (Points::default(), Points::default());
-    x.load(&end);
-    x0.load(&start);
-    let mut window = Window::default();
-    let reach = Reach {
-        query: 0.7 * g.cell,
-    };
-    window.rebuild(&g, &x, &FAR_POLE, &[], reach);
-    let response = Response {
-        offset: 0.006,
-        friction: 0.3,
-        pole_offset: 0.002,
-        pole_friction: 0.1,
-        pole_shift: Vec3::ZERO,
-    };
+    let (mut x, mut x0, window) = responding(&g, &start, &end, &FAR_POLE);
     let weights = vec![1.0; g.len()];
     for _ in 0..8 {
-        repel_layers(&mut x, &mut x0, &weights, &g, &window, response);
+        repel_layers(&mut x, &mut x0, &weights, &g, &window, RESPONSE);
     }
     let m = g.ny / 2;
     let (a, b) = (g.index(5, 2), g.index(5, 2 * m - 1 - 2));
@@ -1143,24 +1157,10 @@ fn the_pole_pushes_an_edge_near_it_out_to_its_offset_and_no_further() {
             Vec3::new(-0.02 + 0.02 * i, 1.2 + 0.02 * j, 0.009)
         })
         .collect();
-    let (mut x, mut x0) = (Points::default(), Points::default());
-    x.load(&start);
-    x0.load(&start);
-    let mut window = Window::default();
-    let reach = Reach {
-        query: 0.7 * g.cell,
-    };
-    window.rebuild(&g, &x, &pole, &[], reach);
-    let response = Response {
-        offset: 0.006,
-        friction: 0.3,
-        pole_offset: 0.002,
-        pole_friction: 0.1,
-        pole_shift: Vec3::ZERO,
-    };
+    let (mut x, mut x0, window) = responding(&g, &start, &start, &pole);
     let weights = vec![1.0; g.len()];
     for _ in 0..20 {
-        repel_pole(&mut x, &mut x0, &weights, &g, &window, &pole, response);
+        repel_pole(&mut x, &mut x0, &weights, &g, &window, &pole, RESPONSE);
     }
     let gap = |p: Vec3| glam::Vec2::new(p.x, p.z).length() - pole.radius;
     let nearest = (0..g.len()).map(|i| gap(x.get(i))).fold(f32::MAX, f32::min);

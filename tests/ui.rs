@@ -10,7 +10,12 @@ use egui_kittest::Harness;
 type State = (Viewer, PanelState);
 
 fn harness() -> Harness<'static, State> {
-    let viewer = Viewer::new(Params::default()).unwrap();
+    harness_of(Params::default())
+}
+
+/// The panel of a viewer of `params`.
+fn harness_of(params: Params) -> Harness<'static, State> {
+    let viewer = Viewer::new(params).unwrap();
     let mut h = Harness::builder()
         .with_size(egui::vec2(360.0, 1500.0))
         .build_ui_state(
@@ -224,15 +229,7 @@ fn the_counts_taken_name_only_what_raised_them() {
     let mut params = Params::default();
     params.set("nx", "100").unwrap();
     params.set("ny", "100").unwrap();
-    let viewer = Viewer::new(params).unwrap();
-    let mut h = Harness::builder()
-        .with_size(egui::vec2(360.0, 1500.0))
-        .build_ui_state(
-            |ui, state: &mut State| panel_contents(ui, &mut state.0, &mut state.1),
-            (viewer, PanelState::default()),
-        );
-    drape::ui::install_fonts(&h.ctx);
-    h.run();
+    let h = harness_of(params);
     assert!(h
         .query_by_label_contains("taken (mesh scaling): 25 sub-steps")
         .is_some());

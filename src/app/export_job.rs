@@ -126,21 +126,18 @@ impl ExportJob {
         if !self.worker.as_ref().is_some_and(JoinHandle::is_finished) {
             return None;
         }
-        let worker = self.worker.take()?;
-        Some(
-            worker
-                .join()
-                .unwrap_or_else(|_| "the export stopped on an internal error".into()),
-        )
+        self.worker.take().map(joined)
     }
 
     /// Wait for the export to end and return its message.
     pub fn wait(mut self) -> String {
-        match self.worker.take() {
-            Some(worker) => worker
-                .join()
-                .unwrap_or_else(|_| "the export stopped on an internal error".into()),
-            None => String::new(),
-        }
+        self.worker.take().map(joined).unwrap_or_default()
     }
+}
+
+/// The message of an export's ended worker.
+fn joined(worker: JoinHandle<String>) -> String {
+    worker
+        .join()
+        .unwrap_or_else(|_| "the export stopped on an internal error".into())
 }

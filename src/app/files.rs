@@ -64,23 +64,44 @@ pub fn replay_take(scenario: &Scenario) -> Result<Take, String> {
 /// [`replay_take`], counting its frames in `progress` and stopping (with an error) when
 /// it is cancelled.
 fn replay_take_with(scenario: &Scenario, progress: &Progress) -> Result<Take, String> {
+    let (sim, player) = from_rest(scenario)?;
+    let mut take = Take::new(&sim);
+    replay_frames(sim, player, scenario.frames, progress, |_, sim| {
+        take.capture(sim).map_err(|e| e.to_string())
+    })?;
+    Ok(take)
+}
+
+/// The simulation a recording starts from, at rest with its initial settings, and the
+/// player of its events.
+fn from_rest(scenario: &Scenario) -> Result<(Simulation, Player), String> {
     let mut params = Params::default();
     scenario
         .apply_initial(&mut params)
         .map_err(|e| e.to_string())?;
-    let mut sim = Simulation::new(params).map_err(|e| e.to_string())?;
-    let mut take = Take::new(&sim);
-    let mut player = Player::new(scenario.clone());
-    progress.start(scenario.frames);
-    for _ in 0..scenario.frames {
+    let sim = Simulation::new(params).map_err(|e| e.to_string())?;
+    Ok((sim, Player::new(scenario.clone())))
+}
+
+/// Step `frames` frames, handing `each` the frame number (1-based) and the state after it,
+/// counting them in `progress` and stopping with [`CANCELLED`] when it is cancelled.
+fn replay_frames(
+    mut sim: Simulation,
+    mut player: Player,
+    frames: u32,
+    progress: &Progress,
+    mut each: impl FnMut(u32, &Simulation) -> Result<(), String>,
+) -> Result<(), String> {
+    progress.start(frames);
+    for frame in 1..=frames {
         if progress.cancelled() {
             return Err(CANCELLED.into());
         }
         player.step(&mut sim).map_err(|e| e.to_string())?;
-        take.capture(&sim).map_err(|e| e.to_string())?;
         progress.tick();
+        each(frame, &sim)?;
     }
-    Ok(take)
+    Ok(())
 }
 
 /// What a cancelled export says.
@@ -165,11 +186,8 @@ fn write_recording_gif(
     flag: &image::RgbaImage,
     progress: &Progress,
 ) -> Result<u32, String> {
-    let mut params = Params::default();
-    scenario
-        .apply_initial(&mut params)
-        .map_err(|e| e.to_string())?;
-    let rate = ClipRate::new(RECORDING_GIF_FPS, params.time_step);
+    let (sim, player) = from_rest(scenario)?;
+    let rate = ClipRate::new(RECORDING_GIF_FPS, sim.params().time_step);
     let (w, h) = RECORDING_GIF_SIZE;
     let mut clip = GifClip::create(path, (w, h), rate.frames_of(scenario.frames), rate)
         .map_err(|e| e.to_string())?;
@@ -178,22 +196,15 @@ fn write_recording_gif(
         camera: scenario.camera.unwrap_or_default(),
         ..FrameOptions::default()
     };
-    let mut sim = Simulation::new(params).map_err(|e| e.to_string())?;
-    let mut player = Player::new(scenario.clone());
-    progress.start(scenario.frames);
-    for frame in 1..=scenario.frames {
-        // Dropped unfinished, the clip removes its file.
-        if progress.cancelled() {
-            return Err(CANCELLED.into());
+    // Cancelled, the clip is dropped unfinished and removes its file.
+    replay_frames(sim, player, scenario.frames, progress, |frame, sim| {
+        if !rate.takes(frame) {
+            return Ok(());
         }
-        player.step(&mut sim).map_err(|e| e.to_string())?;
-        progress.tick();
-        if rate.takes(frame) {
-            let image = renderer
-                .render(&SceneView::of(&sim), &options)
-                .map_err(|e| e.to_string())?;
-            clip.push(&image).map_err(|e| e.to_string())?;
-        }
-    }
+        let image = renderer
+            .render(&SceneView::of(sim), &options)
+            .map_err(|e| e.to_string())?;
+        clip.push(&image).map_err(|e| e.to_string())
+    })?;
     clip.finish().map_err(|e| e.to_string())
 }

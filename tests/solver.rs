@@ -657,7 +657,18 @@ fn mesh_scaling_keeps_the_material_and_grows_the_sub_steps() {
     assert!((coarse.0.bending_modulus - fine.0.bending_modulus).abs() < 1e-12);
     assert_eq!(coarse.0.area_density, fine.0.area_density);
     assert_eq!(coarse.1, p.substeps);
-    assert_eq!(fine.1, (p.substeps as f32 * 127.0 / 49.0).ceil() as u32);
+    // With the coarse levels, as the square root of the points across; without, as them.
+    assert!(p.coarse_levels);
+    assert_eq!(
+        fine.1,
+        (p.substeps as f32 * (127.0f32 / 49.0).sqrt()).ceil() as u32
+    );
+    p.coarse_levels = false;
+    assert_eq!(
+        p.effective_substeps(),
+        (p.substeps as f32 * 127.0 / 49.0).ceil() as u32
+    );
+    p.coarse_levels = true;
     assert_eq!(
         p.effective_iterations(),
         2 * p.max_iterations,
@@ -954,7 +965,9 @@ fn contact_stages_take_at_least_the_contact_sub_steps() {
     assert_eq!(p.effective_substeps(), p.contact_substeps);
     // Scaled with the mesh like the sub-steps themselves.
     p.nx = 99;
-    assert_eq!(p.effective_substeps(), 2 * p.contact_substeps);
+    let root2 = |n: u32| (n as f32 * 2f32.sqrt()).ceil() as u32;
+    assert!(p.coarse_levels);
+    assert_eq!(p.effective_substeps(), root2(p.contact_substeps));
     // The paper's presets keep their one step a frame.
     let mut paper = Params::preset(Method::Paper);
     paper.self_collision = true;
@@ -1206,9 +1219,147 @@ fn effort_levels_step_through_the_budget_and_stop_at_it() {
     // Scaled with the mesh like the sub-steps themselves.
     p.substeps_max = 48;
     (p.nx, p.ny) = (99, 99);
-    assert_eq!(p.effort_substeps(0).0, 24);
-    assert_eq!(p.effort_substeps(4).0, 96);
+    assert_eq!(p.effort_substeps(0).0, 17, "12 √2");
+    assert_eq!(p.effort_substeps(4).0, 68, "48 √2");
     // Off, the count is the preset's whatever the level.
     p.effort_follows_load = false;
     assert_eq!(p.effort_substeps(3), (p.effective_substeps(), 0));
+}
+
+/// The `drape` flag at `n` x `n` at rest, stretched by `by` away from its hoist along its
+/// width, with its held points' weights (S held).
+fn scaled_flag(n: usize, by: f32) -> (ClothGrid, Points, Vec<f32>) {
+    let p = Params {
+        nx: n,
+        ny: n,
+        ..Params::default()
+    };
+    let grid = ClothGrid::new(&p);
+    let origin = grid.rest_positions[0];
+    let x: Vec<Vec3> = grid
+        .rest_positions
+        .iter()
+        .map(|&r| r + Vec3::X * (r.x - origin.x) * (by - 1.0))
+        .collect();
+    let mut w = vec![1.0; x.len()];
+    for &s in &grid.attached {
+        w[s as usize] = 0.0;
+    }
+    (grid, points(&x), w)
+}
+
+/// RMS of the structural and shear strain past `tau_c` (0 within it), and the worst strain.
+fn excess(grid: &ClothGrid, x: &Points, tau_c: f32) -> (f64, f32) {
+    let s = &grid.springs;
+    let (mut sum, mut worst) = (0.0f64, f32::MIN);
+    for i in 0..s.constrained_len() {
+        let strain = x.get(s.a[i] as usize).distance(x.get(s.b[i] as usize)) / s.rest[i] - 1.0;
+        sum += f64::from((strain - tau_c).max(0.0)).powi(2);
+        worst = worst.max(strain);
+    }
+    ((sum / s.constrained_len() as f64).sqrt(), worst)
+}
+
+#[test]
+fn coarse_levels_take_out_a_stretch_spread_over_the_whole_flag() {
+    use drape::sim::testing::Hierarchy;
+    let tau = 0.05;
+    for n in [64, 128] {
+        let (grid, mut start, w) = scaled_flag(n, 1.2);
+        // As in the pass, the tethers first.
+        drape::sim::testing::tether(&grid, &mut start, &w, tau);
+        let (before, worst_before) = excess(&grid, &start, tau);
+        let exec = Exec::for_mesh(1, start.len());
+        let p = Params::default();
+        let sweep = |x: &mut Points| {
+            let ctx = StepContext::new(&exec, &grid, &p, 1.0 / 30.0, &w);
+            strain_limit(&ctx, x, tau, 1, &mut ConstraintScratch::default());
+        };
+        let mut fine = start.clone();
+        sweep(&mut fine);
+        let mut levelled = start.clone();
+        let shortened = Hierarchy::default().limit(&grid, &mut levelled, &w, tau, 1);
+        assert!(shortened > 0, "{n}: no coarse span was over");
+        let (coarse_only, _) = excess(&grid, &levelled, tau);
+        sweep(&mut levelled);
+        let (fine_left, _) = excess(&grid, &fine, tau);
+        let (levels_left, worst_levels) = excess(&grid, &levelled, tau);
+        assert!(
+            coarse_only < 0.6 * before,
+            "{n}: the levels alone left {coarse_only:.4} of {before:.4}"
+        );
+        assert!(
+            worst_levels <= worst_before,
+            "{n}: worst strain {worst_levels} after the levels and a sweep, {worst_before} before"
+        );
+        assert!(
+            levels_left < 0.5 * fine_left,
+            "{n}: with the levels {levels_left:.4}, one fine sweep alone {fine_left:.4}"
+        );
+    }
+}
+
+#[test]
+fn coarse_levels_leave_a_slack_flag_and_held_points_alone() {
+    use drape::sim::testing::Hierarchy;
+    let (grid, start, w) = scaled_flag(128, 0.9);
+    let mut x = start.clone();
+    assert_eq!(Hierarchy::default().limit(&grid, &mut x, &w, 0.05, 1), 0);
+    assert_eq!(x.to_vec3(), start.to_vec3(), "a slack flag moved");
+    // Stretched, with a point of the fly edge held as a grab holds it.
+    let (grid, start, mut w) = scaled_flag(128, 1.2);
+    let grabbed = grid.index(127, 40);
+    w[grabbed] = 0.0;
+    let mut x = start.clone();
+    Hierarchy::default().limit(&grid, &mut x, &w, 0.05, 1);
+    for (k, _) in w.iter().enumerate().filter(|(_, &w)| w == 0.0) {
+        assert_eq!(x.get(k), start.get(k), "held point {k} moved");
+    }
+    assert_ne!(x.to_vec3(), start.to_vec3(), "nothing moved");
+}
+
+#[test]
+fn a_20_m_s_gale_holds_tau_c_at_128_with_few_changes_of_effort() {
+    let mut p = in_wind(20.0, 2).params().clone();
+    p.nx = 128;
+    p.ny = 128;
+    let mut sim = Simulation::new(p).unwrap();
+    let (mut over, mut worst, mut changes, mut last) = (0.0f32, 0.0f32, 0, 0);
+    for frame in 1..=90 {
+        let n = sim.step(&FrameInput::default()).substeps;
+        if frame >= 31 {
+            let m = sim.strain_metrics();
+            over += m.superelastic_fraction / 60.0;
+            worst = worst.max(m.max_strain);
+            changes += (n != last) as u32;
+        }
+        last = n;
+    }
+    assert!(over <= 0.01, "{:.2} % of springs over τc", 100.0 * over);
+    assert!(worst <= 0.15, "max strain {worst}");
+    assert!(
+        changes <= 8,
+        "the effort changed {changes} times in 60 frames"
+    );
+}
+
+#[test]
+fn the_drape_preset_at_128_is_the_same_on_one_two_and_three_threads() {
+    let run = |threads: u32| {
+        let mut p = in_wind(20.0, threads).params().clone();
+        p.nx = 128;
+        p.ny = 128;
+        let mut sim = Simulation::new(p).unwrap();
+        for _ in 0..15 {
+            sim.step(&FrameInput::default());
+        }
+        sim.positions()
+            .iter()
+            .map(|v| v.to_array())
+            .collect::<Vec<_>>()
+    };
+    let one = run(1);
+    for threads in [2, 3] {
+        assert!(one == run(threads), "{threads} threads: positions differ");
+    }
 }

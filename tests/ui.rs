@@ -231,7 +231,7 @@ fn the_counts_taken_name_only_what_raised_them() {
     params.set("ny", "100").unwrap();
     let h = harness_of(params);
     assert!(h
-        .query_by_label_contains("taken (mesh scaling): 25 sub-steps")
+        .query_by_label_contains("taken (mesh scaling): 18 sub-steps")
         .is_some());
     assert!(h.query_by_label_contains("contact)").is_none());
 }

@@ -46,7 +46,7 @@ pub mod testing {
     };
     pub use super::dynamics::constraints::{
         strain_limit, strain_limit_budget, strain_limit_ordered, tether, transpose_plane, Budget,
-        ConstraintReport, ConstraintScratch, RowOrder, STRAIN_TOLERANCE,
+        ConstraintReport, ConstraintScratch, Hierarchy, RowOrder, STRAIN_TOLERANCE,
     };
     pub use super::dynamics::distribute::{distribute_force, DrivenForce};
     pub use super::dynamics::forces::{
@@ -149,6 +149,10 @@ struct Workspace {
     pole_start: Vec3,
     /// The pole's prescribed velocity this sub-step in follow mode.
     pole_velocity: Option<Vec3>,
+    /// The pass's coarse levels (with `coarse_levels`).
+    hierarchy: dynamics::constraints::Hierarchy,
+    /// Positions copied out for the diagnostics stage timing adds.
+    diagnostic: Vec<Vec3>,
 }
 
 /// A flag on a pole: the cloth's state, its parameters and the stepping loop.
@@ -176,6 +180,12 @@ pub struct Simulation {
 struct Effort {
     level: usize,
     calm: u32,
+    /// Frames left in which a load would show the level last stepped down to cannot hold.
+    trial: u32,
+    /// The least level the effort may step down to, and for how many frames more: a level
+    /// stepped down into that soon had to be left again cannot hold this load.
+    floor: usize,
+    floor_frames: u32,
 }
 
 impl Simulation {

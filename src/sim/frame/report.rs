@@ -87,6 +87,9 @@ pub struct StepReport {
     pub substeps_completed: u32,
     /// Sub-steps the frame had (more than `substeps` while effort follows the load).
     pub substeps: u32,
+    /// The worst structural strain a constraint pass began with this frame: what the
+    /// integrator left for it (measured only while stage timing is on; 0 otherwise).
+    pub pre_pass_strain: f32,
 }
 
 /// The state a frame started from: what a frame that goes non-finite is rolled back to.

@@ -21,6 +21,9 @@ use crate::sim::params::Integrator;
 use crate::sim::{PoleDrive, Simulation};
 use glam::Vec3;
 
+/// Sweeps of each coarse level a pass takes (with `coarse_levels`).
+const COARSE_SWEEPS: u32 = 1;
+
 impl Simulation {
     /// The force on the whole pole that gives S the acceleration `a` once distribution has
     /// shared its excess (inverse dynamics for follow mode and grabs).
@@ -253,8 +256,25 @@ impl Simulation {
         if !params.constraints {
             return;
         }
+        if self.stage_timing {
+            ws.diagnostic.resize(ws.x.len(), Vec3::ZERO);
+            ws.x.store(&mut ws.diagnostic);
+            let (strain, _) =
+                crate::sim::judge::metrics::strain_stats(ctx.grid, &ws.diagnostic, params.tau_c);
+            report.pre_pass_strain = report.pre_pass_strain.max(strain);
+        }
         if params.tethers && !self.released {
             tether(ctx.grid, &mut ws.x, ctx.weights, params.pass_tau());
+        }
+        if params.coarse_levels {
+            let levels = &mut ws.hierarchy;
+            levels.limit(
+                ctx.grid,
+                &mut ws.x,
+                ctx.weights,
+                params.pass_tau(),
+                COARSE_SWEEPS,
+            );
         }
         let order = if params.outward {
             RowOrder::Outward

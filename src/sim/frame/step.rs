@@ -86,6 +86,12 @@ const EFFORT_SURGE: f32 = 1.3;
 const EFFORT_CALM: f32 = 1.05;
 /// Calm frames in a row before the effort takes a level back (a second at 30 frames/s).
 const CALM_FRAMES: u32 = 30;
+/// A level stepped down into that is loaded within this many frames cannot hold the load.
+const FAILED_WITHIN: u32 = 30;
+/// Frames the effort stays above a level that could not hold (three seconds): a steady load
+/// tries the level below a third as often, and the effort still comes back soon after the
+/// wind drops.
+const FLOOR_FRAMES: u32 = 90;
 
 /// One sub-step's share of the frame's input: what every stage takes.
 #[derive(Debug, Clone, Copy)]
@@ -158,7 +164,8 @@ impl Simulation {
 
     /// With `effort_follows_load`, the next frame's effort from how this one ended: a level
     /// up while its structural springs are loaded past τc (see [`EFFORT_UP`]), one back
-    /// after [`CALM_FRAMES`] frames in a row within [`EFFORT_CALM`] times τc.
+    /// after [`CALM_FRAMES`] frames in a row within [`EFFORT_CALM`] times τc, but never
+    /// back into a level that was just found not to hold (see [`FAILED_WITHIN`]).
     fn follow_load(&mut self) {
         if !self.params.effort_follows_load {
             self.effort = Default::default();
@@ -171,14 +178,25 @@ impl Simulation {
         let e = &mut self.effort;
         e.level = e.level.min(top);
         let loaded = strain > EFFORT_UP * tau_c && share > EFFORT_SHARE;
+        let on_trial = e.trial > 0;
+        e.trial = e.trial.saturating_sub(1);
+        e.floor_frames = e.floor_frames.saturating_sub(1);
+        if e.floor_frames == 0 {
+            e.floor = 0;
+        }
         if loaded || strain > EFFORT_SURGE * tau_c {
+            if on_trial {
+                e.floor = e.level + 1;
+                e.floor_frames = FLOOR_FRAMES;
+            }
             e.level = (e.level + 1).min(top);
             e.calm = 0;
         } else if strain <= EFFORT_CALM * tau_c {
             e.calm += 1;
-            if e.calm >= CALM_FRAMES {
-                e.level = e.level.saturating_sub(1);
+            if e.calm >= CALM_FRAMES && e.level > e.floor {
+                e.level -= 1;
                 e.calm = 0;
+                e.trial = FAILED_WITHIN;
             }
         } else {
             e.calm = 0;

@@ -2,6 +2,7 @@
 //! limit, the material, the method, the mesh's sizes), and a parameter set by name.
 
 use super::*;
+use crate::sim::dynamics::constraints::LEVELS_ABOVE;
 
 impl Params {
     /// Whether gravity, air, wind and the pole's push are kept apart from the spring forces
@@ -27,13 +28,20 @@ impl Params {
         self.scaled_substeps(substeps)
     }
 
-    /// `substeps` times the points across over 50 with `mesh_scaling`.
+    /// `substeps` times the points across over 50 with `mesh_scaling`, or past 50 times its
+    /// square root with `coarse_levels` too (the levels hold the whole flag's stretch, which is what
+    /// made finer meshes need shorter steps).
     fn scaled_substeps(&self, substeps: u32) -> u32 {
         if !self.mesh_scaling {
             return substeps;
         }
         let across = self.nx.max(self.ny).saturating_sub(1) as f32 / 49.0;
-        ((substeps as f32 * across).ceil() as u32).clamp(1, range::EFFECTIVE_SUBSTEPS_MAX)
+        let factor = if self.coarse_levels && self.nx.max(self.ny) > LEVELS_ABOVE {
+            across.sqrt()
+        } else {
+            across
+        };
+        ((substeps as f32 * factor).ceil() as u32).clamp(1, range::EFFECTIVE_SUBSTEPS_MAX)
     }
 
     /// Sub-steps a frame at effort `level` (0 is [`Params::effective_substeps`]; each level

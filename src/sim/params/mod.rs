@@ -317,6 +317,13 @@ declare_params! {
         /// paper that keeps a hanging flag from sagging past τc.
         [Solver] tethers: bool = true,
             widget Widget::new("tethers", "Long-range attachments: the flag cannot sag further than τc from the pole (an addition)").at(Place::Advanced);
+        /// Coarse levels before the constraint pass (hierarchical position-based dynamics
+        /// on the grid, past 50 points across): a stretch spread over the whole flag is taken
+        /// out on every 2nd, 4th, 8th, ... point at once, which a fine sweep does only a cell
+        /// at a time, so the sub-steps grow with the square root of the points across
+        /// instead of with them.
+        [Solver] coarse_levels: bool = false,
+            widget Widget::new("coarse levels", "Hold the whole flag's stretch on coarse grids before the fine pass, so a fine mesh needs no more sweeps than a coarse one (an addition)").at(Place::Advanced);
         /// Angle smoothing (paper eq. 7) on or off.
         [Solver] smoothing: bool = true,
             widget Widget::new("smoothing", "Angle smoothing against zigzags (paper eq. 7)").at(Place::Advanced);

@@ -78,6 +78,7 @@ impl Params {
         self.effort_follows_load = false;
         self.contact_substeps = 0;
         self.pole_passes = 0;
+        self.coarse_levels = false;
         match method {
             Method::Paper => {
                 self.integrator = Integrator::Kang;
@@ -121,6 +122,7 @@ impl Params {
                 self.effort_follows_load = true;
                 self.substeps_max = DRAPE_SUBSTEPS_MAX;
                 self.pole_passes = DRAPE_POLE_PASSES;
+                self.coarse_levels = true;
             }
             Method::Xpbd => {
                 self.integrator = Integrator::Xpbd;

@@ -17,8 +17,11 @@ use kernels::{
     PAST_HOLD,
 };
 
+pub use hierarchy::{Hierarchy, LEVELS_ABOVE};
+
 #[cfg(target_arch = "x86_64")]
 mod avx2;
+mod hierarchy;
 mod kernels;
 
 /// Relative slack over `(1 + τc)·l0` that still counts as satisfied, so rounding alone never

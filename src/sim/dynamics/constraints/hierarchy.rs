@@ -41,6 +41,8 @@ struct Level {
 pub struct Hierarchy {
     nx: usize,
     ny: usize,
+    /// The grid's cell the rest distances were taken with (a new width keeps the points).
+    cell: f32,
     /// Finest first.
     levels: Vec<Level>,
     /// Each level's node positions during a pass, and where they started.
@@ -125,6 +127,7 @@ impl Hierarchy {
         Hierarchy {
             nx,
             ny,
+            cell: grid.cell,
             x: vec![Vec::new(); levels.len()],
             start: vec![Vec::new(); levels.len()],
             weight: vec![Vec::new(); levels.len()],
@@ -179,7 +182,7 @@ impl Hierarchy {
         tau_c: f32,
         sweeps: u32,
     ) -> usize {
-        if self.nx != grid.nx || self.ny != grid.ny {
+        if self.nx != grid.nx || self.ny != grid.ny || self.cell != grid.cell {
             *self = Hierarchy::build(grid);
         }
         if self.levels.is_empty() {

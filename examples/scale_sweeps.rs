@@ -57,6 +57,7 @@ fn params(n: usize, wind: f32, sweeps: u32, levels: bool, threads: u32) -> Param
 fn run(n: usize, wind: f32, sweeps: u32, levels: bool, threads: u32) -> Row {
     let mut sim = Simulation::new(params(n, wind, sweeps, levels, threads)).expect("valid");
     sim.set_stage_timing(true);
+    sim.set_pre_pass_strain(true);
     let (mut over, mut max_strain, mut used, mut pre_pass) = (0.0, 0.0f32, 0.0, 0.0f32);
     let (mut kang, mut pass, mut pass_sweeps, mut ms) = (0.0, 0.0, 0u64, 0.0);
     for frame in 1..=FRAMES {

@@ -3,10 +3,10 @@
 
 use drape::model::camera::{pick_triangle, OrbitCamera};
 use drape::render::mesh::cloth_vertices;
-use drape::sim::testing::tether;
 use drape::sim::testing::wind_at;
 use drape::sim::testing::Points;
 use drape::sim::testing::{resolve_contacts, resolve_contacts_gripping, PoleCapsule};
+use drape::sim::testing::{tether, Exec};
 use drape::sim::ClothGrid;
 use drape::sim::{Attachment, Params};
 use glam::{Vec2, Vec3};
@@ -44,7 +44,15 @@ fn tethers_pull_every_point_back_within_its_reach_and_no_further() {
             weights[s as usize] = 0.0;
         }
         let mut x = points(&pulled);
-        let moved = tether(&g, &mut x, &weights, tau);
+        let moved = tether(&Exec::serial(), &g, &mut x, &weights, tau);
+        // Bands of rows on two threads give the same points.
+        let mut banded = points(&pulled);
+        let two = Exec::for_mesh(2, g.len());
+        assert_eq!(tether(&two, &g, &mut banded, &weights, tau), moved);
+        assert!(
+            banded == x,
+            "{attachment:?}: two threads moved points differently"
+        );
         let x = x.to_vec3();
         // Each point was over its first tether's reach; with two anchors (the corners) the
         // first pull can bring it within the second's.
@@ -86,7 +94,7 @@ fn tethers_pull_every_point_back_within_its_reach_and_no_further() {
         }
         // A cloth at rest is left alone.
         let mut at_rest = points(&rest);
-        assert_eq!(tether(&g, &mut at_rest, &weights, tau), 0);
+        assert_eq!(tether(&Exec::serial(), &g, &mut at_rest, &weights, tau), 0);
         assert_eq!(at_rest.to_vec3(), rest);
     }
 }

@@ -1267,7 +1267,7 @@ fn coarse_levels_take_out_a_stretch_spread_over_the_whole_flag() {
     for n in [64, 128] {
         let (grid, mut start, w) = scaled_flag(n, 1.2);
         // As in the pass, the tethers first.
-        drape::sim::testing::tether(&grid, &mut start, &w, tau);
+        drape::sim::testing::tether(&Exec::serial(), &grid, &mut start, &w, tau);
         let (before, worst_before) = excess(&grid, &start, tau);
         let exec = Exec::for_mesh(1, start.len());
         let p = Params::default();
@@ -1278,7 +1278,12 @@ fn coarse_levels_take_out_a_stretch_spread_over_the_whole_flag() {
         let mut fine = start.clone();
         sweep(&mut fine);
         let mut levelled = start.clone();
-        let shortened = Hierarchy::default().limit(&grid, &mut levelled, &w, tau, 1);
+        let shortened = Hierarchy::default().limit(&exec, &grid, &mut levelled, &w, tau, 1);
+        // Bands of rows on two threads carry the corrections down to the same points.
+        let mut banded = start.clone();
+        let two = Exec::for_mesh(2, start.len());
+        Hierarchy::default().limit(&two, &grid, &mut banded, &w, tau, 1);
+        assert!(banded == levelled, "{n}: two threads differ from one");
         assert!(shortened > 0, "{n}: no coarse span was over");
         let (coarse_only, _) = excess(&grid, &levelled, tau);
         sweep(&mut levelled);
@@ -1304,14 +1309,18 @@ fn coarse_levels_leave_a_slack_flag_and_held_points_alone() {
     use drape::sim::testing::Hierarchy;
     let (grid, start, w) = scaled_flag(128, 0.9);
     let mut x = start.clone();
-    assert_eq!(Hierarchy::default().limit(&grid, &mut x, &w, 0.05, 1), 0);
+    let exec = Exec::serial();
+    assert_eq!(
+        Hierarchy::default().limit(&exec, &grid, &mut x, &w, 0.05, 1),
+        0
+    );
     assert_eq!(x.to_vec3(), start.to_vec3(), "a slack flag moved");
     // Stretched, with a point of the fly edge held as a grab holds it.
     let (grid, start, mut w) = scaled_flag(128, 1.2);
     let grabbed = grid.index(127, 40);
     w[grabbed] = 0.0;
     let mut x = start.clone();
-    Hierarchy::default().limit(&grid, &mut x, &w, 0.05, 1);
+    Hierarchy::default().limit(&exec, &grid, &mut x, &w, 0.05, 1);
     for (k, _) in w.iter().enumerate().filter(|(_, &w)| w == 0.0) {
         assert_eq!(x.get(k), start.get(k), "held point {k} moved");
     }

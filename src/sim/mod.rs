@@ -175,6 +175,7 @@ pub struct Simulation {
     last_good: Snapshot,
     released: bool,
     stage_timing: bool,
+    pre_pass_strain: bool,
     effort: Effort,
 }
 
@@ -213,6 +214,7 @@ impl Simulation {
             last_good: Snapshot::default(),
             released: false,
             stage_timing: false,
+            pre_pass_strain: false,
             effort: Effort::default(),
         };
         sim.reset();
@@ -241,6 +243,13 @@ impl Simulation {
         self.stage_timing = on;
     }
 
+    /// Measure the worst strain each constraint pass begins with
+    /// ([`StepReport::pre_pass_strain`]); off by default, as it reads every spring in every
+    /// sub-step (a tenth of a 128 x 128 frame).
+    pub fn set_pre_pass_strain(&mut self, on: bool) {
+        self.pre_pass_strain = on;
+    }
+
     /// Drop the solver's scratch buffers (they are rebuilt by the next step), to free their
     /// memory while the simulation waits.
     pub fn drop_workspace(&mut self) {
@@ -262,10 +271,12 @@ impl Simulation {
         }
         self.params = params;
         if rebuild {
-            let (pole, timing) = (self.pole.offset, self.stage_timing);
+            let (pole, timing, pre_pass) =
+                (self.pole.offset, self.stage_timing, self.pre_pass_strain);
             *self = Simulation::new(self.params.clone())?;
             self.pole.offset = pole;
             self.stage_timing = timing;
+            self.pre_pass_strain = pre_pass;
             for (x, r) in self.positions.iter_mut().zip(&self.grid.rest_positions) {
                 *x = *r + pole;
             }

@@ -88,7 +88,8 @@ pub struct StepReport {
     /// Sub-steps the frame had (more than `substeps` while effort follows the load).
     pub substeps: u32,
     /// The worst structural strain a constraint pass began with this frame: what the
-    /// integrator left for it (measured only while stage timing is on; 0 otherwise).
+    /// integrator left for it (measured only with
+    /// [`crate::sim::Simulation::set_pre_pass_strain`]; 0 otherwise).
     pub pre_pass_strain: f32,
 }
 

@@ -290,7 +290,7 @@ impl Simulation {
         if !params.constraints {
             return;
         }
-        if self.stage_timing {
+        if self.pre_pass_strain {
             ws.diagnostic.resize(ws.x.len(), Vec3::ZERO);
             ws.x.store(&mut ws.diagnostic);
             let (strain, _) =
@@ -298,7 +298,13 @@ impl Simulation {
             report.pre_pass_strain = report.pre_pass_strain.max(strain);
         }
         if params.tethers && !self.released {
-            tether(ctx.grid, &mut ws.x, ctx.weights, params.pass_tau());
+            tether(
+                ctx.exec,
+                ctx.grid,
+                &mut ws.x,
+                ctx.weights,
+                params.pass_tau(),
+            );
         }
         if let (Some(g), true) = (grabbed, params.grab_yields) {
             if ws.grab_rest_of != Some(g) || ws.grab_rest.len() != ctx.grid.len() {
@@ -318,6 +324,7 @@ impl Simulation {
         if params.coarse_levels {
             let levels = &mut ws.hierarchy;
             levels.limit(
+                ctx.exec,
                 ctx.grid,
                 &mut ws.x,
                 ctx.weights,

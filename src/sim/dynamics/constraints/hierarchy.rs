@@ -9,7 +9,8 @@
 //! while the cloth is wrinkled, and held points pinned on every level, keep it from
 //! fighting the fine pass. Serial and in a fixed order, so the same on any thread count.
 
-use crate::sim::kernels::lanes::Points;
+use super::kernels::shorten_spans;
+use crate::sim::kernels::lanes::{banded_points, Exec, Points};
 use crate::sim::mesh::cloth::ClothGrid;
 use glam::Vec3;
 
@@ -46,18 +47,32 @@ pub struct Hierarchy {
     /// Finest first.
     levels: Vec<Level>,
     /// Each level's node positions during a pass, and where they started.
-    x: Vec<Vec<Vec3>>,
-    start: Vec<Vec<Vec3>>,
+    x: Vec<Points>,
+    start: Vec<Points>,
     /// Each level's nodes' rest positions and weights.
     rest: Vec<Vec<Vec3>>,
     weight: Vec<Vec<f32>>,
-    /// Per level and node, the squared cap of its spans right, down, down-right and
-    /// down-left, for the stretch `limits_for`.
-    limits: Vec<Vec<[f32; 4]>>,
-    limits_for: f32,
+    /// Per level, family (right, down, down-right, down-left) and node, the cap of the span
+    /// from the node for the stretch `caps_for` (infinite where there is none).
+    caps: Vec<[Vec<f32>; 4]>,
+    caps_for: f32,
+    /// One row's nodes at even and odd places, with their weights and caps.
+    rows: RowHalves,
     /// One level's corrections, and one row of them between two of its rows.
     delta: Vec<Vec3>,
     row: Vec<Vec3>,
+}
+
+/// A level's row split into its nodes at even and at odd places, so that the spans right
+/// of one colour lie in two contiguous windows.
+#[derive(Debug, Clone, Default)]
+struct RowHalves {
+    even: Points,
+    odd: Points,
+    w_even: Vec<f32>,
+    w_odd: Vec<f32>,
+    cap_even: Vec<f32>,
+    cap_odd: Vec<f32>,
 }
 
 /// Every `stride`-th of `0..n`, with `n − 1` kept.
@@ -128,8 +143,8 @@ impl Hierarchy {
             nx,
             ny,
             cell: grid.cell,
-            x: vec![Vec::new(); levels.len()],
-            start: vec![Vec::new(); levels.len()],
+            x: vec![Points::default(); levels.len()],
+            start: vec![Points::default(); levels.len()],
             weight: vec![Vec::new(); levels.len()],
             levels,
             rest,
@@ -137,31 +152,31 @@ impl Hierarchy {
         }
     }
 
-    /// The squared caps of every span for `stretch`.
-    fn set_limits(&mut self, stretch: f32) {
-        self.limits_for = stretch;
-        self.limits = self
+    /// The caps of every span for `stretch`.
+    fn set_caps(&mut self, stretch: f32) {
+        self.caps_for = stretch;
+        self.caps = self
             .levels
             .iter()
             .zip(&self.rest)
             .map(|(lv, rest)| {
                 let (nc, nr) = (lv.cols.len(), lv.rows.len());
-                let cap = |a: usize, b: usize| (stretch * rest[a].distance(rest[b])).powi(2);
-                let mut out = vec![[-1.0; 4]; nc * nr];
-                for j in 0..nr {
-                    for i in 0..nc {
-                        let k = j * nc + i;
-                        let o = &mut out[k];
-                        if i + 1 < nc {
-                            o[0] = cap(k, k + 1);
-                        }
-                        if j + 1 < nr {
-                            o[1] = cap(k, k + nc);
-                            if i + 1 < nc {
-                                o[2] = cap(k, k + nc + 1);
-                            }
-                            if i > 0 {
-                                o[3] = cap(k, k + nc - 1);
+                let cap = |a: usize, b: usize| stretch * rest[a].distance(rest[b]);
+                let mut out: [Vec<f32>; 4] = Default::default();
+                for (family, o) in out.iter_mut().enumerate() {
+                    o.resize(nc * nr, f32::INFINITY);
+                    for j in 0..nr {
+                        for i in 0..nc {
+                            let k = j * nc + i;
+                            let to = match family {
+                                0 if i + 1 < nc => Some(k + 1),
+                                1 if j + 1 < nr => Some(k + nc),
+                                2 if i + 1 < nc && j + 1 < nr => Some(k + nc + 1),
+                                3 if i > 0 && j + 1 < nr => Some(k + nc - 1),
+                                _ => None,
+                            };
+                            if let Some(b) = to {
+                                o[k] = cap(k, b);
                             }
                         }
                     }
@@ -176,6 +191,7 @@ impl Hierarchy {
     /// with weight 1 (`weights` 0 holds a point). Returns the spans shortened.
     pub fn limit(
         &mut self,
+        exec: &Exec,
         grid: &ClothGrid,
         x: &mut Points,
         weights: &[f32],
@@ -189,20 +205,22 @@ impl Hierarchy {
             return 0;
         }
         let stretch = 1.0 + tau_c;
-        if self.limits_for != stretch || self.limits.len() != self.levels.len() {
-            self.set_limits(stretch);
+        if self.caps_for != stretch || self.caps.len() != self.levels.len() {
+            self.set_caps(stretch);
         }
         let mut shortened = 0;
         for l in 0..self.levels.len() {
             let lv = &self.levels[l];
             let (xs, ss, ws) = (&mut self.x[l], &mut self.start[l], &mut self.weight[l]);
-            xs.clear();
+            xs.resize(lv.cols.len() * lv.rows.len());
             ws.clear();
+            let mut k = 0;
             for &j in &lv.rows {
                 for &i in &lv.cols {
-                    let k = grid.index(i, j);
-                    xs.push(x.get(k));
-                    ws.push(weights[k]);
+                    let g = grid.index(i, j);
+                    xs.set(k, x.get(g));
+                    ws.push(weights[g]);
+                    k += 1;
                 }
             }
             ss.clone_from(xs);
@@ -215,8 +233,9 @@ impl Hierarchy {
                 let n = sweep(
                     &self.levels[l],
                     &mut self.x[l],
-                    &self.limits[l],
+                    &self.caps[l],
                     &self.weight[l],
+                    &mut self.rows,
                 );
                 shortened += n;
                 moved |= n > 0;
@@ -227,51 +246,64 @@ impl Hierarchy {
             // The corrections, carried to the level below (or to the grid), a row at a time.
             let lv = &self.levels[l];
             let w = lv.cols.len();
-            let delta = &mut self.delta;
+            let (xs, ss, delta) = (&self.x[l], &self.start[l], &mut self.delta);
             delta.clear();
-            delta.extend(self.x[l].iter().zip(&self.start[l]).map(|(a, b)| *a - *b));
-            let (delta, row) = (&*delta, &mut self.row);
-            let mut rows_down = |add: &mut dyn FnMut(usize, &[Vec3])| {
-                for (j, &(c, e, t)) in lv.down_rows.iter().enumerate() {
-                    let (top, bottom) = (&delta[c * w..(c + 1) * w], &delta[e * w..(e + 1) * w]);
-                    if top.iter().chain(bottom).all(|d| *d == Vec3::ZERO) {
-                        continue;
-                    }
-                    row.clear();
-                    row.extend(top.iter().zip(bottom).map(|(a, b)| a.lerp(*b, t)));
-                    add(j, row);
+            delta.extend((0..xs.len()).map(|k| xs.get(k) - ss.get(k)));
+            let delta = &*delta;
+            // Row `j` of the finer level, between two of this level's rows, or None if
+            // neither moved.
+            let between = |j: usize, row: &mut Vec<Vec3>| {
+                let (c, e, t) = lv.down_rows[j];
+                let (top, bottom) = (&delta[c * w..(c + 1) * w], &delta[e * w..(e + 1) * w]);
+                if top.iter().chain(bottom).all(|d| *d == Vec3::ZERO) {
+                    return false;
                 }
+                row.clear();
+                row.extend(top.iter().zip(bottom).map(|(a, b)| a.lerp(*b, t)));
+                true
             };
             if l == 0 {
+                // Every point's correction is its own, so bands of rows share the work.
                 let nx = self.nx;
-                rows_down(&mut |j, row| {
-                    let r = j * nx..(j + 1) * nx;
-                    let (px, py, pz) = (
-                        &mut x.x[r.clone()],
-                        &mut x.y[r.clone()],
-                        &mut x.z[r.clone()],
-                    );
-                    for (i, &(a, b, t)) in lv.down_cols.iter().enumerate() {
-                        if weights[j * nx + i] != 0.0 {
-                            let d = row[a].lerp(row[b], t);
-                            px[i] += d.x;
-                            py[i] += d.y;
-                            pz[i] += d.z;
+                banded_points(exec, nx, self.ny, x, |part, range| {
+                    let mut row = Vec::with_capacity(w);
+                    for j in range.start / nx..range.end / nx {
+                        if !between(j, &mut row) {
+                            continue;
+                        }
+                        let r = j * nx - range.start..(j + 1) * nx - range.start;
+                        let (px, py, pz) = (
+                            &mut part.x[r.clone()],
+                            &mut part.y[r.clone()],
+                            &mut part.z[r],
+                        );
+                        for (i, &(a, b, t)) in lv.down_cols.iter().enumerate() {
+                            if weights[j * nx + i] != 0.0 {
+                                let d = row[a].lerp(row[b], t);
+                                px[i] += d.x;
+                                py[i] += d.y;
+                                pz[i] += d.z;
+                            }
                         }
                     }
                 });
             } else {
-                let below = &mut self.x[l - 1];
-                let bw = &self.weight[l - 1];
+                let (below, bw, row) = (&mut self.x[l - 1], &self.weight[l - 1], &mut self.row);
                 let fine_w = self.levels[l - 1].cols.len();
-                rows_down(&mut |j, row| {
+                for j in 0..lv.down_rows.len() {
+                    if !between(j, row) {
+                        continue;
+                    }
                     for (i, &(a, b, t)) in lv.down_cols.iter().enumerate() {
                         let k = j * fine_w + i;
                         if bw[k] != 0.0 {
-                            below[k] += row[a].lerp(row[b], t);
+                            let d = row[a].lerp(row[b], t);
+                            below.x[k] += d.x;
+                            below.y[k] += d.y;
+                            below.z[k] += d.z;
                         }
                     }
-                });
+                }
             }
         }
         shortened
@@ -309,34 +341,86 @@ fn bracket(nodes: &[usize], i: usize) -> std::ops::RangeInclusive<usize> {
     }
 }
 
-/// One Gauss–Seidel sweep over a level's spans, row by row: each node to its right, lower,
-/// lower-right and lower-left neighbours, each span shortened to its cap in `limits`.
-fn sweep(lv: &Level, x: &mut [Vec3], limits: &[[f32; 4]], w: &[f32]) -> usize {
-    let nc = lv.cols.len();
+/// One sweep over a level's spans in eight colours: its spans right, down, down-right and
+/// down-left, each family in two halves (by column for the spans right, by row for the
+/// rest) whose spans share no node, so that a colour's spans along a row are shortened as
+/// one vector. Each span is shortened to its cap in `caps`.
+fn sweep(lv: &Level, x: &mut Points, caps: &[Vec<f32>; 4], w: &[f32], h: &mut RowHalves) -> usize {
+    let (nc, nr) = (lv.cols.len(), lv.rows.len());
     let mut shortened = 0;
-    let offsets = [1, nc, nc + 1, nc.wrapping_sub(1)];
-    for (k, caps) in limits.iter().enumerate() {
-        for (&cap2, &off) in caps.iter().zip(&offsets) {
-            if cap2 < 0.0 {
-                continue;
+    // Right: the spans from even places, then from odd ones (rows share no span).
+    let (m_even, m_odd) = (nc / 2, (nc - 1) / 2);
+    for j in 0..nr {
+        let r = j * nc..(j + 1) * nc;
+        h.split(x, &w[r.clone()], &caps[0][r.clone()], r.start);
+        let (wo, we) = (&h.w_odd[..], &h.w_even[..]);
+        shortened += shorten_spans(
+            h.even.slice_mut(0..m_even),
+            h.odd.slice_mut(0..m_even),
+            &we[..m_even],
+            &wo[..m_even],
+            &h.cap_even[..m_even],
+        );
+        shortened += shorten_spans(
+            h.odd.slice_mut(0..m_odd),
+            h.even.slice_mut(1..m_odd + 1),
+            &wo[..m_odd],
+            &we[1..m_odd + 1],
+            &h.cap_odd[..m_odd],
+        );
+        h.join(x, r.start);
+    }
+    // Down, down-right and down-left: the row pairs from even rows, then from odd ones; each
+    // span from place `i + from` of its upper row to place `i + to` of the lower.
+    for (family, from, to) in [(1, 0, 0), (2, 0, 1), (3, 1, 0)] {
+        let m = nc - (from | to);
+        for parity in 0..2 {
+            for j in (parity..nr - 1).step_by(2) {
+                let (upper, lower) = x.all_mut().split_at((j + 1) * nc);
+                let (a, b) = (j * nc + from, (j + 1) * nc + to);
+                shortened += shorten_spans(
+                    upper.into_sub(a..a + m),
+                    lower.into_sub(to..to + m),
+                    &w[a..a + m],
+                    &w[b..b + m],
+                    &caps[family][a..a + m],
+                );
             }
-            let b = k.wrapping_add(off);
-            let d = x[b] - x[k];
-            let len2 = d.length_squared();
-            if len2 <= cap2 {
-                continue;
-            }
-            let (wa, wb) = (w[k], w[b]);
-            let total = wa + wb;
-            if total == 0.0 {
-                continue;
-            }
-            let len = len2.sqrt();
-            let c = d * ((len - cap2.sqrt()) / (len * total));
-            x[k] += c * wa;
-            x[b] -= c * wb;
-            shortened += 1;
         }
     }
-    shortened
+    shortened as usize
+}
+
+impl RowHalves {
+    /// The row of `x` from `first` (`w.len()` nodes) split into its halves.
+    fn split(&mut self, x: &Points, w: &[f32], cap: &[f32], first: usize) {
+        let n = w.len();
+        let (ne, no) = (n.div_ceil(2), n / 2);
+        for (half, len, parity) in [(&mut self.even, ne, 0), (&mut self.odd, no, 1)] {
+            half.resize(len);
+            for t in 0..len {
+                half.set(t, x.get(first + 2 * t + parity));
+            }
+        }
+        fn halves(v: &[f32], parity: usize) -> impl Iterator<Item = f32> + '_ {
+            v.iter().skip(parity).step_by(2).copied()
+        }
+        self.w_even.clear();
+        self.w_even.extend(halves(w, 0));
+        self.w_odd.clear();
+        self.w_odd.extend(halves(w, 1));
+        self.cap_even.clear();
+        self.cap_even.extend(halves(cap, 0));
+        self.cap_odd.clear();
+        self.cap_odd.extend(halves(cap, 1));
+    }
+
+    /// The halves written back into the row of `x` from `first`.
+    fn join(&self, x: &mut Points, first: usize) {
+        for (half, parity) in [(&self.even, 0), (&self.odd, 1)] {
+            for t in 0..half.len() {
+                x.set(first + 2 * t + parity, half.get(t));
+            }
+        }
+    }
 }

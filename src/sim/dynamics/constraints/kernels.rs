@@ -299,3 +299,33 @@ simd_kernel! {
         moved
     }
 }
+
+simd_kernel! {
+    /// Shorten each span `a[i]–b[i]` longer than `cap[i]` to it, moving its ends by their
+    /// weights `wa`, `wb` (a span with both ends held stays). The spans share no point, so
+    /// the loop vectorises. Returns how many were shortened.
+    pub(super) fn shorten_spans(a: XyzMut<'_>, b: XyzMut<'_>, wa: &[f32], wb: &[f32], cap: &[f32]) -> u32 {
+        let n = cap.len();
+        let (ax, ay, az) = (&mut a.x[..n], &mut a.y[..n], &mut a.z[..n]);
+        let (bx, by, bz) = (&mut b.x[..n], &mut b.y[..n], &mut b.z[..n]);
+        let (wa, wb) = (&wa[..n], &wb[..n]);
+        let mut shortened = 0u32;
+        for i in 0..n {
+            let (dx, dy, dz) = (bx[i] - ax[i], by[i] - ay[i], bz[i] - az[i]);
+            let len2 = dx * dx + dy * dy + dz * dz;
+            let total = wa[i] + wb[i];
+            let go = len2 > cap[i] * cap[i] && total > 0.0;
+            let len = len2.sqrt();
+            let s = if go { (len - cap[i]) / (len * total) } else { 0.0 };
+            let (sa, sb) = (s * wa[i], s * wb[i]);
+            ax[i] += dx * sa;
+            ay[i] += dy * sa;
+            az[i] += dz * sa;
+            bx[i] -= dx * sb;
+            by[i] -= dy * sb;
+            bz[i] -= dz * sb;
+            shortened += go as u32;
+        }
+        shortened
+    }
+}

@@ -446,26 +446,51 @@ pub fn strain_limit_budget(
 /// from its anchor in S than `(1 + τc)` times their rest distance. Moves the free point only,
 /// as Provot's rule does for a spring with one held end. An addition to the paper, switched
 /// by `Params::tethers`; it lets the capped pass hold a hanging cloth's weight.
-pub fn tether(grid: &ClothGrid, positions: &mut Points, weights: &[f32], tau_c: f32) -> usize {
+pub fn tether(
+    exec: &Exec,
+    grid: &ClothGrid,
+    positions: &mut Points,
+    weights: &[f32],
+    tau_c: f32,
+) -> usize {
     let stretch = 1.0 + tau_c;
-    let nx = grid.nx;
-    let mut moved = 0;
-    // Points are independent (anchors are held), so running each point's tethers pass by pass
+    let (nx, ny) = (grid.nx, grid.ny);
+    // The anchors lie in S, which no tether moves: read once, they are what every band sees.
+    let anchors: Vec<[f32; 3]> = grid
+        .tether_passes
+        .iter()
+        .flat_map(|pass| {
+            pass.anchor
+                .iter()
+                .map(|&s| positions.get(s as usize).to_array())
+        })
+        .collect();
+    let rows = exec.band_rows(ny);
+    let mut moved = vec![0usize; ny.div_ceil(rows)];
+    // Points are independent, so running each point's tethers pass by pass, in any band,
     // gives every point the reference's sequence of operations.
-    for pass in &grid.tether_passes {
-        for j in 0..grid.ny {
-            let anchor = positions.get(pass.anchor[j] as usize);
-            let r = j * nx..(j + 1) * nx;
-            moved += tether_row(
-                positions.slice_mut(r.clone()),
-                [anchor.x, anchor.y, anchor.z],
-                &pass.rest[r.clone()],
-                &weights[r],
-                stretch,
-            ) as usize;
-        }
-    }
-    moved
+    exec.any_band_with(
+        positions.all_mut(),
+        rows * nx,
+        &mut moved,
+        |b, mut band, moved| {
+            let first = b * rows;
+            for (k, pass) in grid.tether_passes.iter().enumerate() {
+                for j in first..first + band.x.len() / nx {
+                    let r = j * nx..(j + 1) * nx;
+                    *moved += tether_row(
+                        band.sub(r.start - first * nx..r.end - first * nx),
+                        anchors[k * ny + j],
+                        &pass.rest[r.clone()],
+                        &weights[r],
+                        stretch,
+                    ) as usize;
+                }
+            }
+            false
+        },
+    );
+    moved.iter().sum()
 }
 
 /// A grab's own tethers: no free point may be farther from the grabbed point than

@@ -191,6 +191,8 @@ struct Effort {
     /// stepped down into that soon had to be left again cannot hold this load.
     floor: usize,
     floor_frames: u32,
+    /// The last frame was taken again a level up.
+    retaken: bool,
 }
 
 impl Simulation {

@@ -93,6 +93,20 @@ const FAILED_WITHIN: u32 = 30;
 /// wind drops.
 const FLOOR_FRAMES: u32 = 90;
 
+/// How loaded a frame's structural springs end: the worst strain in τc, and the share past τc.
+#[derive(Debug, Clone, Copy)]
+struct Load {
+    strain: f32,
+    share: f32,
+}
+
+impl Load {
+    /// Loaded enough to ask for more effort (see [`EFFORT_UP`] and [`EFFORT_SURGE`]).
+    fn loaded(&self) -> bool {
+        (self.strain > EFFORT_UP && self.share > EFFORT_SHARE) || self.strain > EFFORT_SURGE
+    }
+}
+
 /// One sub-step's share of the frame's input: what every stage takes.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct SubstepInput {
@@ -127,13 +141,40 @@ impl StageClock {
 }
 
 impl Simulation {
-    /// Advance one frame of length `time_step` (in `substeps` equal sub-steps).
+    /// Advance one frame of length `time_step` (in `substeps` equal sub-steps). With
+    /// `effort_follows_load`, a frame that ends loaded past τc (see [`EFFORT_UP`]) below the
+    /// top level is taken again from its start at the next level, so that no frame shows
+    /// the stretch of a level that could not hold.
     pub fn step(&mut self, input: &FrameInput) -> StepReport {
         self.last_good.positions.clone_from(&self.positions);
         self.last_good.velocities.clone_from(&self.velocities);
         self.last_good.pole = self.pole;
+        let start_time = self.time;
+        let level = self.effort.level;
+        let mut report = self.frame_at(level, input);
+        let mut load = self.load();
+        let (_, top) = self.params.effort_substeps(usize::MAX);
+        if self.params.effort_follows_load && !report.recovered && load.loaded() && level < top {
+            self.positions.clone_from(&self.last_good.positions);
+            self.velocities.clone_from(&self.last_good.velocities);
+            self.pole = self.last_good.pole;
+            self.time = start_time;
+            let first = report.substeps;
+            report = self.frame_at(level + 1, input);
+            report.retaken_substeps = first;
+            load = self.load();
+            // The frame was held at the next level: that is where the effort goes on.
+            self.effort.level = level + 1;
+            self.effort.retaken = true;
+        }
+        self.frame += 1;
+        self.follow_load(load);
+        report
+    }
 
-        let n = self.params.effort_substeps(self.effort.level).0;
+    /// One frame at effort `level`, rolled back if it went non-finite.
+    fn frame_at(&mut self, level: usize, input: &FrameInput) -> StepReport {
+        let n = self.params.effort_substeps(level).0;
         let h = self.params.time_step / n as f32;
         let mut report = StepReport {
             converged: true,
@@ -151,47 +192,60 @@ impl Simulation {
         exec.install(|| self.substeps(n, h, input.pole, grab, &mut report));
         self.ws.x.store(&mut self.positions);
         self.ws.v.store(&mut self.velocities);
-        self.frame += 1;
         // A frame that stopped short blew the cloth up in its last sub-step.
         if report.substeps_completed < n || !self.is_finite() {
             self.roll_back();
             report.recovered = true;
         }
         report.substeps = n;
-        self.follow_load();
         report
+    }
+
+    /// How loaded the structural springs are as the frame ends.
+    fn load(&self) -> Load {
+        let tau_c = self.params.tau_c;
+        let (strain, share) =
+            crate::sim::judge::metrics::strain_stats(&self.grid, &self.positions, tau_c);
+        Load {
+            strain: strain / tau_c,
+            share,
+        }
     }
 
     /// With `effort_follows_load`, the next frame's effort from how this one ended: a level
     /// up while its structural springs are loaded past τc (see [`EFFORT_UP`]), one back
     /// after [`CALM_FRAMES`] frames in a row within [`EFFORT_CALM`] times τc, but never
     /// back into a level that was just found not to hold (see [`FAILED_WITHIN`]).
-    fn follow_load(&mut self) {
+    fn follow_load(&mut self, load: Load) {
         if !self.params.effort_follows_load {
             self.effort = Default::default();
             return;
         }
-        let tau_c = self.params.tau_c;
-        let (strain, share) =
-            crate::sim::judge::metrics::strain_stats(&self.grid, &self.positions, tau_c);
         let (_, top) = self.params.effort_substeps(usize::MAX);
         let e = &mut self.effort;
         e.level = e.level.min(top);
-        let loaded = strain > EFFORT_UP * tau_c && share > EFFORT_SHARE;
+        let retaken = std::mem::take(&mut e.retaken);
         let on_trial = e.trial > 0;
         e.trial = e.trial.saturating_sub(1);
         e.floor_frames = e.floor_frames.saturating_sub(1);
         if e.floor_frames == 0 {
             e.floor = 0;
         }
-        if loaded || strain > EFFORT_SURGE * tau_c {
+        if retaken && on_trial {
+            // The level stepped down to could not hold: the one the frame was retaken at is
+            // the floor.
+            e.floor = e.level;
+            e.floor_frames = FLOOR_FRAMES;
+            e.trial = 0;
+        }
+        if load.loaded() {
             if on_trial {
                 e.floor = e.level + 1;
                 e.floor_frames = FLOOR_FRAMES;
             }
             e.level = (e.level + 1).min(top);
             e.calm = 0;
-        } else if strain <= EFFORT_CALM * tau_c {
+        } else if load.strain <= EFFORT_CALM && !retaken {
             e.calm += 1;
             if e.calm >= CALM_FRAMES && e.level > e.floor {
                 e.level -= 1;

@@ -647,7 +647,7 @@ fn every_preset_validates_and_the_new_knobs_reject_bad_values() {
 }
 
 #[test]
-fn mesh_scaling_keeps_the_material_and_grows_the_sub_steps() {
+fn mesh_scaling_keeps_the_material_and_scales_the_steps() {
     let mut p = Params::default();
     let coarse = (p.material(), p.effective_substeps());
     p.nx = 128;
@@ -657,12 +657,9 @@ fn mesh_scaling_keeps_the_material_and_grows_the_sub_steps() {
     assert!((coarse.0.bending_modulus - fine.0.bending_modulus).abs() < 1e-12);
     assert_eq!(coarse.0.area_density, fine.0.area_density);
     assert_eq!(coarse.1, p.substeps);
-    // With the coarse levels, as the square root of the points across; without, as them.
+    // With the coarse levels the preset's own; without, as the points across.
     assert!(p.coarse_levels);
-    assert_eq!(
-        fine.1,
-        (p.substeps as f32 * (127.0f32 / 49.0).sqrt()).ceil() as u32
-    );
+    assert_eq!(fine.1, p.substeps);
     p.coarse_levels = false;
     assert_eq!(
         p.effective_substeps(),
@@ -963,11 +960,13 @@ fn contact_stages_take_at_least_the_contact_sub_steps() {
     p.solid_pole = false;
     p.self_collision = true;
     assert_eq!(p.effective_substeps(), p.contact_substeps);
-    // Scaled with the mesh like the sub-steps themselves.
+    // Scaled with the mesh like the sub-steps themselves: not with the coarse levels,
+    // twice at 99 points across without.
     p.nx = 99;
-    let root2 = |n: u32| (n as f32 * 2f32.sqrt()).ceil() as u32;
     assert!(p.coarse_levels);
-    assert_eq!(p.effective_substeps(), root2(p.contact_substeps));
+    assert_eq!(p.effective_substeps(), p.contact_substeps);
+    p.coarse_levels = false;
+    assert_eq!(p.effective_substeps(), 2 * p.contact_substeps);
     // The paper's presets keep their one step a frame.
     let mut paper = Params::preset(Method::Paper);
     paper.self_collision = true;
@@ -1221,8 +1220,15 @@ fn effort_levels_step_through_the_budget_and_stop_at_it() {
     // Scaled with the mesh like the sub-steps themselves.
     p.substeps_max = 48;
     (p.nx, p.ny) = (99, 99);
-    assert_eq!(p.effort_substeps(0).0, 17, "12 √2");
-    assert_eq!(p.effort_substeps(4).0, 68, "48 √2");
+    assert_eq!(
+        at(&p),
+        [12, 18, 24, 36, 48, 48],
+        "the coarse levels keep them"
+    );
+    p.coarse_levels = false;
+    assert_eq!(p.effort_substeps(0).0, 24, "12 times 2");
+    assert_eq!(p.effort_substeps(4).0, 96, "48 times 2");
+    p.coarse_levels = true;
     // Off, the count is the preset's whatever the level.
     p.effort_follows_load = false;
     assert_eq!(p.effort_substeps(3), (p.effective_substeps(), 0));

@@ -224,14 +224,14 @@ fn the_status_line_stays_in_view_at_a_760_pixel_window() {
 
 #[test]
 fn the_counts_taken_name_only_what_raised_them() {
-    // A 100 x 100 flag under mesh scaling takes more sub-steps; contact is off, so only
-    // mesh scaling is named.
+    // A 100 x 100 flag under mesh scaling takes more passes (the coarse levels keep the
+    // sub-steps); contact is off, so only mesh scaling is named.
     let mut params = Params::default();
     params.set("nx", "100").unwrap();
     params.set("ny", "100").unwrap();
     let h = harness_of(params);
     assert!(h
-        .query_by_label_contains("taken (mesh scaling): 18 sub-steps")
+        .query_by_label_contains("taken (mesh scaling): 12 sub-steps of 4 iteration(s)")
         .is_some());
     assert!(h.query_by_label_contains("contact)").is_none());
 }

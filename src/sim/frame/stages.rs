@@ -23,8 +23,9 @@ use crate::sim::params::Integrator;
 use crate::sim::{PoleDrive, Simulation};
 use glam::Vec3;
 
-/// Sweeps of each coarse level a pass takes (with `coarse_levels`).
-const COARSE_SWEEPS: u32 = 1;
+/// Sweeps of each coarse level a pass takes (with `coarse_levels`): four hold a 20 m/s gale
+/// at 256 x 256 within 48 sub-steps (one needed 106), and cost less than a fine sweep.
+const COARSE_SWEEPS: u32 = 4;
 
 impl Simulation {
     /// The force on the whole pole that gives S the acceleration `a` once distribution has

@@ -18,7 +18,8 @@ impl Params {
 
     /// Sub-steps this frame really takes: `substeps` (at least `contact_substeps` with a
     /// contact stage on), times the points across over 50 with `mesh_scaling` (so each
-    /// sub-step's stretch and Kang's damping stay the same as cells shrink).
+    /// sub-step's stretch and Kang's damping stay the same as cells shrink) unless the coarse
+    /// levels are on.
     pub fn effective_substeps(&self) -> u32 {
         let substeps = if self.self_collision || self.solid_pole {
             self.substeps.max(self.contact_substeps)
@@ -28,20 +29,15 @@ impl Params {
         self.scaled_substeps(substeps)
     }
 
-    /// `substeps` times the points across over 50 with `mesh_scaling`, or past 50 times its
-    /// square root with `coarse_levels` too (the levels hold the whole flag's stretch, which is what
-    /// made finer meshes need shorter steps).
+    /// `substeps` times the points across over 50 with `mesh_scaling`, but not past 50 with
+    /// `coarse_levels` (the levels hold the whole flag's stretch, which is what made finer
+    /// meshes need shorter steps).
     fn scaled_substeps(&self, substeps: u32) -> u32 {
-        if !self.mesh_scaling {
+        if !self.mesh_scaling || (self.coarse_levels && self.nx.max(self.ny) > LEVELS_ABOVE) {
             return substeps;
         }
         let across = self.nx.max(self.ny).saturating_sub(1) as f32 / 49.0;
-        let factor = if self.coarse_levels && self.nx.max(self.ny) > LEVELS_ABOVE {
-            across.sqrt()
-        } else {
-            across
-        };
-        ((substeps as f32 * factor).ceil() as u32).clamp(1, range::EFFECTIVE_SUBSTEPS_MAX)
+        ((substeps as f32 * across).ceil() as u32).clamp(1, range::EFFECTIVE_SUBSTEPS_MAX)
     }
 
     /// Sub-steps a frame at effort `level` (0 is [`Params::effective_substeps`]; each level

@@ -229,7 +229,8 @@ declare_params! {
         [Material] bend_modulus: f32 = 4.0e-6, range range::BEND_MODULUS,
             widget Widget::new("bending (N·m)", "Bending modulus: each bend spring gets it over the cell size squared, so folds keep their stiffness at any mesh").span(1.0e-8, 1.0e-2).log().at(Place::Advanced).shown_if(with_mesh_scaling);
         /// The mesh slider changes resolution, not the cloth: sub-steps grow with the points
-        /// across (`substeps` is the count at 50), passes with its square root
+        /// across (`substeps` is the count at 50; not with `coarse_levels`), passes with its
+        /// square root
         /// (⌈√(n/50)⌉ times `max_iterations`), and bend springs take `bend_modulus`. Off,
         /// every number is literal (the paper's presets).
         [Solver] mesh_scaling: bool = false,
@@ -320,8 +321,8 @@ declare_params! {
         /// Coarse levels before the constraint pass (hierarchical position-based dynamics
         /// on the grid, past 50 points across): a stretch spread over the whole flag is taken
         /// out on every 2nd, 4th, 8th, ... point at once, which a fine sweep does only a cell
-        /// at a time, so the sub-steps grow with the square root of the points across
-        /// instead of with them.
+        /// at a time, so the sub-steps stay at `substeps` instead of growing with the points
+        /// across.
         [Solver] coarse_levels: bool = false,
             widget Widget::new("coarse levels", "Hold the whole flag's stretch on coarse grids before the fine pass, so a fine mesh needs no more sweeps than a coarse one (an addition)").at(Place::Advanced);
         /// Angle smoothing (paper eq. 7) on or off.

@@ -960,11 +960,11 @@ fn contact_stages_take_at_least_the_contact_sub_steps() {
     p.solid_pole = false;
     p.self_collision = true;
     assert_eq!(p.effective_substeps(), p.contact_substeps);
-    // Scaled with the mesh like the sub-steps themselves: not with the coarse levels,
-    // twice at 99 points across without.
+    // Scaled with the points across, levels or not (the contact thickness shrinks with
+    // the cells): twice at 99.
     p.nx = 99;
     assert!(p.coarse_levels);
-    assert_eq!(p.effective_substeps(), p.contact_substeps);
+    assert_eq!(p.effective_substeps(), 2 * p.contact_substeps);
     p.coarse_levels = false;
     assert_eq!(p.effective_substeps(), 2 * p.contact_substeps);
     // The paper's presets keep their one step a frame.
@@ -1366,6 +1366,27 @@ fn a_20_m_s_gale_holds_tau_c_at_128_with_few_changes_of_effort() {
     assert!(
         changes <= 8,
         "the effort changed {changes} times in 150 frames"
+    );
+}
+
+#[test]
+fn a_frame_taken_again_takes_more_sub_steps_than_its_first_try() {
+    // With a contact stage on, the effort's lower levels all take the contact floor's 30:
+    // a loaded frame is taken again at the first level above it, never at the same count.
+    let mut p = in_wind(20.0, 1).params().clone();
+    p.solid_pole = true;
+    let mut sim = Simulation::new(p).unwrap();
+    let mut retaken = Vec::new();
+    for _ in 0..40 {
+        let r = sim.step(&FrameInput::default());
+        if r.retaken_substeps > 0 {
+            retaken.push((r.retaken_substeps, r.substeps));
+        }
+    }
+    assert!(!retaken.is_empty(), "the gale loaded no frame");
+    assert!(
+        retaken.iter().all(|&(first, second)| second > first),
+        "taken again at no more sub-steps: {retaken:?}"
     );
 }
 

@@ -128,7 +128,8 @@ pub struct FrameRow {
     pub self_intersections: u32,
     /// Cloth edges through the pole.
     pub pole_crossings: u32,
-    /// Sub-steps the frame took (more than the preset's while effort follows the load).
+    /// Sub-steps the frame took (more than the preset's while effort follows the load), both
+    /// tries of a frame taken again a level up.
     pub substeps: u32,
 }
 
@@ -160,7 +161,7 @@ impl FrameRow {
             fly_edge_mean_y: fly_edge_mean_y(sim),
             self_intersections: m.self_intersections,
             pole_crossings: m.pole_crossings,
-            substeps: report.substeps,
+            substeps: report.substeps + report.retaken_substeps,
         }
     }
 

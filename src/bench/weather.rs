@@ -120,7 +120,8 @@ pub(super) fn run_row(
         let m = sim.strain_metrics();
         tau += f64::from(m.superelastic_fraction);
         strain = strain.max(m.max_strain);
-        let steps = report.substeps.max(1);
+        // A frame taken again did the sub-steps of both tries.
+        let steps = (report.substeps + report.retaken_substeps).max(1);
         substeps += f64::from(steps);
         passes += f64::from(report.constraint_iterations) / f64::from(steps);
         frame_passes += f64::from(report.constraint_iterations);

@@ -88,7 +88,8 @@ pub struct StepReport {
     /// Sub-steps the frame had (more than `substeps` while effort follows the load).
     pub substeps: u32,
     /// Sub-steps of a first try of the frame that ended loaded past τc and was taken again
-    /// a level up (`substeps` is the second's); 0 when it held at once.
+    /// a level up (`substeps` is the second's; the passes and stage times count both); 0
+    /// when it held at once.
     pub retaken_substeps: u32,
     /// The worst structural strain a constraint pass began with this frame: what the
     /// integrator left for it (measured only with

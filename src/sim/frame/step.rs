@@ -153,18 +153,30 @@ impl Simulation {
         let level = self.effort.level;
         let mut report = self.frame_at(level, input);
         let mut load = self.load();
+        // The next level that takes more sub-steps (levels below a contact floor or the
+        // budget can take the same count, and would only repeat the frame).
         let (_, top) = self.params.effort_substeps(usize::MAX);
-        if self.params.effort_follows_load && !report.recovered && load.loaded() && level < top {
+        let more = (level + 1..=top).find(|&l| self.params.effort_substeps(l).0 > report.substeps);
+        if let (true, false, true, Some(up)) = (
+            self.params.effort_follows_load,
+            report.recovered,
+            load.loaded(),
+            more,
+        ) {
             self.positions.clone_from(&self.last_good.positions);
             self.velocities.clone_from(&self.last_good.velocities);
             self.pole = self.last_good.pole;
             self.time = start_time;
-            let first = report.substeps;
-            report = self.frame_at(level + 1, input);
-            report.retaken_substeps = first;
+            let first = report;
+            report = self.frame_at(up, input);
+            // The report counts the work of both tries.
+            report.retaken_substeps = first.substeps;
+            report.constraint_iterations += first.constraint_iterations;
+            report.constraint_sweeps += first.constraint_sweeps;
+            report.times.add(&first.times);
             load = self.load();
-            // The frame was held at the next level: that is where the effort goes on.
-            self.effort.level = level + 1;
+            // The frame was held at that level: that is where the effort goes on.
+            self.effort.level = up;
             self.effort.retaken = true;
         }
         self.frame += 1;
@@ -275,7 +287,7 @@ impl Simulation {
         self.recoveries += 1;
         log::warn!(
             "simulation went non-finite at frame {}; restored the last good state",
-            self.frame
+            self.frame + 1
         );
     }
 

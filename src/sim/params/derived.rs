@@ -16,17 +16,29 @@ impl Params {
         self.tau_c * (1.0 - self.pass_margin)
     }
 
-    /// Sub-steps this frame really takes: `substeps` (at least `contact_substeps` with a
-    /// contact stage on), times the points across over 50 with `mesh_scaling` (so each
-    /// sub-step's stretch and Kang's damping stay the same as cells shrink) unless the coarse
-    /// levels are on.
+    /// Sub-steps this frame really takes: `substeps` times the points across over 50 with
+    /// `mesh_scaling` (so each sub-step's stretch and Kang's damping stay the same as cells
+    /// shrink) unless the coarse levels are on; with a contact stage on, at least
+    /// [`Params::contact_floor`].
     pub fn effective_substeps(&self) -> u32 {
-        let substeps = if self.self_collision || self.solid_pole {
-            self.substeps.max(self.contact_substeps)
+        let own = self.scaled_substeps(self.substeps);
+        if self.self_collision || self.solid_pole {
+            own.max(self.contact_floor())
         } else {
-            self.substeps
-        };
-        self.scaled_substeps(substeps)
+            own
+        }
+    }
+
+    /// `contact_substeps` times the points across over 50 with `mesh_scaling`, levels or
+    /// not: the contacts hold only while a sub-step moves a point less than about the
+    /// contact thickness, which shrinks with the cells.
+    pub fn contact_floor(&self) -> u32 {
+        if !self.mesh_scaling {
+            return self.contact_substeps;
+        }
+        let across = self.nx.max(self.ny).saturating_sub(1) as f32 / 49.0;
+        ((self.contact_substeps as f32 * across).ceil() as u32)
+            .clamp(1, range::EFFECTIVE_SUBSTEPS_MAX)
     }
 
     /// `substeps` times the points across over 50 with `mesh_scaling`, but not past 50 with

@@ -7,7 +7,8 @@
 //! flag, which a fine sweep removes only a cell's worth at a time, is taken out in a few
 //! coarse sweeps; the fine pass that follows does the local work. Caps that stay slack
 //! while the cloth is wrinkled, and held points pinned on every level, keep it from
-//! fighting the fine pass. Serial and in a fixed order, so the same on any thread count.
+//! fighting the fine pass. The sweeps run in a fixed order on one thread and the corrections
+//! reach the grid in bands of rows, each point's its own, so the same on any thread count.
 
 use super::kernels::shorten_spans;
 use crate::sim::kernels::lanes::{banded_points, Exec, Points};

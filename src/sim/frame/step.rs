@@ -153,16 +153,8 @@ impl Simulation {
         let level = self.effort.level;
         let mut report = self.frame_at(level, input);
         let mut load = self.load();
-        // The next level that takes more sub-steps (levels below a contact floor or the
-        // budget can take the same count, and would only repeat the frame).
-        let (_, top) = self.params.effort_substeps(usize::MAX);
-        let more = (level + 1..=top).find(|&l| self.params.effort_substeps(l).0 > report.substeps);
-        if let (true, false, true, Some(up)) = (
-            self.params.effort_follows_load,
-            report.recovered,
-            load.loaded(),
-            more,
-        ) {
+        let retake = self.params.effort_follows_load && !report.recovered && load.loaded();
+        if let Some(up) = retake.then(|| self.level_above(level)).flatten() {
             self.positions.clone_from(&self.last_good.positions);
             self.velocities.clone_from(&self.last_good.velocities);
             self.pole = self.last_good.pole;
@@ -182,6 +174,14 @@ impl Simulation {
         self.frame += 1;
         self.follow_load(load);
         report
+    }
+
+    /// The first effort level above `level` that takes more sub-steps, if any: the levels
+    /// below a contact floor or at the budget take the same count, and would only repeat a
+    /// frame.
+    fn level_above(&self, level: usize) -> Option<usize> {
+        let (here, top) = self.params.effort_substeps(level);
+        (level + 1..=top).find(|&l| self.params.effort_substeps(l).0 > here)
     }
 
     /// One frame at effort `level`, rolled back if it went non-finite.
